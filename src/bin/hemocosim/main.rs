@@ -1,0 +1,68 @@
+//! The `hemocosim` command line: parse, call the library, print. No physics lives here.
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+mod schema;
+
+/// Coupled 1D arterial network / 2D lesion model for FFR and iFR of stenosed coronary arteries.
+///
+/// All quantities are SI inside (m, s, Pa, m³/s); input files say their units in the key names
+/// (`radius_mm`, `flow_ml_s`, …) and printed tables use mmHg where clinicians expect it.
+#[derive(Debug, Parser)]
+#[command(name = "hemocosim", version, about, long_about = None, propagate_version = true)]
+struct Cli {
+    /// More log output (-v: debug, -vv: trace). RUST_LOG overrides.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
+
+    /// Only errors on stderr.
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    quiet: bool,
+
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Print or write the JSON Schemas of the wire messages (for writing your own participant).
+    Schema(schema::Args),
+}
+
+fn init_logging(verbose: u8, quiet: bool) {
+    use tracing_subscriber::EnvFilter;
+    let default = match (quiet, verbose) {
+        (true, _) => "error",
+        (false, 0) => "info",
+        (false, 1) => "debug",
+        (false, _) => "trace",
+    };
+    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(default));
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .init();
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Schema(args) => schema::run(args),
+    }
+}
+
+fn main() -> ExitCode {
+    // clap exits with status 2 on usage errors by itself.
+    let cli = Cli::parse();
+    init_logging(cli.verbose, cli.quiet);
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            // One sentence: the chain of causes joined, outermost first.
+            eprintln!("error: {err:#}");
+            ExitCode::from(1)
+        }
+    }
+}
