@@ -33,10 +33,13 @@ pub fn mmhg_to_pa(p_mmhg: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// Conversions against textbook values (1 atm = 760 mmHg = 101 325 Pa).
+    /// Conversions against their definitions: conventional mmHg = ρ_Hg g · 1 mm with
+    /// ρ_Hg = 13 595.1 kg/m³, g = 9.806 65 m/s²; 760 mmHg is 1 atm (101 325 Pa) to 0.15 ppm
+    /// (the torr, 1/760 atm, differs from the mmHg by that much).
     #[test]
     fn conversions_match_definitions() {
-        assert!((mmhg_to_pa(760.0) - 101_325.0).abs() < 1e-2);
+        assert!((MMHG_PA - 13_595.1 * 9.806_65 * 1e-3).abs() < 1e-9);
+        assert!((mmhg_to_pa(760.0) - 101_325.0).abs() < 0.02);
         assert!((pa_to_mmhg(mmhg_to_pa(93.303)) - 93.303).abs() < 1e-12);
         // 1 dyn/cm² = 1e-5 N / 1e-4 m²
         assert!((DYN_PER_CM2_PA - 1e-5 / 1e-4).abs() < 1e-15);
