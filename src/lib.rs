@@ -3,6 +3,7 @@
 //! a 2D axisymmetric Navier–Stokes model of the lesion.
 //!
 //! The library is organised by concern (see the README's architecture section):
+//! - [`clinical`]: FFR, iFR (wave-free window) and pressure drop from pressure waveforms;
 //! - [`units`]: unit conversions at the edges (everything inside is SI);
 //! - [`msgs`]: the wire contract shared by every participant (re-export of `hemocosim-msgs`).
 //!
@@ -12,4 +13,5 @@
 
 pub use hemocosim_msgs as msgs;
 
+pub mod clinical;
 pub mod units;
