@@ -4,6 +4,7 @@
 //!
 //! The library is organised by concern (see the README's architecture section):
 //! - [`clinical`]: FFR, iFR (wave-free window) and pressure drop from pressure waveforms;
+//! - [`heart`]: lumped heart (time-varying elastance ventricle, valves) and its Windkessel load;
 //! - [`units`]: unit conversions at the edges (everything inside is SI);
 //! - [`msgs`]: the wire contract shared by every participant (re-export of `hemocosim-msgs`).
 //!
@@ -14,4 +15,5 @@
 pub use hemocosim_msgs as msgs;
 
 pub mod clinical;
+pub mod heart;
 pub mod units;
