@@ -96,12 +96,14 @@ pub struct Valve {
 
 impl Valve {
     /// Aortic valve default: R_min = 1e6 Pa·s/m³ (`R_lv_aorta` of `heart_kim_lit.csv`),
-    /// R_max = 1e11 Pa·s/m³ (leak < 0.1 mL per diastole), k = 0.02 /Pa (opening over ~±0.4 mmHg).
+    /// R_max = 1e10 Pa·s/m³ (closed leak ≈ 1 mL/s at 100 mmHg, < 1 % of the stroke volume),
+    /// k = 0.01 /Pa (opening over ≈ ±0.75 mmHg). Stiffer valves (larger R_max/R_min or k) make
+    /// svZeroDSolver 3.2's Newton fail, so these are the values the cross-check can use.
     pub fn aortic() -> Self {
         Valve {
             r_min: 1.0e6,
-            r_max: 1.0e11,
-            steepness: 0.02,
+            r_max: 1.0e10,
+            steepness: 0.01,
         }
     }
 
@@ -152,15 +154,16 @@ impl Default for Valve {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Atrium {
-    /// Left-atrial pressure P_la [Pa] (gauge), ≥ 0. Default 8 mmHg (normal mean LA pressure
-    /// 4–12 mmHg, e.g. Guyton & Hall).
+    /// Left-atrial pressure P_la [Pa] (gauge), ≥ 0. Default 8.8 mmHg: within the normal mean
+    /// LA pressure of 4–12 mmHg (e.g. Guyton & Hall, Textbook of Medical Physiology), chosen so
+    /// that the default heart fills to ≈ 117 mL and ejects ≈ 70 mL.
     pub pressure: f64,
 }
 
 impl Default for Atrium {
     fn default() -> Self {
         Atrium {
-            pressure: 8.0 * MMHG_PA,
+            pressure: 8.8 * MMHG_PA,
         }
     }
 }
