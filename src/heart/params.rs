@@ -308,12 +308,13 @@ impl Windkessel3 {
 mod tests {
     use super::*;
 
-    /// The valve law: open/closed limits, Q·R = ΔP, and dQ/dΔP against a central difference.
+    /// The valve law: open/closed limits (k·ΔP = ±50), Q·R = ΔP, and dQ/dΔP against a central
+    /// difference.
     #[test]
     fn valve_law_limits_and_derivative() {
         let v = Valve::aortic();
-        let (r_open, _) = v.resistance(1000.0);
-        let (r_closed, _) = v.resistance(-1000.0);
+        let (r_open, _) = v.resistance(5000.0);
+        let (r_closed, _) = v.resistance(-5000.0);
         assert!((r_open - v.r_min).abs() / v.r_min < 1e-12);
         assert!((r_closed - v.r_max).abs() / v.r_max < 1e-12);
         for dp in [-300.0, -20.0, -1.0, 0.0, 3.0, 40.0, 2000.0] {

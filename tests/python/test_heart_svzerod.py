@@ -14,8 +14,8 @@ import subprocess
 
 import numpy as np
 import pytest
+import svzerod  # pinned in tools/requirements-test.txt
 
-svzerod = pytest.importorskip("svzerod")
 
 BIN = os.environ.get("HEMOCOSIM_BIN", "target/debug/hemocosim")
 MMHG = 133.322387415  # Pa

@@ -22,6 +22,18 @@ pub struct Args {
     out: PathBuf,
 }
 
+/// One line for a TOML error: where (line and its text) and what.
+fn toml_error(text: &str, e: &toml::de::Error) -> String {
+    match e.span() {
+        Some(span) => {
+            let line_no = text[..span.start.min(text.len())].matches('\n').count() + 1;
+            let line = text.lines().nth(line_no - 1).unwrap_or("").trim();
+            format!("line {line_no} `{line}`: {}", e.message().trim())
+        }
+        None => e.message().trim().to_owned(),
+    }
+}
+
 /// Runs the scenario and writes the outputs.
 pub fn run(args: Args) -> Result<()> {
     let mut sc: HeartScenario = match &args.scenario {
@@ -30,7 +42,7 @@ pub fn run(args: Args) -> Result<()> {
             let text = std::fs::read_to_string(p)
                 .with_context(|| format!("cannot read scenario {}", p.display()))?;
             toml::from_str(&text)
-                .map_err(|e| anyhow::anyhow!("{}", e.message()))
+                .map_err(|e| anyhow::anyhow!("{}", toml_error(&text, &e)))
                 .with_context(|| format!("invalid scenario {}", p.display()))?
         }
     };
