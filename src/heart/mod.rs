@@ -24,9 +24,14 @@
 //! 1. E and V_rest at tⁿ⁺¹;
 //! 2. variable-step BDF2 for dV/dt and dQ_av/dt ([`Bdf2`]; backward Euler on the first step),
 //!    which is L-stable enough for the stiff valve switches (no ringing at closure);
-//! 3. damped Newton on the 3×3 residual (volume balance in mL/s, the two pressure equations in
-//!    Pa), analytic Jacobian, converged to a scaled residual < 1e-9;
-//! 4. the sensitivity ∂Q_av/∂p0 from the converged Jacobian; the state is committed.
+//! 3. the implicit equations reduced to two nested scalar root searches, each by Newton steps
+//!    safeguarded with bisection inside a bracket known in advance: inside, the aortic-valve
+//!    drop D = P_out − P_ao for a given P_lv from (L·a₀ + z)·Q_av(D) + D = P_lv − p0 − L·h_Q
+//!    (strictly increasing in D); outside, the volume V from the volume balance
+//!    a₀V + h_V − Q_mv(P_la − P_lv(V)) + Q_av(D(V)) = 0 (increasing with slope ≥ a₀, hence
+//!    bracketed by V* and V* − R(V*)/a₀); both converged to 1e-13 relative. A plain Newton on
+//!    the coupled system can stall where a tanh valve switches; this cannot;
+//! 4. the sensitivity ∂Q_av/∂p0 from the 2×2 Jacobian at the solution; the state is committed.
 //!
 //! # Coupling to the 1D inlet
 //! The 1D network's inlet calls `step` once per time step (or once per coupling iteration,

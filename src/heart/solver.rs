@@ -1,9 +1,9 @@
 //! The heart's time step: one implicit (BDF2) step of the ventricle and both valves against a
-//! linear relation at the aortic root, solved by damped Newton on a 3×3 system.
+//! linear relation at the aortic root, solved as two nested, bracketed scalar root searches
+//! (every function involved is strictly monotone, so each search is guaranteed to converge).
 
 use super::params::{HeartParams, ParamError};
 use crate::units::ML_M3;
-use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::cell::Cell;
 
@@ -127,7 +127,8 @@ pub struct HeartStep {
     /// Sensitivity of the aortic flow to the load's p0, ∂Q_av/∂p0 [m³/(Pa·s)] (for Newton or
     /// quasi-Newton coupling with the 1D inlet).
     pub dq_dp0: f64,
-    /// Newton iterations used.
+    /// Iterations used: outer (volume balance) plus all inner (aortic-valve) root-search
+    /// iterations.
     pub iterations: u32,
     /// Final residual of the volume balance [mL/s].
     pub residual: f64,
@@ -355,11 +356,9 @@ impl HeartSolver {
         let dq_dp0 = dg * (-j11 / det);
         let iterations = outer_iter + inner_iter;
         let norm = res.abs() / SCALE_Q;
-        let y = Vector3::new(v, q, load.p0 + load.z * q + d);
-        let plv = e * (y[0] - vr);
         let out = HeartStep {
-            aortic_flow: y[1],
-            aortic_pressure: load.p0 + load.z * y[1],
+            aortic_flow: q,
+            aortic_pressure: load.p0 + load.z * q,
             lv_pressure: plv,
             mitral_flow: p.mitral_valve.flow(p_la - plv).0,
             elastance: e,
@@ -369,8 +368,8 @@ impl HeartSolver {
         };
         *state = HeartState {
             t: t1,
-            volume: y[0],
-            aortic_flow: y[1],
+            volume: v,
+            aortic_flow: q,
             outflow_drop: d,
             volume_prev: state.volume,
             aortic_flow_prev: state.aortic_flow,

@@ -82,7 +82,8 @@ def run_hemocosim(tmp_path, activation):
     subprocess.run([BIN, "-q", "heart", str(scenario), "--out", str(out)], check=True)
     summary = json.loads((out / "summary.json").read_text())
     assert summary["converged"], summary
-    return summary
+    waves = np.genfromtxt(out / "waveforms.csv", delimiter=",", names=True)
+    return summary, waves
 
 
 def svzerod_config(activation):
@@ -147,12 +148,16 @@ def run_svzerod(activation):
         "lv_volume_max_ml": y("Vc:lv").max(),
         "lv_volume_min_ml": y("Vc:lv").min(),
         "duration": t[-1] - t[0],
+        # the last cycle's waveforms [Pa], time from the start of that cycle
+        "t": t - t[0],
+        "p_ao_pa": y("pressure:aortic:AORTA") / P_CGS,
+        "p_lv_pa": y("pressure:mitral:lv") / P_CGS,
     }
 
 
 @pytest.mark.parametrize("activation", ["double_hill", "half_cosine"])
 def test_heart_agrees_with_svzerodsolver(tmp_path, activation):
-    ours = run_hemocosim(tmp_path, activation)
+    ours, waves = run_hemocosim(tmp_path, activation)
     ref = run_svzerod(activation)
     assert ref["duration"] == pytest.approx(PERIOD, rel=1e-9)
     # a physiological operating point, so that the comparison is of a working heart
@@ -164,3 +169,12 @@ def test_heart_agrees_with_svzerodsolver(tmp_path, activation):
     print(activation, json.dumps(report, indent=1))
     for key in ("aortic_systolic_mmhg", "aortic_diastolic_mmhg", "stroke_volume_ml"):
         assert abs(report[key][2]) < TOLERANCE, (key, report[key])
+    # The whole beat, not only its extremes: both last cycles start at a multiple of the period,
+    # so svZeroDSolver's samples are interpolated onto ours; the largest deviation of the aortic
+    # and LV pressure waveforms must stay within 2 % of the peak (measured ~2e-4 of the pulse
+    # pressure, i.e. < 1e-4 of the peak).
+    for ours_key, ref_key in (("aortic_pressure_pa", "p_ao_pa"), ("lv_pressure_pa", "p_lv_pa")):
+        ref_on_ours = np.interp(waves["time_s"], ref["t"], ref[ref_key])
+        dev = np.abs(waves[ours_key] - ref_on_ours).max() / np.abs(waves[ours_key]).max()
+        print(activation, ours_key, "max deviation / peak = %.2e" % dev)
+        assert dev < TOLERANCE, (ours_key, dev)
