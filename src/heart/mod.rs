@@ -43,6 +43,24 @@
 //!   solves valve + elastance against the 1D root exactly as it does against a Windkessel, and
 //!   the returned `aortic_flow` / `aortic_pressure` are the inlet boundary values.
 //!
+//! ```
+//! use hemocosim::heart::{HeartParams, HeartSolver, HeartState, LinearLoad};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let heart = HeartSolver::new(HeartParams::default())?; // validates once
+//! let mut state = HeartState::default(); // 120 mL, at rest, t = 0
+//! let (rho, c, area) = (1060.0, 5.0, 5.0e-4); // the 1D inlet: ρ [kg/m³], c [m/s], A [m²]
+//! let z = rho * c / area; // characteristic impedance [Pa·s/m³]
+//! for _ in 0..4000 {
+//!     // the inlet's outgoing characteristic, linearised: P_ao = p0 + z·Q (here a fixed p0)
+//!     let p0 = 10_000.0;
+//!     let out = heart.step(&mut state, 1e-4, LinearLoad { p0, z })?;
+//!     // out.aortic_flow and out.aortic_pressure are the 1D inlet's boundary values
+//!     assert!((out.aortic_pressure - (p0 + z * out.aortic_flow)).abs() < 1e-6);
+//! }
+//! assert!((state.t - 0.4).abs() < 1e-12);
+//! # Ok(()) }
+//! ```
+//!
 //! `HeartStep::dq_dp0` lets an implicit coupling form a Newton or IQN update. Time is carried in
 //! the state (`HeartState::t`); the caller's Δt may vary from step to step (BDF2 is
 //! variable-step).

@@ -176,7 +176,9 @@ pub const DEFAULT_PERIOD: f64 = 0.8;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct HeartParams {
-    /// Cardiac period T [s], > 0. Default 0.8 s (75 bpm).
+    /// Cardiac period T [s], > 0. Default 0.8 s (75 bpm). The activation's times are in
+    /// seconds, not fractions of T: change them with the period (the defaults are
+    /// [`Activation::mynard2012`]`(0.8)`).
     pub period: f64,
     /// The left ventricle.
     pub ventricle: Ventricle,
