@@ -343,3 +343,28 @@ fn variable_steps_reach_the_same_beat() {
         "{dia} vs {fixed:?}"
     );
 }
+
+/// Near-ideal valves (k = 1 /Pa: the switch happens within ±5 Pa; R_max = 1e14 Pa·s/m³) at a
+/// coarse 400 steps per beat: every step still converges (the bracketed scalar solves cannot
+/// stall at a switch), and with negligible leaks the stroke volume equals EDV − ESV to 0.1 %.
+#[test]
+fn near_ideal_valves_converge_and_conserve_volume() {
+    let mut sc = HeartScenario::default();
+    for v in [&mut sc.heart.aortic_valve, &mut sc.heart.mitral_valve] {
+        v.r_max = 1e14;
+        v.steepness = 1.0;
+    }
+    sc.run.steps_per_beat = 400;
+    let r = run_to_periodic(&sc).expect("stiff valves run");
+    assert!(r.summary.converged);
+    let b = r.last;
+    let swing = b.v_lv.1 - b.v_lv.0;
+    let rel = (swing - b.aortic_volume).abs() / b.aortic_volume;
+    assert!(
+        rel < 1e-3,
+        "EDV-ESV {swing} vs SV {}: {rel}",
+        b.aortic_volume
+    );
+    let rel = (b.aortic_volume - b.mitral_volume).abs() / b.aortic_volume;
+    assert!(rel < 1e-6, "{rel:e}");
+}
