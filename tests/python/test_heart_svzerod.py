@@ -6,7 +6,16 @@ The same circuit is built on both sides from one parameter set: a constant left-
 hemocosim side is run as a user runs it (`hemocosim heart SCENARIO.toml --out DIR`); the
 svZeroDSolver side is configured in CGS units (dyn/cm^2, mL, s), the units SimVascular uses.
 Both are run to periodic state with 1600 steps per beat; systolic and diastolic aortic pressure
-and stroke volume must agree within 2 % (issue #8's acceptance).
+and stroke volume must agree within 2 % (issue #8's acceptance), and so must the whole aortic and
+LV pressure waveforms (largest deviation relative to the peak). Measured: all within 5e-5 for the
+indices and 2e-4 for the waveforms, for both activation laws.
+
+Notes on svZeroDSolver 3.2 (the pinned version): the chamber's activation is an
+`activation_function` object next to `values` (older releases had `t_active`/`t_twitch` inside
+`values`); `ValveTanh` reports an extra `valve_status` variable; its generalised-alpha Newton
+fails with the steady initialisation and with valves stiffer than R_max/R_min = 1e4,
+k = 0.01 /Pa, hence `steady_initial: false`, `absolute_tolerance: 1e-7` and hemocosim's valve
+defaults.
 """
 import json
 import os
