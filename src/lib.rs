@@ -5,6 +5,7 @@
 //! The library is organised by concern (see the README's architecture section):
 //! - [`clinical`]: FFR, iFR (wave-free window) and pressure drop from pressure waveforms;
 //! - [`coupling`]: explicit and implicit (Aitken, IQN-ILS) coupling windows, subcycling;
+//! - [`heart`]: lumped heart (time-varying elastance ventricle, valves) and its Windkessel load;
 //! - [`units`]: unit conversions at the edges (everything inside is SI);
 //! - [`msgs`]: the wire contract shared by every participant (re-export of `hemocosim-msgs`).
 //!
@@ -16,4 +17,5 @@ pub use hemocosim_msgs as msgs;
 
 pub mod clinical;
 pub mod coupling;
+pub mod heart;
 pub mod units;
