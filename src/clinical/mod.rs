@@ -14,10 +14,13 @@
 //!    ([`wave_free`]);
 //! 4. average with the trapezoidal rule, interpolating linearly at window edges.
 //!
+//! [`study_output`] writes the study's result tables, figures and summary.
+//!
 //! All pressures are absolute or gauge, in Pa, as long as both waveforms use the same reference.
 
 mod indices;
 mod record;
+pub mod study_output;
 mod wave_free;
 
 pub use indices::{ffr, ifr, pressure_drop, Ffr, Ifr, PressureDrop, FFR_CUTOFF, IFR_CUTOFF};
