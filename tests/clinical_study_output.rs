@@ -355,6 +355,17 @@ fn bar_charts_are_valid_svg_with_cut_off_and_legend() {
             .filter(|n| n.has_tag_name("rect"))
             .collect();
         assert_eq!(rects.len(), 36, "{}", fig.name);
+        // Each bar carries its value; the smooth/irregular pairs differ, so every label is there.
+        let values = group_texts(&doc, "values");
+        assert_eq!(values.len(), cases.len(), "{}", fig.name);
+        for c in &cases {
+            let v = match fig.name.as_str() {
+                "fig8_ffr" => format!("{:.3}", c.ffr),
+                "fig9_ifr" => format!("{:.3}", c.ifr),
+                _ => format!("{:.1}", c.dp_mean_mmhg),
+            };
+            assert!(values.contains(&v), "{}: no label {v}", fig.name);
+        }
         let cut = doc
             .descendants()
             .find(|n| n.attribute("id") == Some("cutoff"));

@@ -34,6 +34,7 @@ const PLOT_X1: f64 = 748.0;
 const PLOT_Y0: f64 = 64.0;
 const PLOT_Y1: f64 = 470.0;
 const LEGEND_X: f64 = 770.0;
+const MAX_BAR_W: f64 = 34.0;
 
 /// Okabe–Ito colours, distinguishable with the common colour-vision deficiencies.
 const PALETTE: [&str; 7] = [
@@ -43,6 +44,8 @@ const PALETTE: [&str; 7] = [
 const AXIS_STYLE: &str = r##"stroke="#222222" stroke-width="1.2""##;
 const GRID_STYLE: &str = r##"stroke="#dddddd" stroke-width="0.8""##;
 const CUTOFF_STYLE: &str = r##"stroke="#c00000" stroke-width="1.8" stroke-dasharray="9 5""##;
+/// Value labels above bars: a white halo keeps them readable where the cut-off line crosses.
+const VALUE_LABEL_STYLE: &str = r##"fill="#333333" stroke="white" stroke-width="2.4" stroke-linejoin="round" paint-order="stroke""##;
 const HATCH_DEFS: &str = r#"<defs><pattern id="hatch" patternUnits="userSpaceOnUse" width="6" height="6" patternTransform="rotate(45)"><rect x="0" y="0" width="2.6" height="6" fill="white" fill-opacity="0.8"/></pattern></defs>"#;
 
 fn rheology_colour(r: Rheology) -> &'static str {
@@ -245,12 +248,15 @@ fn bar_chart(spec: &BarSpec, cases: &[StudyCase]) -> Result<Figure, StudyOutputE
 
     // Bars.
     let group_w = (PLOT_X1 - PLOT_X0) / severities.len() as f64;
-    let inner = group_w * 0.82;
     let pair_gap = 0.35;
     let slots =
         (rheologies.len() * geometries.len()) as f64 + pair_gap * (rheologies.len() as f64 - 1.0);
-    let bar_w = inner / slots;
+    // Bars no wider than MAX_BAR_W, so a small study does not draw slabs.
+    let bar_w = (group_w * 0.82 / slots).min(MAX_BAR_W);
+    let inner = bar_w * slots;
     let baseline = y_of(0.0);
+    // (x, y, value): drawn after the cut-off line so that they stay legible over it.
+    let mut value_labels: Vec<(f64, f64, f64)> = Vec::with_capacity(cases.len());
     svg.open_group("bars");
     for (gi, s) in severities.iter().enumerate() {
         let gx = PLOT_X0 + group_w * gi as f64 + (group_w - inner) / 2.0;
@@ -281,15 +287,7 @@ fn bar_chart(spec: &BarSpec, cases: &[StudyCase]) -> Result<Figure, StudyOutputE
                     svg.rect(x, top, bar_w, h, r#"fill="url(#hatch)""#);
                 }
                 let label_y = if v >= 0.0 { top - 4.0 } else { top + h + 4.0 };
-                svg.text(
-                    x + bar_w / 2.0 + 3.2,
-                    label_y,
-                    9.0,
-                    if v >= 0.0 { Anchor::Start } else { Anchor::End },
-                    -90.0,
-                    r##"fill="#333333""##,
-                    &format!("{:.*}", spec.decimals, v),
-                );
+                value_labels.push((x + bar_w / 2.0 + 3.2, label_y, v));
             }
         }
         svg.text(
@@ -323,6 +321,19 @@ fn bar_chart(spec: &BarSpec, cases: &[StudyCase]) -> Result<Figure, StudyOutputE
         svg.line(PLOT_X0, y, PLOT_X1, y, CUTOFF_STYLE);
         svg.close_group();
     }
+    svg.open_group("values");
+    for (x, y, v) in value_labels {
+        svg.text(
+            x,
+            y,
+            9.0,
+            if v >= 0.0 { Anchor::Start } else { Anchor::End },
+            -90.0,
+            VALUE_LABEL_STYLE,
+            &format!("{:.*}", spec.decimals, v),
+        );
+    }
+    svg.close_group();
     frame(&mut svg);
 
     // Legend.
@@ -455,13 +466,18 @@ pub fn fig5_waveforms<L: AsRef<str>>(
         .iter()
         .flat_map(|(_, p)| p.iter().map(|x| x.1))
         .fold(0.0_f64, f64::min);
-    let span = (q_max - q_min).max(f64::MIN_POSITIVE);
+    // All-zero flow still gets a readable 0–1 mL/s axis.
+    let span = if q_max > q_min { q_max - q_min } else { 1.0 };
     let y_lo = if q_min < 0.0 {
         q_min - 0.06 * span
     } else {
         0.0
     };
-    let y_hi = q_max + 0.08 * span;
+    let y_hi = if q_max > q_min {
+        q_max + 0.08 * span
+    } else {
+        q_max + span
+    };
     let y_of = |v: f64| PLOT_Y1 - (v - y_lo) / (y_hi - y_lo) * (PLOT_Y1 - PLOT_Y0);
     let x_of = |t: f64| PLOT_X0 + t / t_hi * (PLOT_X1 - PLOT_X0);
 
@@ -598,4 +614,59 @@ pub(crate) fn describe(c: &StudyCase) -> String {
         "severity {} ({}), {}, {}",
         c.severity, c.severity_kind, c.rheology, c.geometry
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::clinical::study_output::SeverityKind;
+
+    fn case(severity: f64, rheology: Rheology, geometry: Geometry, dp: f64) -> StudyCase {
+        StudyCase {
+            severity,
+            severity_kind: SeverityKind::Diameter,
+            rheology,
+            geometry,
+            ffr: 0.9,
+            ifr: 0.95,
+            dp_mean_mmhg: dp,
+            dp_peak_mmhg: dp,
+            pa_mean_mmhg: 90.0,
+            pd_mean_mmhg: 90.0 - dp,
+            wall_s: 1.0,
+        }
+    }
+
+    /// Pressure recovery can make a mean ΔP negative: that bar hangs below a drawn zero line
+    /// and the axis reaches below zero.
+    #[test]
+    fn negative_bars_hang_below_a_zero_line() {
+        let cases = [
+            case(0.3, Rheology::Casson, Geometry::Smooth, -1.5),
+            case(0.3, Rheology::Casson, Geometry::Irregular, 4.0),
+        ];
+        let fig = fig10_dp(&cases).unwrap();
+        assert!(fig.svg.contains("diameter reduction"));
+        assert!(fig.svg.contains(">-1.5</text>"));
+        assert!(fig.svg.contains(">-2</text>") || fig.svg.contains(">-1</text>"));
+        // Only the rheology and geometries present are in the legend.
+        assert!(!fig.svg.contains("Newtonian"));
+        assert!(fig.svg.contains(">irregular</text>"));
+        assert!(fig.png().unwrap().len() > 1000);
+    }
+
+    #[test]
+    fn reverse_flow_extends_the_axis_below_zero() {
+        let pts: Vec<(f64, f64)> = (0..50)
+            .map(|i| (f64::from(i) * 0.02, (f64::from(i) * 0.3).sin() * 1e-6))
+            .collect();
+        let fig = fig5_waveforms(&[("reverse", pts)]).unwrap();
+        let zero = fig5_waveforms(&[("zero", vec![(0.0, 0.0), (1.0, 0.0)])]).unwrap();
+        assert!(
+            zero.svg.contains(r#"text-anchor="end">1.0</text>"#),
+            "{}",
+            zero.svg
+        );
+        assert!(fig.svg.contains(">-1.0</text>") || fig.svg.contains(">-1</text>"));
+    }
 }

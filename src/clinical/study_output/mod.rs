@@ -12,6 +12,42 @@
 //!
 //! [`summary_table`] gives the fixed-width table for the terminal.
 //!
+//! ```no_run
+//! use hemocosim::clinical::study_output::{
+//!     read_study_csv, summary_table, write_study_outputs, Geometry, Rheology, SeverityKind,
+//!     StudyCase, Table1Row,
+//! };
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let dir = std::path::Path::new("study-out");
+//! // Resume: the cases already done.
+//! let mut cases = read_study_csv(&dir.join("study.csv")).unwrap_or_default();
+//! cases.push(StudyCase {
+//!     severity: 0.4,
+//!     severity_kind: SeverityKind::Area,
+//!     rheology: Rheology::Casson,
+//!     geometry: Geometry::Irregular,
+//!     ffr: 0.93,
+//!     ifr: 0.95,
+//!     dp_mean_mmhg: 6.1,
+//!     dp_peak_mmhg: 14.8,
+//!     pa_mean_mmhg: 93.0,
+//!     pd_mean_mmhg: 86.9,
+//!     wall_s: 21.4,
+//! });
+//! let table1 = [Table1Row {
+//!     severity: 0.4,
+//!     severity_kind: SeverityKind::Area,
+//!     outlet_pressure_mmhg: 106.154,
+//!     inlet_flow_mean_ml_s: 1.3,
+//! }];
+//! // Inlet flow of the 1D run per severity: (t [s], Q [m³/s]) over one cycle.
+//! let q: Vec<(f64, f64)> = (0..=100).map(|i| (0.008 * i as f64, 1.3e-6)).collect();
+//! write_study_outputs(dir, &cases, &table1, &[("40 % area", q)])?;
+//! print!("{}", summary_table(&cases));
+//! # Ok(())
+//! # }
+//! ```
+//!
 //! The figures are written as SVG by this module and rasterised with `resvg`, with the text in
 //! DejaVu Sans embedded in the binary (`builtin/`), so the PNGs are the same on every machine.
 //! Everything here is presentation: pressures in mmHg and flows in mL/s, named in the column
