@@ -603,10 +603,7 @@ fn frame(svg: &mut Svg) {
 }
 
 fn same_case(a: &StudyCase, b: &StudyCase) -> bool {
-    a.severity == b.severity
-        && a.severity_kind == b.severity_kind
-        && a.rheology == b.rheology
-        && a.geometry == b.geometry
+    a.key() == b.key()
 }
 
 pub(crate) fn describe(c: &StudyCase) -> String {

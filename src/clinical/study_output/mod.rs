@@ -10,7 +10,8 @@
 //! - `fig8_ffr`, `fig9_ifr`, `fig10_dp` (grouped bar charts with the clinical cut-offs) and
 //!   `fig5_waveforms` (inlet flow over one cycle), each as `.svg` and `.png`.
 //!
-//! [`summary_table`] gives the fixed-width table for the terminal.
+//! [`summary_table`] gives the fixed-width table for the terminal, [`table1_text`] the seed's
+//! Table 1 as text; [`StudyCase::key`] identifies a case for resuming.
 //!
 //! ```no_run
 //! use hemocosim::clinical::study_output::{
@@ -68,8 +69,8 @@ pub use csv::{
     parse_study_csv, parse_table1_csv, read_study_csv, read_table1_csv, study_csv, table1_csv,
     write_study_csv, write_table1_csv, STUDY_COLUMNS, TABLE1_COLUMNS,
 };
-pub use summary::{ffr_flagged, ifr_flagged, summary_table};
-pub use types::{Geometry, Rheology, SeverityKind, StudyCase, Table1Row, UnknownName};
+pub use summary::{ffr_flagged, ifr_flagged, summary_table, table1_text};
+pub use types::{CaseKey, Geometry, Rheology, SeverityKind, StudyCase, Table1Row, UnknownName};
 
 /// What can go wrong writing or reading study outputs. `file` is a path or the origin name
 /// given to a parse function; `line` and `column` count from 1.

@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use super::types::{percent_label, Geometry, Rheology, StudyCase};
+use super::types::{percent_label, Geometry, Rheology, StudyCase, Table1Row};
 use crate::clinical::{FFR_CUTOFF, IFR_CUTOFF};
 
 /// `true` when an FFR is functionally significant (≤ [`FFR_CUTOFF`]).
@@ -59,6 +59,35 @@ pub fn summary_table(cases: &[StudyCase]) -> String {
     out
 }
 
+/// The seed's Table 1 as fixed-width text: per severity, the 1D model's outlet pressure (the
+/// 2D outlet condition) and mean inlet flow, sorted by severity.
+pub fn table1_text(rows: &[Table1Row]) -> String {
+    let mut sorted: Vec<&Table1Row> = rows.iter().collect();
+    sorted.sort_by(|a, b| {
+        a.severity_kind
+            .cmp(&b.severity_kind)
+            .then(a.severity.total_cmp(&b.severity))
+    });
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{:<10} {:<20} {:>22} {:>22}",
+        "severity", "kind", "outlet pressure [mmHg]", "mean inlet flow [mL/s]"
+    );
+    let _ = writeln!(out, "{}", "-".repeat(77));
+    for r in sorted {
+        let _ = writeln!(
+            out,
+            "{:<10} {:<20} {:>22.3} {:>22.3}",
+            percent_label(r.severity),
+            r.severity_kind.label(),
+            r.outlet_pressure_mmhg,
+            r.inlet_flow_mean_ml_s
+        );
+    }
+    out
+}
+
 fn flagged(value: f64, flag: bool) -> String {
     format!("{value:.3}{}", if flag { "*" } else { " " })
 }
@@ -70,6 +99,29 @@ fn rank<T: PartialEq>(all: &[T], x: T) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn table1_text_is_sorted_by_severity() {
+        use crate::clinical::study_output::SeverityKind;
+        let row = |severity, p| Table1Row {
+            severity,
+            severity_kind: SeverityKind::Area,
+            outlet_pressure_mmhg: p,
+            inlet_flow_mean_ml_s: 1.0,
+        };
+        let text = table1_text(&[row(0.7, 93.303), row(0.4, 106.154)]);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 4);
+        assert!(
+            lines[2].starts_with("40 %") && lines[2].contains("106.154"),
+            "{text}"
+        );
+        assert!(
+            lines[3].starts_with("70 %") && lines[3].contains("93.303"),
+            "{text}"
+        );
+        assert!(lines[3].contains("area reduction"));
+    }
 
     #[test]
     fn cut_offs_are_inclusive() {

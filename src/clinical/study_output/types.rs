@@ -142,6 +142,55 @@ pub struct StudyCase {
     pub wall_s: f64,
 }
 
+impl StudyCase {
+    /// What identifies the case in a study (severity, its kind, rheology, geometry), e.g. to
+    /// skip cases already in a saved `study.csv` when a study resumes.
+    pub fn key(&self) -> CaseKey {
+        CaseKey::new(
+            self.severity,
+            self.severity_kind,
+            self.rheology,
+            self.geometry,
+        )
+    }
+}
+
+/// The identity of a study case; equal when the severity is the same f64 (bit for bit, with
+/// `-0.0` taken as `0.0`) and kind, rheology and geometry match. Hashable, for sets of done cases.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct CaseKey {
+    severity_bits: u64,
+    /// What the severity measures.
+    pub severity_kind: SeverityKind,
+    /// Blood rheology.
+    pub rheology: Rheology,
+    /// Lesion surface.
+    pub geometry: Geometry,
+}
+
+impl CaseKey {
+    /// The key of a case with these parameters (severity as a fraction).
+    pub fn new(
+        severity: f64,
+        severity_kind: SeverityKind,
+        rheology: Rheology,
+        geometry: Geometry,
+    ) -> Self {
+        let severity = if severity == 0.0 { 0.0 } else { severity };
+        CaseKey {
+            severity_bits: severity.to_bits(),
+            severity_kind,
+            rheology,
+            geometry,
+        }
+    }
+
+    /// The severity as a fraction.
+    pub fn severity(&self) -> f64 {
+        f64::from_bits(self.severity_bits)
+    }
+}
+
 /// One row of the seed's Table 1: what the 1D network gives the lesion model at one severity.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Table1Row {
@@ -195,6 +244,28 @@ mod tests {
         }
         let e = "Power-Law".parse::<Rheology>().unwrap_err();
         assert_eq!(e.found, "Power-Law");
+    }
+
+    #[test]
+    fn case_keys_identify_cases() {
+        use std::collections::HashSet;
+        let a = CaseKey::new(0.4, SeverityKind::Area, Rheology::Casson, Geometry::Smooth);
+        let b = CaseKey::new(
+            0.4,
+            SeverityKind::Area,
+            Rheology::Casson,
+            Geometry::Irregular,
+        );
+        let c = CaseKey::new(0.5, SeverityKind::Area, Rheology::Casson, Geometry::Smooth);
+        let set: HashSet<CaseKey> = [a, b, a].into_iter().collect();
+        assert_eq!(set.len(), 2);
+        assert!(!set.contains(&c));
+        assert_eq!(a.severity(), 0.4);
+        let z = CaseKey::new(-0.0, SeverityKind::Area, Rheology::Casson, Geometry::Smooth);
+        assert_eq!(
+            z,
+            CaseKey::new(0.0, SeverityKind::Area, Rheology::Casson, Geometry::Smooth)
+        );
     }
 
     #[test]
