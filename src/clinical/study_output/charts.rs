@@ -35,6 +35,8 @@ const PLOT_Y0: f64 = 64.0;
 const PLOT_Y1: f64 = 470.0;
 const LEGEND_X: f64 = 770.0;
 const MAX_BAR_W: f64 = 34.0;
+/// Narrower bars (a study with many severities) get no value label: the labels would overlap.
+const MIN_LABELLED_BAR_W: f64 = 10.0;
 
 /// Okabe–Ito colours, distinguishable with the common colour-vision deficiencies.
 const PALETTE: [&str; 7] = [
@@ -287,7 +289,9 @@ fn bar_chart(spec: &BarSpec, cases: &[StudyCase]) -> Result<Figure, StudyOutputE
                     svg.rect(x, top, bar_w, h, r#"fill="url(#hatch)""#);
                 }
                 let label_y = if v >= 0.0 { top - 4.0 } else { top + h + 4.0 };
-                value_labels.push((x + bar_w / 2.0 + 3.2, label_y, v));
+                if bar_w >= MIN_LABELLED_BAR_W {
+                    value_labels.push((x + bar_w / 2.0 + 3.2, label_y, v));
+                }
             }
         }
         svg.text(
@@ -650,6 +654,23 @@ mod tests {
         assert!(!fig.svg.contains("Newtonian"));
         assert!(fig.svg.contains(">irregular</text>"));
         assert!(fig.png().unwrap().len() > 1000);
+    }
+
+    /// Many severities make narrow bars: they are drawn, but unlabelled.
+    #[test]
+    fn narrow_bars_have_no_value_labels() {
+        let mut cases = Vec::new();
+        for i in 0..8 {
+            for r in Rheology::ALL {
+                for g in Geometry::ALL {
+                    cases.push(case(0.1 * f64::from(i), *r, *g, 3.0));
+                }
+            }
+        }
+        let fig = fig10_dp(&cases).unwrap();
+        let values = fig.svg.split(r#"<g id="values">"#).nth(1).unwrap();
+        assert!(values.starts_with("\n</g>"), "{}", &values[..200]);
+        assert_eq!(fig.svg.matches(r#"fill="url(#hatch)""#).count(), 8 * 4 + 1);
     }
 
     #[test]

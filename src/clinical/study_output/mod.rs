@@ -20,8 +20,9 @@
 //! };
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! let dir = std::path::Path::new("study-out");
-//! // Resume: the cases already done.
-//! let mut cases = read_study_csv(&dir.join("study.csv")).unwrap_or_default();
+//! // Resume: the cases already done (a damaged file is an error, not a fresh start).
+//! let saved = dir.join("study.csv");
+//! let mut cases = if saved.exists() { read_study_csv(&saved)? } else { Vec::new() };
 //! cases.push(StudyCase {
 //!     severity: 0.4,
 //!     severity_kind: SeverityKind::Area,

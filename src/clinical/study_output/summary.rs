@@ -17,7 +17,8 @@ pub fn ifr_flagged(ifr: f64) -> bool {
 
 /// A fixed-width plain-text table of every case, sorted by severity, rheology and geometry:
 /// FFR, iFR and mean ΔP, with `*` after an FFR ≤ 0.80 or an iFR ≤ 0.89. One line per case plus
-/// four lines of header and footer, so the default 24-case study fits a screen.
+/// four lines of header and footer, so the default 24-case study fits a screen. The flags test
+/// the unrounded value: 0.8004 prints as `0.800` unflagged, 0.7996 as `0.800*`.
 pub fn summary_table(cases: &[StudyCase]) -> String {
     let mut sorted: Vec<&StudyCase> = cases.iter().collect();
     sorted.sort_by(|a, b| {
