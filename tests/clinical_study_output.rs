@@ -133,6 +133,14 @@ fn study_csv_header_is_exact_and_round_trip_is_bit_exact() {
             (b.severity_kind, b.rheology, b.geometry)
         );
     }
+    // Rewriting replaces the file whole and leaves no temporary file behind.
+    write_study_csv(&path, &cases[..2]).unwrap();
+    assert_eq!(read_study_csv(&path).unwrap(), cases[..2]);
+    let names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, ["study.csv"]);
     // Enum names in the file are the serde names.
     assert!(text.contains(",area,carreau-yasuda,irregular,"));
     assert!(text.contains(",area,power-law,smooth,"));

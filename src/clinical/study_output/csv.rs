@@ -71,7 +71,8 @@ pub fn table1_csv(rows: &[Table1Row]) -> String {
     out
 }
 
-/// Write `study.csv` (see [`study_csv`]) to `path`.
+/// Write `study.csv` (see [`study_csv`]) to `path`, replacing it whole (via a temporary file
+/// and a rename): call it after each finished case to save progress.
 pub fn write_study_csv(path: &Path, cases: &[StudyCase]) -> Result<(), StudyOutputError> {
     write_file(path, study_csv(cases).as_bytes())
 }
@@ -194,11 +195,18 @@ fn parse_rows<T>(
     Ok(out)
 }
 
+/// Write through a temporary file renamed over `path`, so that a study interrupted while saving
+/// leaves either the old table or the new one, never half a line to resume from.
 fn write_file(path: &Path, bytes: &[u8]) -> Result<(), StudyOutputError> {
-    std::fs::write(path, bytes).map_err(|source| StudyOutputError::Io {
-        file: path.display().to_string(),
-        source,
-    })
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = std::path::PathBuf::from(tmp);
+    std::fs::write(&tmp, bytes)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|source| StudyOutputError::Io {
+            file: path.display().to_string(),
+            source,
+        })
 }
 
 fn read_file(path: &Path) -> Result<String, StudyOutputError> {
