@@ -4,6 +4,7 @@
 //!
 //! The library is organised by concern (see the README's architecture section):
 //! - [`units`]: unit conversions at the edges (everything inside is SI);
+//! - [`stenosis2d`]: the 2D axisymmetric lesion model (Navier–Stokes, four rheologies);
 //! - [`msgs`]: the wire contract shared by every participant (re-export of `hemocosim-msgs`).
 //!
 //! The library has no unsafe code; all of it lives in the FMU crate.
@@ -12,4 +13,5 @@
 
 pub use hemocosim_msgs as msgs;
 
+pub mod stenosis2d;
 pub mod units;

@@ -1,0 +1,639 @@
+//! Taylor–Hood P2–P1 assembly of the axisymmetric Navier–Stokes residual and Newton Jacobian.
+//!
+//! Weak form with the r dr dz measure (the 2π dropped): for test functions (v, q),
+//! ρ(∂t u + u·∇u)·v + 2μ(γ̇) D(u):D(v) − p div v − q div u, where D includes the hoop component
+//! D_θθ = u_r/r (so the viscous term carries 2μ u_r v_r / r²), div u = ∂r u_r + u_r/r + ∂z u_z and
+//! γ̇ = √(2 D:D). The Jacobian is the exact derivative, including the convective terms and the
+//! dμ/dγ̇ term 4μ'/γ̇ (D(u):D(δu))(D(u):D(v)). Outlet: u_r = 0 (parallel outflow, a Dirichlet
+//! condition set by the solver) and normal traction −P_out plus the backflow stabilisation
+//! −β ρ/2 min(u·n, 0) u (its min factor lagged in the Jacobian). With u_r = 0 there, the
+//! developed Poiseuille and Womersley flows are exact solutions of the discrete problem.
+//!
+//! Stages: the sparsity pattern and each element's slots in it are built once ([`Pattern`]);
+//! each Newton iteration fills the values in place ([`Assembler::assemble`]), then Dirichlet rows
+//! are replaced by identity rows.
+
+use super::mesh::Mesh;
+use super::rheology::Rheology;
+use nalgebra::{SMatrix, SVector};
+
+/// Local dofs of one element: 6 nodes × (u_r, u_z) then 3 pressures.
+pub const NLOC: usize = 15;
+type ElemMat = SMatrix<f64, NLOC, NLOC>;
+type ElemVec = SVector<f64, NLOC>;
+
+/// Degree-5 seven-point rule on the triangle: barycentric (λ0, λ1, λ2) and weight / area.
+const QUAD: [([f64; 3], f64); 7] = {
+    const A1: f64 = 0.059_715_871_789_770;
+    const B1: f64 = 0.470_142_064_105_115;
+    const W1: f64 = 0.132_394_152_788_506;
+    const A2: f64 = 0.797_426_985_353_087;
+    const B2: f64 = 0.101_286_507_323_456;
+    const W2: f64 = 0.125_939_180_544_827;
+    [
+        ([1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0], 0.225),
+        ([A1, B1, B1], W1),
+        ([B1, A1, B1], W1),
+        ([B1, B1, A1], W1),
+        ([A2, B2, B2], W2),
+        ([B2, A2, B2], W2),
+        ([B2, B2, A2], W2),
+    ]
+};
+
+/// Three-point Gauss–Legendre on [0, 1]: (s, weight).
+pub const GAUSS3: [(f64, f64); 3] = [
+    (0.112_701_665_379_258_31, 5.0 / 18.0),
+    (0.5, 8.0 / 18.0),
+    (0.887_298_334_620_741_7, 5.0 / 18.0),
+];
+
+/// P2 basis values at barycentric λ, node order (v0, v1, v2, m12, m20, m01).
+#[inline]
+pub fn p2_values(l: [f64; 3]) -> [f64; 6] {
+    [
+        l[0] * (2.0 * l[0] - 1.0),
+        l[1] * (2.0 * l[1] - 1.0),
+        l[2] * (2.0 * l[2] - 1.0),
+        4.0 * l[1] * l[2],
+        4.0 * l[2] * l[0],
+        4.0 * l[0] * l[1],
+    ]
+}
+
+/// P2 basis gradients (∂r, ∂z) at λ given the barycentric gradients.
+#[inline]
+pub fn p2_grads(l: [f64; 3], g: &[[f64; 2]; 3]) -> [[f64; 2]; 6] {
+    let mut out = [[0.0; 2]; 6];
+    for d in 0..2 {
+        out[0][d] = (4.0 * l[0] - 1.0) * g[0][d];
+        out[1][d] = (4.0 * l[1] - 1.0) * g[1][d];
+        out[2][d] = (4.0 * l[2] - 1.0) * g[2][d];
+        out[3][d] = 4.0 * (l[1] * g[2][d] + l[2] * g[1][d]);
+        out[4][d] = 4.0 * (l[2] * g[0][d] + l[0] * g[2][d]);
+        out[5][d] = 4.0 * (l[0] * g[1][d] + l[1] * g[0][d]);
+    }
+    out
+}
+
+/// Geometry of one affine triangle: area [m²] and barycentric gradients [1/m].
+#[derive(Debug, Clone, Copy)]
+pub struct ElemGeom {
+    /// Area [m²].
+    pub area: f64,
+    /// ∇λ_k = (∂r, ∂z).
+    pub grad: [[f64; 2]; 3],
+    /// Vertex coordinates (r, z) [m].
+    pub p: [[f64; 2]; 3],
+}
+
+impl ElemGeom {
+    /// Geometry of element `e` of `mesh`.
+    pub fn new(mesh: &Mesh, e: &[usize; 6]) -> ElemGeom {
+        let p = [mesh.nodes[e[0]], mesh.nodes[e[1]], mesh.nodes[e[2]]];
+        let (r10, z10) = (p[1][0] - p[0][0], p[1][1] - p[0][1]);
+        let (r20, z20) = (p[2][0] - p[0][0], p[2][1] - p[0][1]);
+        let det = r10 * z20 - r20 * z10;
+        let g1 = [z20 / det, -r20 / det];
+        let g2 = [-z10 / det, r10 / det];
+        let g0 = [-g1[0] - g2[0], -g1[1] - g2[1]];
+        ElemGeom {
+            area: 0.5 * det,
+            grad: [g0, g1, g2],
+            p,
+        }
+    }
+    /// Position (r, z) at barycentric λ.
+    #[inline]
+    pub fn point(&self, l: [f64; 3]) -> [f64; 2] {
+        [
+            l[0] * self.p[0][0] + l[1] * self.p[1][0] + l[2] * self.p[2][0],
+            l[0] * self.p[0][1] + l[1] * self.p[1][1] + l[2] * self.p[2][1],
+        ]
+    }
+}
+
+/// Velocity, its gradient, pressure, shear rate and viscosity at a point of an element.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PointValues {
+    /// (u_r, u_z) [m/s].
+    pub u: [f64; 2],
+    /// ∂u_r/∂r, ∂u_r/∂z, ∂u_z/∂r, ∂u_z/∂z [1/s].
+    pub grad: [f64; 4],
+    /// Pressure [Pa].
+    pub p: f64,
+    /// Shear rate γ̇ = √(2D:D) [1/s].
+    pub gamma: f64,
+}
+
+/// Sparsity pattern of the global matrix and each element's slots in it.
+#[derive(Debug, Clone)]
+pub struct Pattern {
+    /// Number of unknowns.
+    pub n: usize,
+    /// CSC column pointers.
+    pub col_ptr: Vec<usize>,
+    /// CSC row indices (sorted within each column).
+    pub row_idx: Vec<usize>,
+    /// For each element, the value slot of each local (row, col) pair, row-major.
+    pub slots: Vec<u32>,
+    /// Global dofs of each element.
+    pub dofs: Vec<[usize; NLOC]>,
+}
+
+impl Pattern {
+    /// Builds the pattern for `mesh`: velocity dof of node n, component c is 2n + c; pressure
+    /// of vertex v is 2 N_nodes + v.
+    pub fn new(mesh: &Mesh) -> Pattern {
+        let nn = mesh.nodes.len();
+        let n = 2 * nn + mesh.n_vertices;
+        let dofs: Vec<[usize; NLOC]> = mesh
+            .elements
+            .iter()
+            .map(|e| {
+                let mut d = [0; NLOC];
+                for a in 0..6 {
+                    d[2 * a] = 2 * e[a];
+                    d[2 * a + 1] = 2 * e[a] + 1;
+                }
+                for k in 0..3 {
+                    d[12 + k] = 2 * nn + mesh.vertex_index[e[k]];
+                }
+                d
+            })
+            .collect();
+        // per column: rows, via a list of (col, row) pairs sorted
+        let mut pairs: Vec<u64> = Vec::with_capacity(dofs.len() * NLOC * NLOC);
+        for d in &dofs {
+            for &c in d {
+                for &r in d {
+                    pairs.push(((c as u64) << 32) | r as u64);
+                }
+            }
+        }
+        pairs.sort_unstable();
+        pairs.dedup();
+        let mut col_ptr = vec![0usize; n + 1];
+        let mut row_idx = Vec::with_capacity(pairs.len());
+        for &p in &pairs {
+            col_ptr[(p >> 32) as usize + 1] += 1;
+            row_idx.push((p & 0xffff_ffff) as usize);
+        }
+        for c in 0..n {
+            col_ptr[c + 1] += col_ptr[c];
+        }
+        let mut slots = Vec::with_capacity(dofs.len() * NLOC * NLOC);
+        for d in &dofs {
+            for &r in d {
+                for &c in d {
+                    let rows = &row_idx[col_ptr[c]..col_ptr[c + 1]];
+                    let k = rows.binary_search(&r).unwrap_or(0);
+                    slots.push((col_ptr[c] + k) as u32);
+                }
+            }
+        }
+        Pattern {
+            n,
+            col_ptr,
+            row_idx,
+            slots,
+            dofs,
+        }
+    }
+
+    /// Number of stored entries.
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+}
+
+/// Time-derivative data for one BDF step: ρ(a0 u + h) is added to the momentum residual, with
+/// `a0` [1/s] and the history `h` [m/s²] (same layout as the unknowns).
+#[derive(Debug, Clone, Copy)]
+pub struct TimeTerm<'a> {
+    /// Coefficient of the new velocity [1/s].
+    pub a0: f64,
+    /// History part of ∂t u [m/s²].
+    pub history: &'a [f64],
+}
+
+/// The physics needed by the element kernel.
+#[derive(Debug, Clone, Copy)]
+pub struct Physics {
+    /// Density ρ [kg/m³].
+    pub density: f64,
+    /// Blood model.
+    pub rheology: Rheology,
+    /// Backflow stabilisation β (dimensionless, 0 = off).
+    pub backflow_beta: f64,
+}
+
+/// Assembles residual and Jacobian into a fixed pattern. Holds no per-iteration allocation.
+#[derive(Debug, Clone)]
+pub struct Assembler {
+    /// The pattern.
+    pub pattern: Pattern,
+    geom: Vec<ElemGeom>,
+    outlet_edges: Vec<[usize; 3]>,
+    inlet_edges: Vec<[usize; 3]>,
+    n_nodes: usize,
+}
+
+/// Evaluate the field of element `k` at barycentric λ.
+pub fn eval_point(
+    mesh: &Mesh,
+    pattern: &Pattern,
+    g: &ElemGeom,
+    k: usize,
+    lam: [f64; 3],
+    x: &[f64],
+) -> PointValues {
+    let d = &pattern.dofs[k];
+    let _ = mesh;
+    let phi = p2_values(lam);
+    let dphi = p2_grads(lam, &g.grad);
+    let mut pv = PointValues::default();
+    for a in 0..6 {
+        let (ur, uz) = (x[d[2 * a]], x[d[2 * a + 1]]);
+        pv.u[0] += phi[a] * ur;
+        pv.u[1] += phi[a] * uz;
+        pv.grad[0] += dphi[a][0] * ur;
+        pv.grad[1] += dphi[a][1] * ur;
+        pv.grad[2] += dphi[a][0] * uz;
+        pv.grad[3] += dphi[a][1] * uz;
+    }
+    for kk in 0..3 {
+        pv.p += lam[kk] * x[d[12 + kk]];
+    }
+    let r = g.point(lam)[0];
+    let tt = if r > 1e-14 { pv.u[0] / r } else { pv.grad[0] };
+    let rz = pv.grad[1] + pv.grad[2];
+    pv.gamma = (2.0 * (pv.grad[0].powi(2) + tt * tt + pv.grad[3].powi(2)) + rz * rz).sqrt();
+    pv
+}
+
+impl Assembler {
+    /// Precomputes the pattern, element geometry and boundary edges.
+    pub fn new(mesh: &Mesh) -> Assembler {
+        let pattern = Pattern::new(mesh);
+        let geom = mesh
+            .elements
+            .iter()
+            .map(|e| ElemGeom::new(mesh, e))
+            .collect();
+        let edges = |i: usize| -> Vec<[usize; 3]> {
+            (0..mesh.nr)
+                .map(|jc| {
+                    [
+                        mesh.node(i, 2 * jc),
+                        mesh.node(i, 2 * jc + 1),
+                        mesh.node(i, 2 * jc + 2),
+                    ]
+                })
+                .collect()
+        };
+        Assembler {
+            pattern,
+            geom,
+            outlet_edges: edges(2 * mesh.nz),
+            inlet_edges: edges(0),
+            n_nodes: mesh.nodes.len(),
+        }
+    }
+
+    /// Element geometry.
+    pub fn geom(&self) -> &[ElemGeom] {
+        &self.geom
+    }
+
+    /// Fills `res` with the residual and, if given, `jac` (pattern values) with the Jacobian.
+    #[allow(clippy::too_many_arguments)]
+    pub fn assemble(
+        &self,
+        mesh: &Mesh,
+        phys: &Physics,
+        x: &[f64],
+        time: Option<TimeTerm<'_>>,
+        p_out: f64,
+        res: &mut [f64],
+        mut jac: Option<&mut [f64]>,
+    ) {
+        res.fill(0.0);
+        if let Some(j) = jac.as_deref_mut() {
+            j.fill(0.0);
+        }
+        let rho = phys.density;
+        let want_jac = jac.is_some();
+        for (k, g) in self.geom.iter().enumerate() {
+            let d = &self.pattern.dofs[k];
+            let mut xe = [0.0; NLOC];
+            for (l, &gd) in d.iter().enumerate() {
+                xe[l] = x[gd];
+            }
+            let mut he = [0.0; 12];
+            let a0 = if let Some(t) = time {
+                for l in 0..12 {
+                    he[l] = t.history[d[l]];
+                }
+                t.a0
+            } else {
+                0.0
+            };
+            let (re, ke) = element(g, &xe, &he, a0, rho, &phys.rheology, want_jac);
+            for l in 0..NLOC {
+                res[d[l]] += re[l];
+            }
+            if let Some(j) = jac.as_deref_mut() {
+                let s = &self.pattern.slots[k * NLOC * NLOC..(k + 1) * NLOC * NLOC];
+                for a in 0..NLOC {
+                    for b in 0..NLOC {
+                        j[s[a * NLOC + b] as usize] += ke[(a, b)];
+                    }
+                }
+            }
+        }
+        // outlet: traction and backflow stabilisation, n = +e_z
+        let _ = mesh;
+        for e in &self.outlet_edges {
+            let (ra, rb) = (mesh.nodes[e[0]][0], mesh.nodes[e[2]][0]);
+            let len = rb - ra;
+            for &(s, w) in &GAUSS3 {
+                let r = ra + s * len;
+                let phi = [
+                    (1.0 - s) * (1.0 - 2.0 * s),
+                    4.0 * s * (1.0 - s),
+                    s * (2.0 * s - 1.0),
+                ];
+                let ww = w * len * r;
+                let mut u = [0.0; 2];
+                for a in 0..3 {
+                    u[0] += phi[a] * x[2 * e[a]];
+                    u[1] += phi[a] * x[2 * e[a] + 1];
+                }
+                let neg = u[1].min(0.0);
+                let c = -phys.backflow_beta * 0.5 * rho * neg;
+                for a in 0..3 {
+                    res[2 * e[a] + 1] += ww * p_out * phi[a];
+                    res[2 * e[a]] += ww * c * u[0] * phi[a];
+                    res[2 * e[a] + 1] += ww * c * u[1] * phi[a];
+                }
+                if c != 0.0 {
+                    if let Some(j) = jac.as_deref_mut() {
+                        for a in 0..3 {
+                            for b in 0..3 {
+                                for comp in 0..2 {
+                                    let (row, col) = (2 * e[a] + comp, 2 * e[b] + comp);
+                                    if let Some(pos) = self.slot(row, col) {
+                                        j[pos] += ww * c * phi[a] * phi[b];
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn slot(&self, row: usize, col: usize) -> Option<usize> {
+        let p = &self.pattern;
+        let rows = &p.row_idx[p.col_ptr[col]..p.col_ptr[col + 1]];
+        rows.binary_search(&row).ok().map(|k| p.col_ptr[col] + k)
+    }
+
+    /// Area-averaged pressure over the inlet (`outlet = false`) or the outlet section [Pa].
+    pub fn section_pressure(&self, mesh: &Mesh, x: &[f64], outlet: bool) -> f64 {
+        let edges = if outlet {
+            &self.outlet_edges
+        } else {
+            &self.inlet_edges
+        };
+        let mut num = 0.0;
+        let mut den = 0.0;
+        for e in edges {
+            let (ra, rb) = (mesh.nodes[e[0]][0], mesh.nodes[e[2]][0]);
+            let pa = x[2 * self.n_nodes + mesh.vertex_index[e[0]]];
+            let pb = x[2 * self.n_nodes + mesh.vertex_index[e[2]]];
+            for &(s, w) in &GAUSS3 {
+                let r = ra + s * (rb - ra);
+                let ww = w * (rb - ra) * r;
+                num += ww * (pa + s * (pb - pa));
+                den += ww;
+            }
+        }
+        num / den
+    }
+
+    /// Gradient of [`Self::section_pressure`] with respect to the unknowns, added with `scale`.
+    pub fn section_pressure_weights(&self, mesh: &Mesh, outlet: bool, scale: f64, out: &mut [f64]) {
+        let edges = if outlet {
+            &self.outlet_edges
+        } else {
+            &self.inlet_edges
+        };
+        let mut den = 0.0;
+        for e in edges {
+            let (ra, rb) = (mesh.nodes[e[0]][0], mesh.nodes[e[2]][0]);
+            den += 0.5 * (rb * rb - ra * ra);
+        }
+        for e in edges {
+            let (ra, rb) = (mesh.nodes[e[0]][0], mesh.nodes[e[2]][0]);
+            let ia = 2 * self.n_nodes + mesh.vertex_index[e[0]];
+            let ib = 2 * self.n_nodes + mesh.vertex_index[e[2]];
+            for &(s, w) in &GAUSS3 {
+                let r = ra + s * (rb - ra);
+                let ww = w * (rb - ra) * r / den * scale;
+                out[ia] += ww * (1.0 - s);
+                out[ib] += ww * s;
+            }
+        }
+    }
+}
+
+/// Element residual and Jacobian.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn element(
+    g: &ElemGeom,
+    xe: &[f64; NLOC],
+    he: &[f64; 12],
+    a0: f64,
+    rho: f64,
+    rheo: &Rheology,
+    want_jac: bool,
+) -> (ElemVec, ElemMat) {
+    let mut re = ElemVec::zeros();
+    let mut ke = ElemMat::zeros();
+    for &(lam, wq) in &QUAD {
+        let phi = p2_values(lam);
+        let dphi = p2_grads(lam, &g.grad);
+        let r = g.point(lam)[0];
+        let w = wq * g.area * r;
+        let inv_r = 1.0 / r;
+        let (mut ur, mut uz, mut hr, mut hz) = (0.0, 0.0, 0.0, 0.0);
+        let (mut urr, mut urz, mut uzr, mut uzz) = (0.0, 0.0, 0.0, 0.0);
+        for a in 0..6 {
+            let (xr, xz) = (xe[2 * a], xe[2 * a + 1]);
+            ur += phi[a] * xr;
+            uz += phi[a] * xz;
+            hr += phi[a] * he[2 * a];
+            hz += phi[a] * he[2 * a + 1];
+            urr += dphi[a][0] * xr;
+            urz += dphi[a][1] * xr;
+            uzr += dphi[a][0] * xz;
+            uzz += dphi[a][1] * xz;
+        }
+        let p = lam[0] * xe[12] + lam[1] * xe[13] + lam[2] * xe[14];
+        // D(u) as (rr, zz, tt, rz)
+        let du = [urr, uzz, ur * inv_r, 0.5 * (urz + uzr)];
+        let gamma2 = 2.0 * (du[0] * du[0] + du[1] * du[1] + du[2] * du[2]) + 4.0 * du[3] * du[3];
+        let gamma = gamma2.sqrt();
+        let (mu, dmu) = rheo.viscosity(gamma);
+        let div = urr + ur * inv_r + uzz;
+        let cr = ur * urr + uz * urz;
+        let cz = ur * uzr + uz * uzz;
+        let fr = rho * (a0 * ur + hr + cr);
+        let fz = rho * (a0 * uz + hz + cz);
+        // test-function data for the 12 velocity dofs
+        let mut ev = [[0.0; 4]; 12];
+        let mut dv = [0.0; 12];
+        for a in 0..6 {
+            ev[2 * a] = [dphi[a][0], 0.0, phi[a] * inv_r, 0.5 * dphi[a][1]];
+            ev[2 * a + 1] = [0.0, dphi[a][1], 0.0, 0.5 * dphi[a][0]];
+            dv[2 * a] = dphi[a][0] + phi[a] * inv_r;
+            dv[2 * a + 1] = dphi[a][1];
+        }
+        let inner = |a: &[f64; 4], b: &[f64; 4]| {
+            a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + 2.0 * a[3] * b[3]
+        };
+        let mut dud = [0.0; 12];
+        for l in 0..12 {
+            dud[l] = inner(&du, &ev[l]);
+        }
+        for a in 0..6 {
+            re[2 * a] += w * (fr * phi[a] + 2.0 * mu * dud[2 * a] - p * dv[2 * a]);
+            re[2 * a + 1] += w * (fz * phi[a] + 2.0 * mu * dud[2 * a + 1] - p * dv[2 * a + 1]);
+        }
+        for kk in 0..3 {
+            re[12 + kk] -= w * lam[kk] * div;
+        }
+        if !want_jac {
+            continue;
+        }
+        let nl = if gamma > 1e-12 {
+            4.0 * dmu / gamma
+        } else {
+            0.0
+        };
+        for b in 0..6 {
+            // derivative of (fr, fz) w.r.t. u_r (b) and u_z (b)
+            let adv = ur * dphi[b][0] + uz * dphi[b][1];
+            let m = rho * (a0 * phi[b] + adv);
+            let dfr_dbr = m + rho * phi[b] * urr;
+            let dfz_dbr = rho * phi[b] * uzr;
+            let dfr_dbz = rho * phi[b] * urz;
+            let dfz_dbz = m + rho * phi[b] * uzz;
+            for a in 0..6 {
+                let wa = w * phi[a];
+                ke[(2 * a, 2 * b)] += wa * dfr_dbr;
+                ke[(2 * a + 1, 2 * b)] += wa * dfz_dbr;
+                ke[(2 * a, 2 * b + 1)] += wa * dfr_dbz;
+                ke[(2 * a + 1, 2 * b + 1)] += wa * dfz_dbz;
+            }
+        }
+        for lb in 0..12 {
+            for la in 0..12 {
+                ke[(la, lb)] += w * (2.0 * mu * inner(&ev[la], &ev[lb]) + nl * dud[la] * dud[lb]);
+            }
+            for kk in 0..3 {
+                let v = -w * lam[kk] * dv[lb];
+                ke[(12 + kk, lb)] += v;
+                ke[(lb, 12 + kk)] += v;
+            }
+        }
+    }
+    (re, ke)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stenosis2d::geometry::{LesionShape, SeverityKind, Vessel};
+    use crate::stenosis2d::mesh::MeshSpec;
+
+    /// The assembled Jacobian equals a finite-difference derivative of the residual (independent
+    /// check of the Newton linearisation), for a shear-thinning model with convection and a
+    /// time term, on a small lesion mesh with a random state.
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let v = Vessel {
+            radius: 1.5e-3,
+            outlet_radius: 1.5e-3,
+            upstream: 3e-3,
+            lesion_length: 6e-3,
+            downstream: 3e-3,
+            severity: 0.5,
+            severity_kind: SeverityKind::Area,
+            shape: LesionShape::Cosine,
+        };
+        let spec = MeshSpec {
+            cells_per_d: 2,
+            radial_cells: 3,
+            ..MeshSpec::level(0)
+        };
+        let mesh = Mesh::build(&v, &spec).unwrap();
+        let asm = Assembler::new(&mesh);
+        let n = asm.pattern.n;
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        let x: Vec<f64> = (0..n)
+            .map(|i| {
+                if i < 2 * mesh.nodes.len() {
+                    0.2 * rnd()
+                } else {
+                    50.0 * rnd()
+                }
+            })
+            .collect();
+        let hist: Vec<f64> = (0..n).map(|_| rnd()).collect();
+        for rheo in [Rheology::carreau_yasuda(), Rheology::newtonian()] {
+            let phys = Physics {
+                density: 1060.0,
+                rheology: rheo,
+                backflow_beta: 0.0,
+            };
+            let t = Some(TimeTerm {
+                a0: 300.0,
+                history: &hist,
+            });
+            let mut res = vec![0.0; n];
+            let mut jac = vec![0.0; asm.pattern.nnz()];
+            asm.assemble(&mesh, &phys, &x, t, 10.0, &mut res, Some(&mut jac));
+            let mut rp = vec![0.0; n];
+            let mut rm = vec![0.0; n];
+            let mut worst: f64 = 0.0;
+            let mut scale: f64 = 0.0;
+            for col in (0..n).step_by(7) {
+                let h = 1e-6 * x[col].abs().max(1e-3);
+                let mut xp = x.clone();
+                xp[col] += h;
+                asm.assemble(&mesh, &phys, &xp, t, 10.0, &mut rp, None);
+                xp[col] -= 2.0 * h;
+                asm.assemble(&mesh, &phys, &xp, t, 10.0, &mut rm, None);
+                let p = &asm.pattern;
+                for k in p.col_ptr[col]..p.col_ptr[col + 1] {
+                    let row = p.row_idx[k];
+                    let fd = (rp[row] - rm[row]) / (2.0 * h);
+                    worst = worst.max((fd - jac[k]).abs());
+                    scale = scale.max(jac[k].abs());
+                }
+            }
+            assert!(worst < 1e-5 * scale, "{} {worst} {scale}", rheo.name());
+        }
+    }
+}

@@ -1,0 +1,392 @@
+//! Body-fitted structured mesh of the (r, z) half-plane section, cut into P2 triangles.
+//!
+//! A mapped grid of `nz × nr` quadrilaterals follows the wall: vertex column `i` sits at `z_i`,
+//! vertex row `j` at `r = η_j R(z_i)` with η clustered towards the wall. Each quad is cut along
+//! the diagonal (i, j)–(i+1, j+1). The P2 nodes form the `(2nz+1) × (2nr+1)` grid of vertices and
+//! edge midpoints, placed at the true midpoints so the triangles are straight-sided (affine).
+//! Boundaries are topological: row 0 is the axis, row `2nr` the wall, column 0 the inlet,
+//! column `2nz` the outlet.
+//!
+//! Axial spacing: uniform `cells_per_d` per diameter from 1.5 D before to 8 D after the lesion
+//! centre, growing geometrically (ratio 1.05) outside — the layout of the scikit-fem reference.
+
+use super::geometry::Vessel;
+use serde::{Deserialize, Serialize};
+
+/// Mesh resolution.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MeshSpec {
+    /// Axial cells per diameter in the refined zone (≥ 1).
+    pub cells_per_d: u32,
+    /// Radial cells from axis to wall (≥ 2).
+    pub radial_cells: u32,
+    /// Geometric growth ratio of the axial cells outside the refined zone (1 ≤ g ≤ 1.5).
+    pub growth: f64,
+    /// Wall clustering β of the radial map η = tanh(βξ)/tanh(β) (0 = uniform, ≤ 3).
+    pub wall_clustering: f64,
+    /// Refined zone start relative to the lesion centre, in diameters (≤ 0).
+    pub refine_from_d: f64,
+    /// Refined zone end relative to the lesion centre, in diameters (≥ 0).
+    pub refine_to_d: f64,
+}
+
+impl Default for MeshSpec {
+    fn default() -> Self {
+        MeshSpec::level(2)
+    }
+}
+
+/// Why a mesh spec or mesh is not usable.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MeshError {
+    /// A parameter is outside its range.
+    #[error("mesh.{field} must be {constraint}, got {value}")]
+    Param {
+        /// The field.
+        field: &'static str,
+        /// The constraint.
+        constraint: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// An element is inverted or degenerate.
+    #[error("mesh quality: element {element} has non-positive area {area:e} m² at z = {z} m")]
+    Degenerate {
+        /// Element index.
+        element: usize,
+        /// Its signed area [m²].
+        area: f64,
+        /// Its axial position [m].
+        z: f64,
+    },
+}
+
+impl MeshSpec {
+    /// The documented resolution levels: 0 (5/D, 6 radial), 1 (10/D, 12), 2 (20/D, 24 — the
+    /// reference `n20_24`), 3 (40/D, 40 — the reference `n40_40`), 4 (60/D, 56); higher levels
+    /// keep growing by 1.5×.
+    pub fn level(level: u32) -> MeshSpec {
+        let (cells_per_d, radial_cells) = match level {
+            0 => (5, 6),
+            1 => (10, 12),
+            2 => (20, 24),
+            3 => (40, 40),
+            4 => (60, 56),
+            l => {
+                let f = 1.5f64.powi(l as i32 - 4);
+                ((60.0 * f) as u32, (56.0 * f) as u32)
+            }
+        };
+        MeshSpec {
+            cells_per_d,
+            radial_cells,
+            growth: 1.05,
+            wall_clustering: 1.0,
+            refine_from_d: -1.5,
+            refine_to_d: 8.0,
+        }
+    }
+
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), MeshError> {
+        let err = |field, constraint, value| {
+            Err(MeshError::Param {
+                field,
+                constraint,
+                value,
+            })
+        };
+        if self.cells_per_d < 1 {
+            return err("cells_per_d", "≥ 1", self.cells_per_d as f64);
+        }
+        if self.radial_cells < 2 {
+            return err("radial_cells", "≥ 2", self.radial_cells as f64);
+        }
+        if !(1.0..=1.5).contains(&self.growth) {
+            return err("growth", "in [1, 1.5]", self.growth);
+        }
+        if !(0.0..=3.0).contains(&self.wall_clustering) {
+            return err("wall_clustering", "in [0, 3]", self.wall_clustering);
+        }
+        if !(self.refine_from_d <= 0.0) {
+            return err("refine_from_d", "≤ 0", self.refine_from_d);
+        }
+        if !(self.refine_to_d >= 0.0) {
+            return err("refine_to_d", "≥ 0", self.refine_to_d);
+        }
+        Ok(())
+    }
+}
+
+/// Mesh quality figures.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MeshQuality {
+    /// Smallest interior angle of any triangle [degrees].
+    pub min_angle_deg: f64,
+    /// Largest ratio longest edge / shortest altitude.
+    pub max_aspect: f64,
+}
+
+/// A P2 triangle mesh of the vessel section.
+#[derive(Debug, Clone)]
+pub struct Mesh {
+    /// Axial cells.
+    pub nz: usize,
+    /// Radial cells.
+    pub nr: usize,
+    /// Node coordinates (r, z) [m], node index `i (2nr+1) + j`.
+    pub nodes: Vec<[f64; 2]>,
+    /// Triangles: 3 vertex nodes (counter-clockwise in (r, z)) then the edge midpoints
+    /// (v1v2, v2v0, v0v1).
+    pub elements: Vec<[usize; 6]>,
+    /// Pressure (vertex) index of each node, `usize::MAX` for edge midpoints.
+    pub vertex_index: Vec<usize>,
+    /// Number of vertices.
+    pub n_vertices: usize,
+    /// Axial vertex positions z_i [m].
+    pub z_vertices: Vec<f64>,
+    /// Quality figures.
+    pub quality: MeshQuality,
+}
+
+fn graded(len: f64, h0: f64, growth: f64) -> Vec<f64> {
+    // cell sizes growing from h0, scaled to fill `len` exactly
+    if len <= 0.0 {
+        return Vec::new();
+    }
+    let mut cells = Vec::new();
+    let mut h = h0;
+    let mut sum = 0.0;
+    while sum < len * (1.0 - 1e-9) {
+        cells.push(h);
+        sum += h;
+        h *= growth;
+    }
+    cells.iter().map(|c| c * len / sum).collect()
+}
+
+impl Mesh {
+    /// Builds the mesh for `vessel` at resolution `spec` and checks its quality.
+    pub fn build(vessel: &Vessel, spec: &MeshSpec) -> Result<Mesh, MeshError> {
+        spec.validate()?;
+        let d = vessel.diameter();
+        let l = vessel.length();
+        let zc = vessel.lesion_centre();
+        let h = d / spec.cells_per_d as f64;
+        let a = (zc + spec.refine_from_d * d).clamp(0.0, l);
+        let b = (zc + spec.refine_to_d * d).clamp(0.0, l);
+        let n_fine = (((b - a) / h).round() as usize).max(1);
+        let mut z = vec![0.0];
+        let mut up = graded(a, h, spec.growth);
+        up.reverse();
+        for c in up {
+            let last = z[z.len() - 1];
+            z.push(last + c);
+        }
+        z.pop();
+        z.push(a);
+        if b > a {
+            for k in 1..=n_fine {
+                z.push(a + (b - a) * k as f64 / n_fine as f64);
+            }
+        }
+        for c in graded(l - b, (b - a) / n_fine as f64, spec.growth) {
+            let last = z[z.len() - 1];
+            z.push(last + c);
+        }
+        let last = z.len() - 1;
+        z[last] = l;
+        z.dedup_by(|x, y| (*x - *y).abs() < 1e-12 * l);
+        let nz = z.len() - 1;
+        let nr = spec.radial_cells as usize;
+        let beta = spec.wall_clustering;
+        let eta: Vec<f64> = (0..=nr)
+            .map(|j| {
+                let xi = j as f64 / nr as f64;
+                if beta < 1e-6 {
+                    xi
+                } else {
+                    (beta * xi).tanh() / beta.tanh()
+                }
+            })
+            .collect();
+        let nj = 2 * nr + 1;
+        let ni = 2 * nz + 1;
+        let mut nodes = vec![[0.0; 2]; ni * nj];
+        let mut vertex_index = vec![usize::MAX; ni * nj];
+        let mut nv = 0;
+        for i in 0..=nz {
+            let rw = vessel.wall_radius(z[i]);
+            for (j, e) in eta.iter().enumerate() {
+                let n = (2 * i) * nj + 2 * j;
+                nodes[n] = [e * rw, z[i]];
+                vertex_index[n] = nv;
+                nv += 1;
+            }
+        }
+        // midpoints: average of the two vertices of the edge they sit on
+        let mid = |nodes: &mut Vec<[f64; 2]>, n: usize, a: usize, b: usize| {
+            nodes[n] = [
+                0.5 * (nodes[a][0] + nodes[b][0]),
+                0.5 * (nodes[a][1] + nodes[b][1]),
+            ];
+        };
+        let id = |i: usize, j: usize| i * nj + j;
+        for i in 0..ni {
+            for j in 0..nj {
+                match (i % 2, j % 2) {
+                    (0, 0) => {}
+                    (0, 1) => mid(&mut nodes, id(i, j), id(i, j - 1), id(i, j + 1)),
+                    (1, 0) => mid(&mut nodes, id(i, j), id(i - 1, j), id(i + 1, j)),
+                    _ => mid(&mut nodes, id(i, j), id(i - 1, j - 1), id(i + 1, j + 1)),
+                }
+            }
+        }
+        let mut elements = Vec::with_capacity(2 * nz * nr);
+        for ic in 0..nz {
+            for jc in 0..nr {
+                let (i, j) = (2 * ic, 2 * jc);
+                // (r, z) axes: r along j, z along i. Counter-clockwise in (r, z):
+                // lower triangle: (i,j), (i,j+2), (i+2,j+2)
+                let (v0, v1, v2) = (id(i, j), id(i, j + 2), id(i + 2, j + 2));
+                elements.push([v0, v1, v2, id(i + 1, j + 2), id(i + 1, j + 1), id(i, j + 1)]);
+                // upper triangle: (i,j), (i+2,j+2), (i+2,j)
+                let (v0, v1, v2) = (id(i, j), id(i + 2, j + 2), id(i + 2, j));
+                elements.push([v0, v1, v2, id(i + 2, j + 1), id(i + 1, j), id(i + 1, j + 1)]);
+            }
+        }
+        let mut min_angle = f64::INFINITY;
+        let mut max_aspect: f64 = 0.0;
+        for (k, e) in elements.iter().enumerate() {
+            let p = [nodes[e[0]], nodes[e[1]], nodes[e[2]]];
+            let area = 0.5
+                * ((p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
+                    - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]));
+            if !(area > 0.0) {
+                return Err(MeshError::Degenerate {
+                    element: k,
+                    area,
+                    z: p[0][1],
+                });
+            }
+            let len =
+                |a: [f64; 2], b: [f64; 2]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+            let l = [len(p[1], p[2]), len(p[2], p[0]), len(p[0], p[1])];
+            let lmax = l.iter().cloned().fold(0.0, f64::max);
+            max_aspect = max_aspect.max(lmax * lmax / (2.0 * area));
+            for t in 0..3 {
+                let (a, b, c) = (l[t], l[(t + 1) % 3], l[(t + 2) % 3]);
+                let cos = ((b * b + c * c - a * a) / (2.0 * b * c)).clamp(-1.0, 1.0);
+                min_angle = min_angle.min(cos.acos().to_degrees());
+            }
+        }
+        let z_vertices = z;
+        Ok(Mesh {
+            nz,
+            nr,
+            nodes,
+            elements,
+            vertex_index,
+            n_vertices: nv,
+            z_vertices,
+            quality: MeshQuality {
+                min_angle_deg: min_angle,
+                max_aspect,
+            },
+        })
+    }
+
+    /// Node index of grid position (i, j), 0 ≤ i ≤ 2nz, 0 ≤ j ≤ 2nr.
+    pub fn node(&self, i: usize, j: usize) -> usize {
+        i * (2 * self.nr + 1) + j
+    }
+
+    /// Nodes on the inlet (z = 0), from axis to wall.
+    pub fn inlet_nodes(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..=2 * self.nr).map(move |j| self.node(0, j))
+    }
+
+    /// Nodes on the outlet (z = L), from axis to wall.
+    pub fn outlet_nodes(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..=2 * self.nr).map(move |j| self.node(2 * self.nz, j))
+    }
+
+    /// Nodes on the wall, inlet to outlet.
+    pub fn wall_nodes(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..=2 * self.nz).map(move |i| self.node(i, 2 * self.nr))
+    }
+
+    /// Nodes on the axis, inlet to outlet.
+    pub fn axis_nodes(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..=2 * self.nz).map(move |i| self.node(i, 0))
+    }
+
+    /// Number of triangles.
+    pub fn cells(&self) -> usize {
+        self.elements.len()
+    }
+
+    /// The element containing (r, z) and the barycentric coordinates there, if inside.
+    pub fn locate(&self, r: f64, z: f64) -> Option<(usize, [f64; 3])> {
+        let zs = &self.z_vertices;
+        let ic = zs.partition_point(|&x| x <= z).clamp(1, self.nz) - 1;
+        for jc in 0..self.nr {
+            for t in 0..2 {
+                let k = 2 * (ic * self.nr + jc) + t;
+                let e = &self.elements[k];
+                let lam = self.barycentric(e, r, z);
+                if lam.iter().all(|&l| l >= -1e-10) {
+                    return Some((k, lam));
+                }
+            }
+        }
+        None
+    }
+
+    fn barycentric(&self, e: &[usize; 6], r: f64, z: f64) -> [f64; 3] {
+        let p = [self.nodes[e[0]], self.nodes[e[1]], self.nodes[e[2]]];
+        let det =
+            (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
+        let l1 = ((r - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (z - p[0][1])) / det;
+        let l2 = ((p[1][0] - p[0][0]) * (z - p[0][1]) - (r - p[0][0]) * (p[1][1] - p[0][1])) / det;
+        [1.0 - l1 - l2, l1, l2]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stenosis2d::geometry::{LesionShape, SeverityKind};
+
+    fn varghese() -> Vessel {
+        Vessel {
+            radius: 0.5,
+            outlet_radius: 0.5,
+            upstream: 2.0,
+            lesion_length: 2.0,
+            downstream: 19.0,
+            severity: 0.75,
+            severity_kind: SeverityKind::Area,
+            shape: LesionShape::Cosine,
+        }
+    }
+
+    /// Level 2 reproduces the reference mesh counts (12 576 triangles, 262 × 24 cells, from the
+    /// reference summary.json) and the wall nodes lie on R(z).
+    #[test]
+    fn level2_matches_reference_counts() {
+        let v = varghese();
+        let m = Mesh::build(&v, &MeshSpec::level(2)).unwrap();
+        assert_eq!(m.cells(), 12576);
+        for n in m.wall_nodes().step_by(2) {
+            let [r, z] = m.nodes[n];
+            assert!((r - v.wall_radius(z)).abs() < 1e-14);
+        }
+        assert!(m.quality.min_angle_deg > 0.5);
+        // locate finds a point near the wall inside the throat
+        let zc = v.lesion_centre();
+        let (k, lam) = m.locate(0.25 - 0.002, zc).unwrap();
+        assert!(lam.iter().all(|&l| l >= -1e-10), "{k}");
+    }
+}

@@ -1,0 +1,28 @@
+//! The 2D axisymmetric lesion model: incompressible Navier–Stokes in (r, z) with four blood
+//! rheologies, smooth and irregular lesions, steady and pulsatile (seed paper, section 2.2).
+//!
+//! Stages: a [`geometry::Vessel`] gives R(z) → [`mesh::Mesh`] builds a wall-fitted P2 mesh →
+//! [`solver::LesionModel`] sets up the Taylor–Hood pattern and boundary data →
+//! [`solver::LesionSolver`] solves steady (Newton with flow continuation) or advances a
+//! [`solver::LesionState`] one BDF2 step at a time (the coupling and FMU use this) →
+//! [`output`] writes `summary.json` and VTK files. [`case`] reads the TOML case file.
+
+// Numerical kernels index several arrays with one loop variable, and `!(x > 0.0)` is the
+// deliberate NaN-rejecting form of a range check.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
+
+pub mod assembly;
+pub mod case;
+pub mod geometry;
+pub mod mesh;
+pub mod output;
+pub mod rheology;
+pub mod solver;
+pub mod womersley;
+
+pub use geometry::{LesionShape, SeverityKind, Vessel};
+pub use mesh::{Mesh, MeshSpec};
+pub use rheology::Rheology;
+pub use solver::{
+    InletProfile, LesionModel, LesionSolver, LesionState, NewtonParams, Outputs, StepReport,
+};

@@ -1,0 +1,833 @@
+//! Steady and pulsatile solvers over one [`LesionModel`].
+//!
+//! The model ([`LesionModel`]) is immutable data: mesh, pattern, physics, boundary conditions.
+//! The state ([`LesionState`]) is plain data: time and the two latest solution vectors, so a
+//! checkpoint is a `clone` and a restore is `clone_from` (no allocation). The solver
+//! ([`LesionSolver`]) holds only scratch: the Jacobian values, the reused symbolic LU and the
+//! numeric LU.
+//!
+//! Stages of a pulsatile step (`LesionSolver::step`): set the inlet profile for Q and the
+//! outlet traction for P_out → BDF2 history (BDF1 on the first step) → Newton iterations, each
+//! an assembly into the fixed pattern and an LU solve; the numeric factorisation is kept
+//! between iterations and steps (modified Newton) while the contraction stays below 0.3 →
+//! outputs (ΔP, probe, WSS) and ∂ΔP/∂Q by one extra solve with the current factorisation.
+
+use super::assembly::{eval_point, Assembler, Physics, TimeTerm, GAUSS3};
+use super::geometry::Vessel;
+use super::mesh::Mesh;
+use super::womersley::Womersley;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu, SymbolicLu};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
+use faer::{Conj, MatMut, Par};
+use std::f64::consts::PI;
+
+/// The inlet velocity profile.
+#[derive(Debug, Clone)]
+pub enum InletProfile {
+    /// Poiseuille profile u_z = 2Q/(πR²)(1 − r²/R²) for the instantaneous Q.
+    Parabolic,
+    /// Womersley profile of a known periodic waveform; a flow different from the waveform's
+    /// at the same time adds a parabolic correction, so the flux is always the Q given.
+    Womersley(Box<Womersley>),
+}
+
+/// Newton controls.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NewtonParams {
+    /// Converged when max|δu| ≤ tol · max|u| (dimensionless, > 0).
+    pub tol: f64,
+    /// Iterations per Newton solve (≥ 1).
+    pub max_iter: u32,
+    /// Steady solves: the most continuation steps in the flow rate (≥ 1).
+    pub max_continuation: u32,
+}
+
+impl Default for NewtonParams {
+    fn default() -> Self {
+        NewtonParams {
+            tol: 1e-9,
+            max_iter: 25,
+            max_continuation: 40,
+        }
+    }
+}
+
+/// A nonlinear solve that did not converge.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SolveError {
+    /// Newton did not converge.
+    #[error("the 2D solver diverged at t = {t} s (flow {q:e} m³/s): relative update {residual:e} after {iterations} Newton iterations")]
+    Diverged {
+        /// Time [s] (0 for steady).
+        t: f64,
+        /// Flow rate [m³/s] being solved for.
+        q: f64,
+        /// Last relative velocity update.
+        residual: f64,
+        /// Iterations done.
+        iterations: u32,
+    },
+    /// The sparse LU failed (singular matrix).
+    #[error("the 2D linear solve failed at t = {t} s: {what}")]
+    Linear {
+        /// Time [s].
+        t: f64,
+        /// What failed.
+        what: String,
+    },
+}
+
+/// Wall-shear, pressure and velocity figures of one solution.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Outputs {
+    /// Area-averaged inlet pressure [Pa].
+    pub p_in: f64,
+    /// Area-averaged outlet pressure [Pa].
+    pub p_out: f64,
+    /// p_in − p_out [Pa].
+    pub dp: f64,
+    /// Area-averaged pressure at the distal probe section [Pa].
+    pub p_probe: f64,
+    /// Largest |WSS| along the wall [Pa].
+    pub wss_max: f64,
+    /// WSS at the throat (smallest wall radius) [Pa].
+    pub wss_throat: f64,
+    /// Largest axial velocity on the axis [m/s].
+    pub u_axis_max: f64,
+    /// Largest velocity magnitude anywhere [m/s].
+    pub u_max: f64,
+}
+
+/// Statistics of one Newton solve.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct SolveStats {
+    /// Newton iterations.
+    pub iterations: u32,
+    /// Numeric LU factorisations.
+    pub factorizations: u32,
+    /// Last relative velocity update.
+    pub residual: f64,
+    /// Continuation steps (steady).
+    pub continuation_steps: u32,
+}
+
+/// Result of one pulsatile step.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct StepReport {
+    /// Time at the end of the step [s].
+    pub t: f64,
+    /// Solve statistics.
+    pub stats: SolveStats,
+    /// Outputs at the end of the step.
+    pub outputs: Outputs,
+    /// ∂ΔP/∂Q of the step map at fixed history [Pa·s/m³].
+    pub ddp_dq: f64,
+}
+
+/// The state of a lesion simulation: plain data. Checkpoint = `clone()`, restore = `clone_from`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LesionState {
+    /// Time [s].
+    pub t: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Unknowns at t: nodal (u_r, u_z) [m/s] then vertex pressures [Pa].
+    pub x: Vec<f64>,
+    /// Unknowns at t − dt (valid when `steps ≥ 1`).
+    pub x_prev: Vec<f64>,
+}
+
+/// The discrete lesion problem: geometry, mesh, pattern, physics and boundary data.
+#[derive(Debug, Clone)]
+pub struct LesionModel {
+    /// The vessel.
+    pub vessel: Vessel,
+    /// The mesh.
+    pub mesh: Mesh,
+    /// The assembler (pattern and geometry).
+    pub asm: Assembler,
+    /// Physics.
+    pub phys: Physics,
+    /// Inlet profile.
+    pub inlet: InletProfile,
+    /// Distal probe position [m] from the inlet.
+    pub probe_z: f64,
+    dirichlet: Vec<usize>,
+    dir_slots: Vec<usize>,
+    dir_diag: Vec<usize>,
+    inlet_uz: Vec<(usize, f64)>,
+    probe: Vec<(usize, [f64; 3], f64)>,
+}
+
+impl LesionModel {
+    /// Sets up the problem. `probe_z` [m] from the inlet is clamped into the vessel.
+    pub fn new(
+        vessel: Vessel,
+        mesh: Mesh,
+        phys: Physics,
+        inlet: InletProfile,
+        probe_z: f64,
+    ) -> LesionModel {
+        let asm = Assembler::new(&mesh);
+        let n = asm.pattern.n;
+        let mut is_dir = vec![false; n];
+        for nd in mesh.inlet_nodes().chain(mesh.wall_nodes()) {
+            is_dir[2 * nd] = true;
+            is_dir[2 * nd + 1] = true;
+        }
+        // axis: u_r = 0; outlet: u_r = 0 (parallel outflow), the normal traction is P_out
+        for nd in mesh.axis_nodes().chain(mesh.outlet_nodes()) {
+            is_dir[2 * nd] = true;
+        }
+        let dirichlet: Vec<usize> = (0..n).filter(|&i| is_dir[i]).collect();
+        let p = &asm.pattern;
+        let mut dir_slots = Vec::new();
+        let mut dir_diag = vec![0; n];
+        for c in 0..n {
+            for k in p.col_ptr[c]..p.col_ptr[c + 1] {
+                let r = p.row_idx[k];
+                if is_dir[r] {
+                    dir_slots.push(k);
+                    if r == c {
+                        dir_diag[r] = k;
+                    }
+                }
+            }
+        }
+        let dir_diag = dirichlet.iter().map(|&d| dir_diag[d]).collect();
+        let r_in = mesh.nodes[mesh.node(0, 2 * mesh.nr)][0];
+        let inlet_uz = mesh
+            .inlet_nodes()
+            .map(|nd| {
+                let r = mesh.nodes[nd][0] / r_in;
+                (2 * nd + 1, 2.0 / (PI * r_in * r_in) * (1.0 - r * r))
+            })
+            .collect();
+        let l = vessel.length();
+        let probe_z = probe_z.clamp(0.0, l);
+        let rw = wall_radius_mesh(&mesh, probe_z);
+        let mut probe = Vec::new();
+        let ns = 2 * mesh.nr;
+        for s in 0..ns {
+            let (ra, rb) = (rw * s as f64 / ns as f64, rw * (s + 1) as f64 / ns as f64);
+            for &(g, w) in &GAUSS3 {
+                let r = ra + g * (rb - ra);
+                if let Some((k, lam)) = mesh.locate(r, probe_z) {
+                    probe.push((k, lam, w * (rb - ra) * r / (0.5 * rw * rw)));
+                }
+            }
+        }
+        LesionModel {
+            vessel,
+            mesh,
+            asm,
+            phys,
+            inlet,
+            probe_z,
+            dirichlet,
+            dir_slots,
+            dir_diag,
+            inlet_uz,
+            probe,
+        }
+    }
+
+    /// Number of unknowns.
+    pub fn dofs(&self) -> usize {
+        self.asm.pattern.n
+    }
+
+    /// Inlet radius [m].
+    pub fn inlet_radius(&self) -> f64 {
+        self.mesh.nodes[self.mesh.node(0, 2 * self.mesh.nr)][0]
+    }
+
+    /// A state at time `t` with zero velocity and pressure.
+    pub fn zero_state(&self, t: f64) -> LesionState {
+        LesionState {
+            t,
+            steps: 0,
+            x: vec![0.0; self.dofs()],
+            x_prev: vec![0.0; self.dofs()],
+        }
+    }
+
+    fn set_dirichlet(&self, x: &mut [f64], q: f64, t: f64) {
+        for &d in &self.dirichlet {
+            x[d] = 0.0;
+        }
+        let nnodes = self.mesh.nodes.len();
+        match &self.inlet {
+            InletProfile::Parabolic => {
+                for &(d, shape) in &self.inlet_uz {
+                    x[d] = q * shape;
+                }
+            }
+            InletProfile::Womersley(w) => {
+                let dq = q - w.flow(t);
+                for &(d, shape) in &self.inlet_uz {
+                    let nd = (d - 1) / 2;
+                    debug_assert!(nd < nnodes);
+                    let r = self.mesh.nodes[nd][0];
+                    x[d] = w.velocity(r, t) + dq * shape;
+                }
+            }
+        }
+        // the wall corner stays at rest
+        let corner = 2 * self.mesh.node(0, 2 * self.mesh.nr) + 1;
+        x[corner] = 0.0;
+    }
+
+    /// Pressure, velocity and wall-shear outputs of the unknowns `x`.
+    pub fn outputs(&self, x: &[f64]) -> Outputs {
+        let p_in = self.asm.section_pressure(&self.mesh, x, false);
+        let p_out = self.asm.section_pressure(&self.mesh, x, true);
+        let mut p_probe = 0.0;
+        for &(k, lam, w) in &self.probe {
+            p_probe += w * eval_point(
+                &self.mesh,
+                &self.asm.pattern,
+                &self.asm.geom()[k],
+                k,
+                lam,
+                x,
+            )
+            .p;
+        }
+        let u_axis_max = self
+            .mesh
+            .axis_nodes()
+            .map(|n| x[2 * n + 1])
+            .fold(f64::MIN, f64::max);
+        let u_max = (0..self.mesh.nodes.len())
+            .map(|n| x[2 * n].hypot(x[2 * n + 1]))
+            .fold(0.0, f64::max);
+        let wss = self.wall_shear(x);
+        let wss_max = wss.iter().map(|w| w.1.abs()).fold(0.0, f64::max);
+        let throat = wss
+            .iter()
+            .min_by(|a, b| a.2.total_cmp(&b.2))
+            .map_or(0.0, |w| w.1);
+        Outputs {
+            p_in,
+            p_out,
+            dp: p_in - p_out,
+            p_probe,
+            wss_max,
+            wss_throat: throat,
+            u_axis_max,
+            u_max,
+        }
+    }
+
+    /// Wall shear stress along the wall at each wall-edge midpoint: (z [m], WSS [Pa], R [m]).
+    /// Positive for forward (+z) flow.
+    pub fn wall_shear(&self, x: &[f64]) -> Vec<(f64, f64, f64)> {
+        let m = &self.mesh;
+        (0..m.nz)
+            .map(|ic| {
+                // lower triangle of the last radial cell has its edge v1 v2 on the wall
+                let k = 2 * (ic * m.nr + m.nr - 1);
+                let g = &self.asm.geom()[k];
+                let pv = eval_point(m, &self.asm.pattern, g, k, [0.0, 0.5, 0.5], x);
+                let (a, b) = (g.p[1], g.p[2]);
+                let (dr, dz) = (b[0] - a[0], b[1] - a[1]);
+                let len = dr.hypot(dz);
+                let t = [dr / len, dz / len];
+                let n = [dz / len, -dr / len];
+                let (mu, _) = self.phys.rheology.viscosity(pv.gamma);
+                let drr = pv.grad[0];
+                let dzz = pv.grad[3];
+                let drz = 0.5 * (pv.grad[1] + pv.grad[2]);
+                let tr = 2.0 * mu * (drr * n[0] + drz * n[1]);
+                let tz = 2.0 * mu * (drz * n[0] + dzz * n[1]);
+                // force of the fluid on the wall is −traction; sign so forward flow gives > 0
+                let wss = -(tr * t[0] + tz * t[1]);
+                (0.5 * (a[1] + b[1]), wss, 0.5 * (a[0] + b[0]))
+            })
+            .collect()
+    }
+
+    /// Axial velocity at distance `delta` [m] inside the wall, sampled at `z` [m]; `None`
+    /// outside the mesh.
+    pub fn near_wall_velocity(&self, x: &[f64], z: f64, delta: f64) -> Option<f64> {
+        let r = wall_radius_mesh(&self.mesh, z) - delta;
+        let (k, lam) = self.mesh.locate(r.max(0.0), z)?;
+        Some(
+            eval_point(
+                &self.mesh,
+                &self.asm.pattern,
+                &self.asm.geom()[k],
+                k,
+                lam,
+                x,
+            )
+            .u[1],
+        )
+    }
+
+    /// Separation and reattachment points [m from the inlet]: the first sign change of u_z
+    /// at 0.002 D from the wall from + to − after the lesion start, and the next one back.
+    pub fn separation(&self, x: &[f64]) -> (Option<f64>, Option<f64>) {
+        let d = self.vessel.diameter();
+        let delta = 0.002 * d;
+        let zc = self.vessel.lesion_centre();
+        let z0 = (zc - 0.5 * self.vessel.lesion_length).max(0.0);
+        let l = self.vessel.length();
+        let dz = 0.002 * d;
+        let mut sep = None;
+        let mut prev: Option<(f64, f64)> = None;
+        let mut z = z0;
+        while z <= l - dz {
+            if let Some(u) = self.near_wall_velocity(x, z, delta) {
+                if let Some((zp, up)) = prev {
+                    let cross = zp + (z - zp) * up / (up - u);
+                    if sep.is_none() && up > 0.0 && u <= 0.0 {
+                        sep = Some(cross);
+                    } else if sep.is_some() && up < 0.0 && u >= 0.0 {
+                        return (sep, Some(cross));
+                    }
+                }
+                prev = Some((z, u));
+            }
+            z += dz;
+        }
+        (sep, None)
+    }
+
+    /// The viscosity and shear rate at each node (averaged over the elements sharing it).
+    pub fn nodal_viscosity(&self, x: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let nn = self.mesh.nodes.len();
+        let mut mu = vec![0.0; nn];
+        let mut gam = vec![0.0; nn];
+        let mut cnt = vec![0.0; nn];
+        const LAM: [[f64; 3]; 6] = [
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, 0.5, 0.5],
+            [0.5, 0.0, 0.5],
+            [0.5, 0.5, 0.0],
+        ];
+        for (k, e) in self.mesh.elements.iter().enumerate() {
+            let g = &self.asm.geom()[k];
+            for (a, lam) in LAM.iter().enumerate() {
+                let pv = eval_point(&self.mesh, &self.asm.pattern, g, k, *lam, x);
+                gam[e[a]] += pv.gamma;
+                mu[e[a]] += self.phys.rheology.viscosity(pv.gamma).0;
+                cnt[e[a]] += 1.0;
+            }
+        }
+        for n in 0..nn {
+            mu[n] /= cnt[n];
+            gam[n] /= cnt[n];
+        }
+        (mu, gam)
+    }
+
+    /// Nodal pressure (P2 nodes get the average of their edge's vertex pressures) [Pa].
+    pub fn nodal_pressure(&self, x: &[f64]) -> Vec<f64> {
+        let nn = self.mesh.nodes.len();
+        let mut p = vec![0.0; nn];
+        for e in &self.mesh.elements {
+            let pv = |a: usize| x[2 * nn + self.mesh.vertex_index[e[a]]];
+            for a in 0..3 {
+                p[e[a]] = pv(a);
+            }
+            p[e[3]] = 0.5 * (pv(1) + pv(2));
+            p[e[4]] = 0.5 * (pv(2) + pv(0));
+            p[e[5]] = 0.5 * (pv(0) + pv(1));
+        }
+        p
+    }
+}
+
+/// Wall radius of the mesh (piecewise linear between vertex columns) at z [m].
+pub fn wall_radius_mesh(mesh: &Mesh, z: f64) -> f64 {
+    let zs = &mesh.z_vertices;
+    let i = zs.partition_point(|&v| v <= z).clamp(1, mesh.nz);
+    let (za, zb) = (zs[i - 1], zs[i]);
+    let ra = mesh.nodes[mesh.node(2 * (i - 1), 2 * mesh.nr)][0];
+    let rb = mesh.nodes[mesh.node(2 * i, 2 * mesh.nr)][0];
+    ra + (rb - ra) * ((z - za) / (zb - za)).clamp(0.0, 1.0)
+}
+
+/// Scratch and factorisations for solving a [`LesionModel`]; no allocation per step.
+pub struct LesionSolver {
+    /// Newton controls.
+    pub newton: NewtonParams,
+    /// Time step [s] of pulsatile runs.
+    pub dt: f64,
+    symbolic: SymbolicLu<usize>,
+    numeric: NumericLu<usize, f64>,
+    factored: bool,
+    factored_a0: f64,
+    buf: MemBuffer,
+    par: Par,
+    jac: Vec<f64>,
+    res: Vec<f64>,
+    dx: Vec<f64>,
+    hist: Vec<f64>,
+    xtmp: Vec<f64>,
+    sens: Vec<f64>,
+    dp_weights: Vec<f64>,
+    /// Cumulated time in assembly [s].
+    pub time_assembly: f64,
+    /// Cumulated time in numeric factorisation [s].
+    pub time_factor: f64,
+    /// Cumulated time in triangular solves [s].
+    pub time_solve: f64,
+    /// Time of the symbolic factorisation [s].
+    pub time_symbolic: f64,
+}
+
+impl std::fmt::Debug for LesionSolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LesionSolver")
+            .field("dt", &self.dt)
+            .field("newton", &self.newton)
+            .field("unknowns", &self.res.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl LesionSolver {
+    /// Builds the solver: symbolic LU of the pattern (once), scratch sized up front.
+    pub fn new(
+        model: &LesionModel,
+        dt: f64,
+        newton: NewtonParams,
+        par: Par,
+    ) -> Result<LesionSolver, SolveError> {
+        let p = &model.asm.pattern;
+        let t0 = std::time::Instant::now();
+        let sym = SymbolicSparseColMatRef::new_checked(p.n, p.n, &p.col_ptr, None, &p.row_idx);
+        // the automatic choice picks the simplicial variant for these mixed systems, which is
+        // 2-3x slower than the supernodal one here
+        let params = faer::sparse::linalg::lu::LuSymbolicParams {
+            supernodal_flop_ratio_threshold:
+                faer::sparse::linalg::SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        };
+        let symbolic = factorize_symbolic_lu(sym, params).map_err(|e| SolveError::Linear {
+            t: 0.0,
+            what: format!("symbolic LU: {e:?}"),
+        })?;
+        let time_symbolic = t0.elapsed().as_secs_f64();
+        let req = symbolic
+            .factorize_numeric_lu_scratch::<f64>(par, Default::default())
+            .or(symbolic.solve_in_place_scratch::<f64>(1, par));
+        let buf = MemBuffer::try_new(req).map_err(|_| SolveError::Linear {
+            t: 0.0,
+            what: "out of memory".into(),
+        })?;
+        let n = p.n;
+        let mut dp_weights = vec![0.0; n];
+        model
+            .asm
+            .section_pressure_weights(&model.mesh, false, 1.0, &mut dp_weights);
+        model
+            .asm
+            .section_pressure_weights(&model.mesh, true, -1.0, &mut dp_weights);
+        Ok(LesionSolver {
+            newton,
+            dt,
+            symbolic,
+            numeric: NumericLu::new(),
+            factored: false,
+            factored_a0: f64::NAN,
+            buf,
+            par,
+            jac: vec![0.0; p.nnz()],
+            res: vec![0.0; n],
+            dx: vec![0.0; n],
+            hist: vec![0.0; n],
+            xtmp: vec![0.0; n],
+            sens: vec![0.0; n],
+            dp_weights,
+            time_assembly: 0.0,
+            time_factor: 0.0,
+            time_solve: 0.0,
+            time_symbolic,
+        })
+    }
+
+    fn factor(&mut self, model: &LesionModel, t: f64) -> Result<(), SolveError> {
+        let t0 = std::time::Instant::now();
+        let p = &model.asm.pattern;
+        let sym = SymbolicSparseColMatRef::new_checked(p.n, p.n, &p.col_ptr, None, &p.row_idx);
+        let mat = SparseColMatRef::new(sym, &self.jac);
+        self.symbolic
+            .factorize_numeric_lu(
+                &mut self.numeric,
+                mat,
+                self.par,
+                MemStack::new(&mut self.buf),
+                Default::default(),
+            )
+            .map_err(|e| SolveError::Linear {
+                t,
+                what: format!("numeric LU: {e:?}"),
+            })?;
+        self.factored = true;
+        self.time_factor += t0.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    fn solve_in_place(&mut self, rhs: &mut [f64]) {
+        let t0 = std::time::Instant::now();
+        let n = rhs.len();
+        let lu = LuRef::new_unchecked(&self.symbolic, &self.numeric);
+        lu.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(rhs, n, 1),
+            self.par,
+            MemStack::new(&mut self.buf),
+        );
+        self.time_solve += t0.elapsed().as_secs_f64();
+    }
+
+    /// One Newton solve of the (steady if `a0 = 0`) system at flow `q`, outlet pressure
+    /// `p_out`, time `t`, starting from `x`. `force_jac`: refactor at the first iteration.
+    #[allow(clippy::too_many_arguments)]
+    fn newton(
+        &mut self,
+        model: &LesionModel,
+        x: &mut [f64],
+        q: f64,
+        p_out: f64,
+        t: f64,
+        a0: f64,
+        force_jac: bool,
+        full_newton: bool,
+    ) -> Result<SolveStats, SolveError> {
+        model.set_dirichlet(x, q, t);
+        let nvel = 2 * model.mesh.nodes.len();
+        let mut stats = SolveStats::default();
+        let mut need_jac = force_jac || !self.factored || self.factored_a0 != a0;
+        let mut prev_update = f64::INFINITY;
+        for it in 1..=self.newton.max_iter {
+            let t0 = std::time::Instant::now();
+            let time = if a0 != 0.0 {
+                Some(TimeTerm {
+                    a0,
+                    history: &self.hist,
+                })
+            } else {
+                None
+            };
+            let jac = if need_jac {
+                Some(&mut self.jac[..])
+            } else {
+                None
+            };
+            let with_jac = jac.is_some();
+            model
+                .asm
+                .assemble(&model.mesh, &model.phys, x, time, p_out, &mut self.res, jac);
+            // Dirichlet rows: identity, residual 0 (x already holds the values)
+            for &d in &model.dirichlet {
+                self.res[d] = 0.0;
+            }
+            if with_jac {
+                for &s in &model.dir_slots {
+                    self.jac[s] = 0.0;
+                }
+                for &s in &model.dir_diag {
+                    self.jac[s] = 1.0;
+                }
+            }
+            self.time_assembly += t0.elapsed().as_secs_f64();
+            if with_jac {
+                self.factor(model, t)?;
+                self.factored_a0 = a0;
+                stats.factorizations += 1;
+            }
+            let mut dx = std::mem::take(&mut self.dx);
+            for (d, r) in dx.iter_mut().zip(&self.res) {
+                *d = -r;
+            }
+            self.solve_in_place(&mut dx);
+            let mut umax: f64 = 0.0;
+            let mut dmax: f64 = 0.0;
+            let mut finite = true;
+            for i in 0..nvel {
+                x[i] += dx[i];
+                umax = umax.max(x[i].abs());
+                dmax = dmax.max(dx[i].abs());
+                finite &= x[i].is_finite();
+            }
+            for i in nvel..x.len() {
+                x[i] += dx[i];
+                finite &= x[i].is_finite();
+            }
+            self.dx = dx;
+            let update = if umax > 0.0 { dmax / umax } else { dmax };
+            stats.iterations = it;
+            stats.residual = update;
+            if !finite || update > 1e3 {
+                return Err(SolveError::Diverged {
+                    t,
+                    q,
+                    residual: if finite { update } else { f64::INFINITY },
+                    iterations: it,
+                });
+            }
+            if update <= self.newton.tol {
+                return Ok(stats);
+            }
+            // modified Newton: keep the factorisation while it contracts well
+            need_jac = full_newton || update > 0.3 * prev_update || (!with_jac && update > 1e-2);
+            prev_update = update;
+        }
+        Err(SolveError::Diverged {
+            t,
+            q,
+            residual: stats.residual,
+            iterations: stats.iterations,
+        })
+    }
+
+    /// Steady solution at flow `q` [m³/s] and outlet pressure `p_out` [Pa], by Newton with
+    /// continuation in the flow rate from Stokes flow (the step shrinks when Newton fails).
+    pub fn solve_steady(
+        &mut self,
+        model: &LesionModel,
+        q: f64,
+        p_out: f64,
+        t: f64,
+    ) -> Result<(LesionState, SolveStats), SolveError> {
+        let mut state = model.zero_state(t);
+        let mut total = SolveStats::default();
+        let mut done = 0.0f64;
+        let mut step = 1.0f64;
+        let mut last_err = None;
+        let mut backup = state.x.clone();
+        while done < 1.0 {
+            if total.continuation_steps >= self.newton.max_continuation {
+                return Err(last_err.unwrap_or(SolveError::Diverged {
+                    t,
+                    q,
+                    residual: total.residual,
+                    iterations: total.iterations,
+                }));
+            }
+            total.continuation_steps += 1;
+            let target = (done + step).min(1.0);
+            backup.copy_from_slice(&state.x);
+            match self.newton(model, &mut state.x, target * q, p_out, t, 0.0, true, true) {
+                Ok(s) => {
+                    total.iterations += s.iterations;
+                    total.factorizations += s.factorizations;
+                    total.residual = s.residual;
+                    done = target;
+                    if s.iterations <= 6 {
+                        step *= 2.0;
+                    }
+                }
+                Err(e) => {
+                    if let SolveError::Diverged { iterations, .. } = e {
+                        total.iterations += iterations;
+                    }
+                    last_err = Some(e);
+                    state.x.copy_from_slice(&backup);
+                    step *= 0.4;
+                    if step < 1e-4 {
+                        return Err(last_err.unwrap_or(SolveError::Diverged {
+                            t,
+                            q,
+                            residual: f64::NAN,
+                            iterations: 0,
+                        }));
+                    }
+                }
+            }
+        }
+        state.x_prev.copy_from_slice(&state.x);
+        Ok((state, total))
+    }
+
+    /// Advances `state` by one time step `dt` to flow `q` [m³/s] at the inlet and outlet
+    /// pressure `p_out` [Pa] (both at the new time): BDF2 (BDF1 on the first step) with
+    /// modified Newton. On error the state is unchanged.
+    pub fn step(
+        &mut self,
+        model: &LesionModel,
+        state: &mut LesionState,
+        q: f64,
+        p_out: f64,
+    ) -> Result<StepReport, SolveError> {
+        let dt = self.dt;
+        let t_new = state.t + dt;
+        let nvel = 2 * model.mesh.nodes.len();
+        let a0 = if state.steps == 0 {
+            for i in 0..nvel {
+                self.hist[i] = -state.x[i] / dt;
+            }
+            1.0 / dt
+        } else {
+            for i in 0..nvel {
+                self.hist[i] = (-4.0 * state.x[i] + state.x_prev[i]) / (2.0 * dt);
+            }
+            1.5 / dt
+        };
+        // predictor: linear extrapolation
+        let mut x = std::mem::take(&mut self.xtmp);
+        for i in 0..x.len() {
+            x[i] = if state.steps == 0 {
+                state.x[i]
+            } else {
+                2.0 * state.x[i] - state.x_prev[i]
+            };
+        }
+        let r = self.newton(model, &mut x, q, p_out, t_new, a0, false, false);
+        let stats = match r {
+            Ok(s) => s,
+            Err(_) => {
+                // retry from the old state with a fresh Jacobian
+                x.copy_from_slice(&state.x);
+                match self.newton(model, &mut x, q, p_out, t_new, a0, true, false) {
+                    Ok(s) => s,
+                    Err(e) => {
+                        self.xtmp = x;
+                        return Err(e);
+                    }
+                }
+            }
+        };
+        std::mem::swap(&mut state.x_prev, &mut state.x);
+        state.x.copy_from_slice(&x);
+        self.xtmp = x;
+        state.t = t_new;
+        state.steps += 1;
+        let outputs = model.outputs(&state.x);
+        let ddp_dq = self.ddp_dq(model);
+        Ok(StepReport {
+            t: t_new,
+            stats,
+            outputs,
+            ddp_dq,
+        })
+    }
+
+    /// ∂ΔP/∂Q [Pa·s/m³] at the last solved state, from the current factorisation (exact at a
+    /// steady solve, the modified-Newton Jacobian of the last factorisation in a pulsatile run).
+    pub fn ddp_dq(&mut self, model: &LesionModel) -> f64 {
+        if !self.factored {
+            return f64::NAN;
+        }
+        let mut s = std::mem::take(&mut self.sens);
+        s.fill(0.0);
+        for &(d, shape) in &model.inlet_uz {
+            s[d] = shape;
+        }
+        let corner = 2 * model.mesh.node(0, 2 * model.mesh.nr) + 1;
+        s[corner] = 0.0;
+        self.solve_in_place(&mut s);
+        let v = s.iter().zip(&self.dp_weights).map(|(a, b)| a * b).sum();
+        self.sens = s;
+        v
+    }
+}
