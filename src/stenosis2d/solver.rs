@@ -42,6 +42,9 @@ pub struct NewtonParams {
     pub max_iter: u32,
     /// Steady solves: the most continuation steps in the flow rate (≥ 1).
     pub max_continuation: u32,
+    /// Steady solves: the first continuation step as a fraction of the flow (0 < f ≤ 1); the
+    /// step doubles after an easy solve and shrinks after a failed one.
+    pub first_continuation_step: f64,
 }
 
 impl Default for NewtonParams {
@@ -50,6 +53,7 @@ impl Default for NewtonParams {
             tol: 1e-9,
             max_iter: 25,
             max_continuation: 40,
+            first_continuation_step: 0.3,
         }
     }
 }
@@ -368,8 +372,9 @@ impl LesionModel {
         )
     }
 
-    /// Separation and reattachment points [m from the inlet]: the first sign change of u_z
-    /// at 0.002 D from the wall from + to − after the lesion start, and the next one back.
+    /// Separation and reattachment points [m from the inlet] of the main recirculation: the
+    /// longest stretch past the lesion start where u_z at 0.002 D from the wall is negative
+    /// (sign changes located by linear interpolation between samples 0.002 D apart).
     pub fn separation(&self, x: &[f64]) -> (Option<f64>, Option<f64>) {
         let d = self.vessel.diameter();
         let delta = 0.002 * d;
@@ -377,24 +382,38 @@ impl LesionModel {
         let z0 = (zc - 0.5 * self.vessel.lesion_length).max(0.0);
         let l = self.vessel.length();
         let dz = 0.002 * d;
-        let mut sep = None;
+        let mut best: (Option<f64>, Option<f64>, f64) = (None, None, 0.0);
+        let mut start: Option<f64> = None;
         let mut prev: Option<(f64, f64)> = None;
         let mut z = z0;
         while z <= l - dz {
             if let Some(u) = self.near_wall_velocity(x, z, delta) {
                 if let Some((zp, up)) = prev {
-                    let cross = zp + (z - zp) * up / (up - u);
-                    if sep.is_none() && up > 0.0 && u <= 0.0 {
-                        sep = Some(cross);
-                    } else if sep.is_some() && up < 0.0 && u >= 0.0 {
-                        return (sep, Some(cross));
+                    let cross = if up != u {
+                        zp + (z - zp) * up / (up - u)
+                    } else {
+                        z
+                    };
+                    if start.is_none() && up > 0.0 && u <= 0.0 {
+                        start = Some(cross);
+                    } else if let (Some(s), true) = (start, up < 0.0 && u >= 0.0) {
+                        if cross - s > best.2 {
+                            best = (Some(s), Some(cross), cross - s);
+                        }
+                        start = None;
                     }
                 }
                 prev = Some((z, u));
             }
             z += dz;
         }
-        (sep, None)
+        if let Some(s) = start {
+            // recirculation reaching the outlet: no reattachment
+            if l - s > best.2 {
+                return (Some(s), None);
+            }
+        }
+        (best.0, best.1)
     }
 
     /// The viscosity and shear rate at each node (averaged over the elements sharing it).
@@ -702,7 +721,7 @@ impl LesionSolver {
         let mut state = model.zero_state(t);
         let mut total = SolveStats::default();
         let mut done = 0.0f64;
-        let mut step = 1.0f64;
+        let mut step = self.newton.first_continuation_step;
         let mut last_err = None;
         let mut backup = state.x.clone();
         while done < 1.0 {
@@ -717,13 +736,13 @@ impl LesionSolver {
             total.continuation_steps += 1;
             let target = (done + step).min(1.0);
             backup.copy_from_slice(&state.x);
-            match self.newton(model, &mut state.x, target * q, p_out, t, 0.0, true, true) {
+            match self.newton(model, &mut state.x, target * q, p_out, t, 0.0, true, false) {
                 Ok(s) => {
                     total.iterations += s.iterations;
                     total.factorizations += s.factorizations;
                     total.residual = s.residual;
                     done = target;
-                    if s.iterations <= 6 {
+                    if s.iterations <= 8 {
                         step *= 2.0;
                     }
                 }
