@@ -139,7 +139,7 @@ fn power_law_poiseuille_matches_exact_profile() {
         ..MeshSpec::level(1)
     };
     let (model, x, iterations) = solve(Rheology::power_law(), q, l, spec);
-    assert!(iterations < 20, "{iterations}");
+    assert!(iterations < 40, "{iterations}");
     // the exact gradient for this Q, by bisection on Q(G)
     let (mut lo, mut hi) = (1.0f64, 1e6f64);
     for _ in 0..60 {

@@ -698,7 +698,7 @@ impl LesionSolver {
                 return Ok(stats);
             }
             // modified Newton: keep the factorisation while it contracts well
-            need_jac = full_newton || update > 0.3 * prev_update || (!with_jac && update > 1e-2);
+            need_jac = full_newton || update > 0.15 * prev_update || (!with_jac && update > 1e-2);
             prev_update = update;
         }
         Err(SolveError::Diverged {
