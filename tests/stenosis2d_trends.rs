@@ -1,0 +1,85 @@
+//! Physical trends and regularisation independence on a coronary-sized lesion (D = 3 mm,
+//! 2 ml/s), mesh level 0 for speed; the grid-convergence check is `#[ignore]`d.
+
+use hemocosim::stenosis2d::case::{Case, CaseFile};
+use std::path::Path;
+
+fn case(extra_lesion: &str, blood: &str, level: u32) -> Case {
+    let text = format!(
+        "[vessel]\nupstream_d = 3.0\ndownstream_d = 8.0\n[lesion]\n{extra_lesion}\n[blood]\n{blood}\n[flow]\nflow_ml_s = 2.0\n[mesh]\nlevel = {level}\n[solver]\nthreads = 1\n[output]\nvtk = false\n"
+    );
+    CaseFile::parse(&text)
+        .unwrap()
+        .validate(Path::new("."))
+        .unwrap()
+}
+
+fn dp(c: &Case) -> f64 {
+    c.run().unwrap().summary.dp_pa
+}
+
+/// ΔP grows with severity (40 < 50 < 70 % area), and the irregular lesion (ε = 0.05, N = 6)
+/// loses at least as much as the smooth one of the same severity (the seed's Fig. 10 trend).
+#[test]
+fn dp_grows_with_severity_and_irregularity() {
+    let nt = "rheology = \"newtonian\"";
+    let d40 = dp(&case("severity = 0.4", nt, 0));
+    let d50 = dp(&case("severity = 0.5", nt, 0));
+    let d70 = dp(&case("severity = 0.7", nt, 0));
+    assert!(d40 < d50 && d50 < d70, "{d40} {d50} {d70}");
+    let irr = dp(&case("severity = 0.5\nshape = \"irregular\"", nt, 0));
+    assert!(irr >= d50, "irregular {irr} smooth {d50}");
+    eprintln!("dp 40/50/70 %: {d40:.2} {d50:.2} {d70:.2} Pa, irregular 50 %: {irr:.2} Pa");
+}
+
+/// Regularisation independence: the Casson result with the reference clipping equals the
+/// Papanastasiou-regularised one for m = 1e3 s and 1e4 s within 1 %, and the power-law result
+/// does not change by more than 0.5 % when the clip bounds are widened 10× (the clip is not
+/// active where it matters).
+#[test]
+fn regularisation_independence() {
+    let clipped = dp(&case("severity = 0.5", "rheology = \"casson\"", 0));
+    for m in [1e3, 1e4] {
+        let p = dp(&case(
+            "severity = 0.5",
+            &format!("rheology = \"casson\"\npapanastasiou_m = {m}"),
+            0,
+        ));
+        assert!(
+            (p - clipped).abs() < 0.01 * clipped,
+            "m = {m}: {p} vs {clipped}"
+        );
+    }
+    let pl = dp(&case("severity = 0.5", "rheology = \"power-law\"", 0));
+    let wide = dp(&case(
+        "severity = 0.5",
+        "rheology = \"power-law\"\nmu_min = 1e-5\nmu_max = 0.56",
+        0,
+    ));
+    assert!((wide - pl).abs() < 5e-3 * pl, "{wide} vs {pl}");
+}
+
+/// Grid convergence on levels 0, 1, 2 (Carreau–Yasuda, 50 %): the level-1 → 2 change in ΔP and
+/// peak velocity is smaller than the level-0 → 1 change, and below 2 %.
+/// Slow: `cargo test --release --test stenosis2d_trends -- --ignored`.
+#[test]
+#[ignore]
+fn grid_convergence() {
+    let cy = "rheology = \"carreau-yasuda\"";
+    let r: Vec<(f64, f64)> = (0..=2)
+        .map(|l| {
+            let s = case("severity = 0.5", cy, l).run().unwrap().summary;
+            eprintln!(
+                "level {l}: {} dofs, dp {:.4} Pa, u_max {:.5} m/s",
+                s.dofs, s.dp_pa, s.u_max_m_s
+            );
+            (s.dp_pa, s.u_max_m_s)
+        })
+        .collect();
+    let d01 = (r[1].0 - r[0].0).abs();
+    let d12 = (r[2].0 - r[1].0).abs();
+    assert!(d12 < d01 && d12 < 0.02 * r[2].0, "{r:?}");
+    let u01 = (r[1].1 - r[0].1).abs();
+    let u12 = (r[2].1 - r[1].1).abs();
+    assert!(u12 < u01 && u12 < 0.02 * r[2].1, "{r:?}");
+}
