@@ -45,6 +45,12 @@ pub struct NewtonParams {
     /// Steady solves: the first continuation step as a fraction of the flow (0 < f ≤ 1); the
     /// step doubles after an easy solve and shrinks after a failed one.
     pub first_continuation_step: f64,
+    /// Pulsatile steps: refactor the Jacobian when a modified-Newton update shrinks by less
+    /// than this factor (0 < f < 1).
+    pub refactor_ratio: f64,
+    /// Pulsatile steps: converged when max|δu| ≤ step_tol · max|u| (> 0; the BDF2 error is
+    /// far larger, so this can be looser than `tol`).
+    pub step_tol: f64,
 }
 
 impl Default for NewtonParams {
@@ -53,7 +59,9 @@ impl Default for NewtonParams {
             tol: 1e-9,
             max_iter: 25,
             max_continuation: 40,
-            first_continuation_step: 0.3,
+            first_continuation_step: 1.0,
+            refactor_ratio: 0.5,
+            step_tol: 1e-7,
         }
     }
 }
@@ -686,6 +694,7 @@ impl LesionSolver {
             let update = if umax > 0.0 { dmax / umax } else { dmax };
             stats.iterations = it;
             stats.residual = update;
+            tracing::trace!(it, with_jac, update, "newton");
             if !finite || update > 1e3 {
                 return Err(SolveError::Diverged {
                     t,
@@ -694,11 +703,16 @@ impl LesionSolver {
                     iterations: it,
                 });
             }
-            if update <= self.newton.tol {
+            let tol = if a0 != 0.0 {
+                self.newton.step_tol.max(self.newton.tol)
+            } else {
+                self.newton.tol
+            };
+            if update <= tol {
                 return Ok(stats);
             }
             // modified Newton: keep the factorisation while it contracts well
-            need_jac = full_newton || update > 0.15 * prev_update || (!with_jac && update > 1e-2);
+            need_jac = full_newton || update > self.newton.refactor_ratio * prev_update;
             prev_update = update;
         }
         Err(SolveError::Diverged {
@@ -736,7 +750,7 @@ impl LesionSolver {
             total.continuation_steps += 1;
             let target = (done + step).min(1.0);
             backup.copy_from_slice(&state.x);
-            match self.newton(model, &mut state.x, target * q, p_out, t, 0.0, true, false) {
+            match self.newton(model, &mut state.x, target * q, p_out, t, 0.0, true, true) {
                 Ok(s) => {
                     total.iterations += s.iterations;
                     total.factorizations += s.factorizations;

@@ -1,0 +1,181 @@
+//! Benchmark of the 2D lesion solver (`cargo bench --bench local2d`): prints dofs, symbolic and
+//! numeric factorisation times, assembly time, Newton iterations and wall times for
+//! 1. the steady coronary lesion (D = 3 mm, 50 % area, 2 ml/s, Carreau–Yasuda),
+//! 2. the steady Varghese 75 % area case at Re 500 (the reference comparison),
+//! 3. one pulsatile cycle (T = 0.8 s) of the coronary lesion, Womersley inlet.
+//!
+//! Environment: `LOCAL2D_LEVEL` (mesh level, default 2), `LOCAL2D_STEPS` (steps per cycle,
+//! default 100), `LOCAL2D_THREADS` (LU threads, default 2), `LOCAL2D_SKIP` (comma list of 1,2,3).
+
+use hemocosim::stenosis2d::assembly::Physics;
+use hemocosim::stenosis2d::case::CaseFile;
+use hemocosim::stenosis2d::*;
+use std::path::Path;
+use std::time::Instant;
+
+fn env<T: std::str::FromStr>(k: &str, d: T) -> T {
+    std::env::var(k)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(d)
+}
+
+fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmHWM")).map(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .unwrap_or("0")
+                    .parse::<f64>()
+                    .unwrap_or(0.0)
+                    / 1024.0
+            })
+        })
+        .unwrap_or(f64::NAN)
+}
+
+fn report(name: &str, model: &LesionModel, solver: &LesionSolver, stats: &str, wall: f64) {
+    println!("{name}");
+    println!(
+        "  cells {}  dofs {}  nnz {}",
+        model.mesh.cells(),
+        model.dofs(),
+        model.asm.pattern.nnz()
+    );
+    println!("  {stats}");
+    println!(
+        "  symbolic LU {:.3} s, assembly {:.3} s, numeric LU {:.3} s, solves {:.3} s, wall {:.2} s, peak RSS {:.0} MB",
+        solver.time_symbolic, solver.time_assembly, solver.time_factor, solver.time_solve, wall, peak_rss_mb()
+    );
+}
+
+fn main() {
+    let level: u32 = env("LOCAL2D_LEVEL", 2);
+    let steps: u32 = env("LOCAL2D_STEPS", 100);
+    let threads: usize = env("LOCAL2D_THREADS", 2);
+    let skip: String = env("LOCAL2D_SKIP", String::new());
+    let par = if threads > 1 {
+        faer::Par::rayon(threads)
+    } else {
+        faer::Par::Seq
+    };
+    println!("local2d benchmark: mesh level {level}, {threads} LU threads");
+    let coronary = format!(
+        "[lesion]\nseverity = 0.5\n[blood]\nrheology = \"carreau-yasuda\"\n[flow]\nflow_ml_s = 2.0\n[mesh]\nlevel = {level}\n"
+    );
+    let case = CaseFile::parse(&coronary)
+        .unwrap()
+        .validate(Path::new("."))
+        .unwrap();
+    if !skip.contains('1') {
+        let t0 = Instant::now();
+        let model = case.model(&case.mesh).unwrap();
+        let mut solver = LesionSolver::new(&model, 0.0, case.newton, par).unwrap();
+        let (_, stats) = solver.solve_steady(&model, 2e-6, 0.0, 0.0).unwrap();
+        let wall = t0.elapsed().as_secs_f64();
+        let f = format!(
+            "Newton iterations {}, factorisations {}, continuation steps {}",
+            stats.iterations, stats.factorizations, stats.continuation_steps
+        );
+        report(
+            "1. steady coronary lesion, 50 % area, Carreau-Yasuda, 2 ml/s",
+            &model,
+            &solver,
+            &f,
+            wall,
+        );
+        println!(
+            "  per factorisation {:.3} s",
+            solver.time_factor / stats.factorizations.max(1) as f64
+        );
+    }
+    if !skip.contains('2') {
+        let t0 = Instant::now();
+        let v = Vessel {
+            radius: 0.5,
+            outlet_radius: 0.5,
+            upstream: 2.0,
+            lesion_length: 2.0,
+            downstream: 19.0,
+            severity: 0.75,
+            severity_kind: SeverityKind::Area,
+            shape: LesionShape::Cosine,
+        };
+        let mesh = Mesh::build(&v, &MeshSpec::level(level)).unwrap();
+        let phys = Physics {
+            density: 1.0,
+            rheology: Rheology::Newtonian { mu: 1.0 / 500.0 },
+            backflow_beta: 1.0,
+        };
+        let model = LesionModel::new(v, mesh, phys, InletProfile::Parabolic, 13.0);
+        let mut solver = LesionSolver::new(&model, 0.0, NewtonParams::default(), par).unwrap();
+        let (_, stats) = solver
+            .solve_steady(&model, std::f64::consts::PI * 0.25, 0.0, 0.0)
+            .unwrap();
+        let wall = t0.elapsed().as_secs_f64();
+        let f = format!(
+            "Newton iterations {}, factorisations {}, continuation steps {}",
+            stats.iterations, stats.factorizations, stats.continuation_steps
+        );
+        report(
+            "2. steady Varghese 75 % area, Re 500",
+            &model,
+            &solver,
+            &f,
+            wall,
+        );
+    }
+    if !skip.contains('3') {
+        let dir = std::env::temp_dir().join(format!("local2d-bench-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut csv = String::from("t,q,p\n");
+        for k in 0..=64 {
+            let t = 0.8 * k as f64 / 64.0;
+            let w = 2.0 * std::f64::consts::PI * t / 0.8;
+            csv.push_str(&format!(
+                "{t},{},{}\n",
+                1.5e-6 * (1.0 + 0.5 * w.sin() + 0.2 * (2.0 * w).cos()),
+                12000.0
+            ));
+        }
+        std::fs::write(dir.join("wave.csv"), csv).unwrap();
+        let text = format!(
+            "[lesion]\nseverity = 0.5\n[blood]\nrheology = \"carreau-yasuda\"\n[flow]\nmode = \"waveform\"\nwaveform_csv = \"wave.csv\"\ninlet_profile = \"womersley\"\ncycles = 1\nsteps_per_cycle = {steps}\n[mesh]\nlevel = {level}\n"
+        );
+        let case = CaseFile::parse(&text).unwrap().validate(&dir).unwrap();
+        let model = case.model(&case.mesh).unwrap();
+        let mut solver = LesionSolver::new(&model, 0.8 / steps as f64, case.newton, par).unwrap();
+        let (mut state, s0) = solver
+            .solve_steady(&model, 1.5e-6 * 1.2, 12000.0, 0.0)
+            .unwrap();
+        let t0 = Instant::now();
+        let (mut it, mut fac) = (0u64, 0u64);
+        let wave = case.flow.clone();
+        for k in 1..=steps {
+            let t = k as f64 * 0.8 / steps as f64;
+            let (q, p) = match &wave {
+                hemocosim::stenosis2d::case::Flow::Waveform(w) => w.at(t),
+                _ => unreachable!(),
+            };
+            let rep = solver.step(&model, &mut state, q, p).unwrap();
+            it += rep.stats.iterations as u64;
+            fac += rep.stats.factorizations as u64;
+        }
+        let wall = t0.elapsed().as_secs_f64();
+        let f = format!(
+            "initial steady: {} iterations; cycle: {steps} BDF2 steps, Newton iterations {it} ({:.2}/step), factorisations {fac}",
+            s0.iterations,
+            it as f64 / steps as f64
+        );
+        report(
+            "3. one pulsatile cycle (T = 0.8 s), coronary lesion, Womersley inlet",
+            &model,
+            &solver,
+            &f,
+            wall,
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
