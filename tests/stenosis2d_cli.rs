@@ -188,3 +188,30 @@ fn waveform_case_reports_cycle_figures() {
     let series = std::fs::read_to_string(dir.join("out/series.csv")).unwrap();
     assert_eq!(series.lines().count(), 17);
 }
+
+/// `--grid-study` prints and writes the peak velocity per level (the seed's Fig. 6); the
+/// level-0 peak velocity is within 5 % of the level-1 one (grid convergence).
+#[test]
+fn grid_study_writes_table() {
+    let dir = tmpdir("grid");
+    let out = run(
+        &dir,
+        &SMALL.replace("level = 0", "level = 1"),
+        &["--grid-study"],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("V_peak"));
+    let csv = std::fs::read_to_string(dir.join("out/grid_study.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[1][4], 0.0);
+    assert!(rows[0][4].abs() < 5.0, "{csv}");
+}

@@ -150,4 +150,8 @@ fn checkpoint_restore_and_derivative() {
         a.ddp_dq
     );
     assert!((p.outputs.dp - a.outputs.dp).abs() > 0.0);
+    let msg = a.to_response(4, 0);
+    assert_eq!(msg.dp_pa, a.outputs.dp);
+    assert_eq!(msg.ddp_dq_pa_s_m3, a.ddp_dq);
+    assert!(msg.residual <= 1e-7);
 }

@@ -864,3 +864,22 @@ impl LesionSolver {
         v
     }
 }
+
+impl StepReport {
+    /// The wire message answering coupling step `step`, implicit iteration `iteration`
+    /// (flags: [`crate::msgs::flags::CONVERGED`]; the caller adds `FINAL`/`RESTORED`).
+    pub fn to_response(&self, step: u64, iteration: u32) -> crate::msgs::LesionResponse {
+        crate::msgs::LesionResponse {
+            step,
+            time_s: self.t,
+            iteration,
+            flags: crate::msgs::flags::CONVERGED,
+            p_proximal_pa: self.outputs.p_in,
+            dp_pa: self.outputs.dp,
+            ddp_dq_pa_s_m3: self.ddp_dq,
+            p_probe_pa: self.outputs.p_probe,
+            wss_max_pa: self.outputs.wss_max,
+            residual: self.stats.residual,
+        }
+    }
+}
