@@ -131,7 +131,8 @@ pub struct FlowInput {
     pub mode: FlowMode,
     /// Steady flow rate [ml/s] (default 2.0).
     pub flow_ml_s: f64,
-    /// `parabolic` or `womersley` (default `parabolic`; `womersley` needs `waveform`).
+    /// `parabolic` or `womersley` (default `parabolic`; `womersley` needs `waveform` and uses
+    /// the high-shear viscosity of the rheology, μ∞ / μp / μ at 100 1/s for the power law).
     pub inlet_profile: ProfileName,
     /// Steady outlet pressure [Pa] (default 0).
     pub outlet_pressure_pa: f64,

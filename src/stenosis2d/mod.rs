@@ -6,6 +6,18 @@
 //! [`solver::LesionSolver`] solves steady (Newton with flow continuation) or advances a
 //! [`solver::LesionState`] one BDF2 step at a time (the coupling and FMU use this) →
 //! [`output`] writes `summary.json` and VTK files. [`case`] reads the TOML case file.
+//!
+//! Stepping API for coupling and co-simulation (state, stepper and parameters apart):
+//! ```text
+//! let model = case.model(&case.mesh)?;                       // or LesionModel::new(..)
+//! let mut solver = LesionSolver::new(&model, dt, newton, Par::Seq)?;
+//! let (mut state, _) = solver.solve_steady(&model, q0, p_out0, t0)?;   // initial condition
+//! let saved = state.clone();                                 // checkpoint (FMU get state)
+//! let rep = solver.step(&model, &mut state, q, p_out)?;      // one BDF2 step to t + dt
+//! rep.outputs.dp; rep.ddp_dq; rep.to_response(step, iteration); // msgs::LesionResponse
+//! state.clone_from(&saved);                                  // restore (implicit iteration)
+//! ```
+//! A failed step leaves the state unchanged and reports time and residual.
 
 // Numerical kernels index several arrays with one loop variable, and `!(x > 0.0)` is the
 // deliberate NaN-rejecting form of a range check.
