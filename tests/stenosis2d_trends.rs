@@ -83,3 +83,30 @@ fn grid_convergence() {
     let u12 = (r[2].1 - r[1].1).abs();
     assert!(u12 < u01 && u12 < 0.02 * r[2].1, "{r:?}");
 }
+
+/// The steady ∂ΔP/∂Q of summary.json (one sensitivity solve with the Newton factorisation)
+/// agrees with a central finite difference of two steady solves (independent check) within 2 %.
+#[test]
+fn steady_ddp_dq_matches_finite_difference() {
+    let cy = "rheology = \"carreau-yasuda\"";
+    let at = |q: f64| {
+        let text = format!(
+            "[vessel]\nupstream_d = 3.0\ndownstream_d = 8.0\n[lesion]\nseverity = 0.6\n[blood]\n{cy}\n[flow]\nflow_ml_s = {q}\n[mesh]\nlevel = 0\n[solver]\nthreads = 1\n[output]\nvtk = false\n"
+        );
+        CaseFile::parse(&text)
+            .unwrap()
+            .validate(Path::new("."))
+            .unwrap()
+            .run()
+            .unwrap()
+            .summary
+    };
+    let s = at(2.0);
+    let (p, m) = (at(2.002), at(1.998));
+    let fd = (p.dp_pa - m.dp_pa) / (0.004e-6);
+    assert!(
+        (s.ddp_dq_pa_s_m3 - fd).abs() < 0.02 * fd,
+        "{} vs {fd}",
+        s.ddp_dq_pa_s_m3
+    );
+}
