@@ -300,6 +300,20 @@ mod tests {
         assert!((c.wall_radius(zq) - i.wall_radius(zq)).abs() > 1e-6);
     }
 
+    /// A linear taper runs from R0 at the inlet to the outlet radius, with the lesion cut into
+    /// the local radius (R0 δ deep).
+    #[test]
+    fn taper_is_linear() {
+        let mut v = vessel(SeverityKind::Area, 0.75, LesionShape::Cosine);
+        v.outlet_radius = 1.2e-3;
+        let l = v.length();
+        assert!((v.wall_radius(l) - 1.2e-3).abs() < 1e-15);
+        assert!((v.wall_radius(0.5 * l) - 1.35e-3).abs() < 1e-15);
+        let zc = v.lesion_centre();
+        let base = 1.5e-3 + (1.2e-3 - 1.5e-3) * zc / l;
+        assert!((v.wall_radius(zc) - (base - 0.75e-3)).abs() < 1e-15);
+    }
+
     /// Validation names the broken constraint; a table with decreasing z is rejected.
     #[test]
     fn validation() {
