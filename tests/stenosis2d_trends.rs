@@ -110,3 +110,45 @@ fn steady_ddp_dq_matches_finite_difference() {
         s.ddp_dq_pa_s_m3
     );
 }
+
+/// A `table` lesion given as a CSV sampling of the cosine lesion (every 0.05 mm) reproduces
+/// the cosine result: ΔP within 0.5 % (a second, independent description of the same wall).
+#[test]
+fn table_profile_reproduces_cosine() {
+    let dir = std::env::temp_dir().join(format!("hemocosim-table-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (r0, d) = (1.5f64, 3.0f64);
+    let (up, ls, down) = (3.0 * d, 2.0 * d, 8.0 * d);
+    let delta = 1.0 - (1.0f64 - 0.5).sqrt();
+    let mut csv = String::from("z_mm,r_mm\n");
+    let n = ((up + ls + down) / 0.05).round() as usize;
+    for k in 0..=n {
+        let z = k as f64 * 0.05;
+        let x = z - up - 0.5 * ls;
+        let r = if x.abs() <= 0.5 * ls {
+            r0 * (1.0 - delta * 0.5 * (1.0 + (2.0 * std::f64::consts::PI * x / ls).cos()))
+        } else {
+            r0
+        };
+        csv.push_str(&format!("{z},{r}\n"));
+    }
+    std::fs::write(dir.join("profile.csv"), csv).unwrap();
+    let nt = "rheology = \"newtonian\"";
+    let cosine = dp(&case("severity = 0.5", nt, 0));
+    let text = format!(
+        "[vessel]\nupstream_d = 3.0\ndownstream_d = 8.0\n[lesion]\nshape = \"table\"\nprofile_csv = \"profile.csv\"\n[blood]\n{nt}\n[flow]\nflow_ml_s = 2.0\n[mesh]\nlevel = 0\n[solver]\nthreads = 1\n[output]\nvtk = false\n"
+    );
+    let table = CaseFile::parse(&text)
+        .unwrap()
+        .validate(&dir)
+        .unwrap()
+        .run()
+        .unwrap()
+        .summary
+        .dp_pa;
+    eprintln!("table {table:.4} Pa, cosine {cosine:.4} Pa");
+    assert!(
+        (table - cosine).abs() < 5e-3 * cosine,
+        "table {table} cosine {cosine}"
+    );
+}
