@@ -712,7 +712,10 @@ impl LesionSolver {
                 return Ok(stats);
             }
             // modified Newton: keep the factorisation while it contracts well
-            need_jac = full_newton || update > self.newton.refactor_ratio * prev_update;
+            // steady solves: exact Newton until the update is small, then keep the last
+            // factorisation (its contraction is then of the order of the update itself)
+            need_jac =
+                (full_newton && update > 1e-4) || update > self.newton.refactor_ratio * prev_update;
             prev_update = update;
         }
         Err(SolveError::Diverged {
