@@ -215,3 +215,22 @@ fn grid_study_writes_table() {
     assert_eq!(rows[1][4], 0.0);
     assert!(rows[0][4].abs() < 5.0, "{csv}");
 }
+
+/// A flow the solver cannot converge (Re ≈ 10⁵ with two Newton iterations allowed) ends with
+/// exit code 1 and one sentence giving the time and the residual, and writes no summary.
+#[test]
+fn divergence_is_reported_not_written() {
+    let dir = tmpdir("diverge");
+    let case = SMALL
+        .replace("flow_ml_s = 1.0", "flow_ml_s = 1000.0")
+        .replace("threads = 1", "threads = 1\nmax_iter = 2");
+    let out = run(&dir, &case, &[]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("diverged at t = 0 s") && err.contains("relative update"),
+        "{err}"
+    );
+    assert!(!err.contains("NaN"), "{err}");
+    assert!(!dir.join("out/summary.json").exists());
+}
