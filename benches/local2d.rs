@@ -5,7 +5,7 @@
 //! 3. one pulsatile cycle (T = 0.8 s) of the coronary lesion, Womersley inlet.
 //!
 //! Environment: `LOCAL2D_LEVEL` (mesh level, default 2), `LOCAL2D_STEPS` (steps per cycle,
-//! default 100), `LOCAL2D_THREADS` (LU threads, default 2), `LOCAL2D_SKIP` (comma list of 1,2,3).
+//! default 100), `LOCAL2D_THREADS` (LU threads, default 1), `LOCAL2D_SKIP` (comma list of 1,2,3).
 
 use hemocosim::stenosis2d::assembly::Physics;
 use hemocosim::stenosis2d::case::CaseFile;
@@ -54,7 +54,7 @@ fn report(name: &str, model: &LesionModel, solver: &LesionSolver, stats: &str, w
 fn main() {
     let level: u32 = env("LOCAL2D_LEVEL", 2);
     let steps: u32 = env("LOCAL2D_STEPS", 100);
-    let threads: usize = env("LOCAL2D_THREADS", 2);
+    let threads: usize = env("LOCAL2D_THREADS", 1);
     let skip: String = env("LOCAL2D_SKIP", String::new());
     let par = if threads > 1 {
         faer::Par::rayon(threads)

@@ -214,7 +214,8 @@ pub struct SolverInput {
     pub max_iter: u32,
     /// Backflow stabilisation β at the outlet (default 1).
     pub backflow_beta: f64,
-    /// Threads of the sparse LU (default 2).
+    /// Threads of the sparse LU (default 1: on the shared 2-core machine the sequential
+    /// factorisation measured faster than the 2-thread one).
     pub threads: u32,
 }
 
@@ -224,7 +225,7 @@ impl Default for SolverInput {
             tol: 1e-9,
             max_iter: 25,
             backflow_beta: 1.0,
-            threads: 2,
+            threads: 1,
         }
     }
 }
