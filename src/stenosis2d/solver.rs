@@ -81,6 +81,18 @@ pub enum SolveError {
         /// Iterations done.
         iterations: u32,
     },
+    /// The steady flow continuation could not reach the requested flow.
+    #[error("the 2D solver diverged at t = {t} s: the flow continuation stalled at {pct:.2} % of the requested flow {q:e} m³/s (relative update {residual:e})", pct = .reached * 100.0)]
+    ContinuationStalled {
+        /// Time [s].
+        t: f64,
+        /// Requested flow [m³/s].
+        q: f64,
+        /// Fraction of the flow that converged.
+        reached: f64,
+        /// Relative update of the last failed attempt.
+        residual: f64,
+    },
     /// The sparse LU failed (singular matrix).
     #[error("the 2D linear solve failed at t = {t} s: {what}")]
     Linear {
@@ -741,14 +753,24 @@ impl LesionSolver {
         let mut step = self.newton.first_continuation_step;
         let mut last_err = None;
         let mut backup = state.x.clone();
+        let stalled = |done: f64, e: &Option<SolveError>| match e {
+            Some(SolveError::Diverged { residual, .. }) => SolveError::ContinuationStalled {
+                t,
+                q,
+                reached: done,
+                residual: *residual,
+            },
+            Some(other) => other.clone(),
+            None => SolveError::ContinuationStalled {
+                t,
+                q,
+                reached: done,
+                residual: f64::INFINITY,
+            },
+        };
         while done < 1.0 {
             if total.continuation_steps >= self.newton.max_continuation {
-                return Err(last_err.unwrap_or(SolveError::Diverged {
-                    t,
-                    q,
-                    residual: total.residual,
-                    iterations: total.iterations,
-                }));
+                return Err(stalled(done, &last_err));
             }
             total.continuation_steps += 1;
             let target = (done + step).min(1.0);
@@ -767,16 +789,12 @@ impl LesionSolver {
                     if let SolveError::Diverged { iterations, .. } = e {
                         total.iterations += iterations;
                     }
+                    let linear = matches!(e, SolveError::Linear { .. });
                     last_err = Some(e);
                     state.x.copy_from_slice(&backup);
                     step *= 0.4;
-                    if step < 1e-4 {
-                        return Err(last_err.unwrap_or(SolveError::Diverged {
-                            t,
-                            q,
-                            residual: f64::NAN,
-                            iterations: 0,
-                        }));
+                    if step < 1e-4 || linear {
+                        return Err(stalled(done, &last_err));
                     }
                 }
             }
