@@ -7,6 +7,7 @@
 //! - [`coupling`]: explicit and implicit (Aitken, IQN-ILS) coupling windows, subcycling;
 //! - [`heart`]: lumped heart (time-varying elastance ventricle, valves) and its Windkessel load;
 //! - [`units`]: unit conversions at the edges (everything inside is SI);
+//! - [`stenosis2d`]: the 2D axisymmetric lesion model (Navier–Stokes, four rheologies);
 //! - [`msgs`]: the wire contract shared by every participant (re-export of `hemocosim-msgs`).
 //!
 //! The library has no unsafe code; all of it lives in the FMU crate.
@@ -18,4 +19,5 @@ pub use hemocosim_msgs as msgs;
 pub mod clinical;
 pub mod coupling;
 pub mod heart;
+pub mod stenosis2d;
 pub mod units;

@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod heart;
+mod local2d;
 mod schema;
 
 /// Coupled 1D arterial network / 2D lesion model for FFR and iFR of stenosed coronary arteries.
@@ -32,6 +33,8 @@ enum Command {
     Schema(schema::Args),
     /// Run the lumped heart (elastance ventricle, valves) against a Windkessel to periodic state.
     Heart(heart::Args),
+    /// Solve the 2D axisymmetric lesion model for one case file and write summary.json.
+    Local2d(local2d::Args),
 }
 
 fn init_logging(verbose: u8, quiet: bool) {
@@ -54,6 +57,7 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Schema(args) => schema::run(args),
         Command::Heart(args) => heart::run(args),
+        Command::Local2d(args) => local2d::run(args),
     }
 }
 
