@@ -103,6 +103,11 @@ fn bad_input_is_one_clear_error() {
             "lesion.severity",
         ),
         (
+            // A severity without its kind is ambiguous (area or diameter reduction).
+            SMALL.replace("severity_kind = \"diameter\"\n", ""),
+            "lesion.severity_kind",
+        ),
+        (
             SMALL.replace("upstream_d = 3.0", "upstream_d = -1.0"),
             "vessel.upstream_d",
         ),

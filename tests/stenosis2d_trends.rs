@@ -23,11 +23,15 @@ fn dp(c: &Case) -> f64 {
 #[test]
 fn dp_grows_with_severity_and_irregularity() {
     let nt = "rheology = \"newtonian\"";
-    let d40 = dp(&case("severity = 0.4", nt, 0));
-    let d50 = dp(&case("severity = 0.5", nt, 0));
-    let d70 = dp(&case("severity = 0.7", nt, 0));
+    let d40 = dp(&case("severity_kind = \"area\"\nseverity = 0.4", nt, 0));
+    let d50 = dp(&case("severity_kind = \"area\"\nseverity = 0.5", nt, 0));
+    let d70 = dp(&case("severity_kind = \"area\"\nseverity = 0.7", nt, 0));
     assert!(d40 < d50 && d50 < d70, "{d40} {d50} {d70}");
-    let irr = dp(&case("severity = 0.5\nshape = \"irregular\"", nt, 0));
+    let irr = dp(&case(
+        "severity_kind = \"area\"\nseverity = 0.5\nshape = \"irregular\"",
+        nt,
+        0,
+    ));
     assert!(irr >= d50, "irregular {irr} smooth {d50}");
     eprintln!("dp 40/50/70 %: {d40:.2} {d50:.2} {d70:.2} Pa, irregular 50 %: {irr:.2} Pa");
 }
@@ -38,10 +42,14 @@ fn dp_grows_with_severity_and_irregularity() {
 /// active where it matters).
 #[test]
 fn regularisation_independence() {
-    let clipped = dp(&case("severity = 0.5", "rheology = \"casson\"", 0));
+    let clipped = dp(&case(
+        "severity_kind = \"area\"\nseverity = 0.5",
+        "rheology = \"casson\"",
+        0,
+    ));
     for m in [1e3, 1e4] {
         let p = dp(&case(
-            "severity = 0.5",
+            "severity_kind = \"area\"\nseverity = 0.5",
             &format!("rheology = \"casson\"\npapanastasiou_m = {m}"),
             0,
         ));
@@ -50,9 +58,13 @@ fn regularisation_independence() {
             "m = {m}: {p} vs {clipped}"
         );
     }
-    let pl = dp(&case("severity = 0.5", "rheology = \"power-law\"", 0));
+    let pl = dp(&case(
+        "severity_kind = \"area\"\nseverity = 0.5",
+        "rheology = \"power-law\"",
+        0,
+    ));
     let wide = dp(&case(
-        "severity = 0.5",
+        "severity_kind = \"area\"\nseverity = 0.5",
         "rheology = \"power-law\"\nmu_min = 1e-5\nmu_max = 0.56",
         0,
     ));
@@ -68,7 +80,10 @@ fn grid_convergence() {
     let cy = "rheology = \"carreau-yasuda\"";
     let r: Vec<(f64, f64)> = (0..=2)
         .map(|l| {
-            let s = case("severity = 0.5", cy, l).run().unwrap().summary;
+            let s = case("severity_kind = \"area\"\nseverity = 0.5", cy, l)
+                .run()
+                .unwrap()
+                .summary;
             eprintln!(
                 "level {l}: {} dofs, dp {:.4} Pa, u_max {:.5} m/s",
                 s.dofs, s.dp_pa, s.u_max_m_s
@@ -91,7 +106,7 @@ fn steady_ddp_dq_matches_finite_difference() {
     let cy = "rheology = \"carreau-yasuda\"";
     let at = |q: f64| {
         let text = format!(
-            "[vessel]\nupstream_d = 3.0\ndownstream_d = 8.0\n[lesion]\nseverity = 0.6\n[blood]\n{cy}\n[flow]\nflow_ml_s = {q}\n[mesh]\nlevel = 0\n[solver]\nthreads = 1\n[output]\nvtk = false\n"
+            "[vessel]\nupstream_d = 3.0\ndownstream_d = 8.0\n[lesion]\nseverity = 0.6\nseverity_kind = \"area\"\n[blood]\n{cy}\n[flow]\nflow_ml_s = {q}\n[mesh]\nlevel = 0\n[solver]\nthreads = 1\n[output]\nvtk = false\n"
         );
         CaseFile::parse(&text)
             .unwrap()
@@ -134,7 +149,7 @@ fn table_profile_reproduces_cosine() {
     }
     std::fs::write(dir.join("profile.csv"), csv).unwrap();
     let nt = "rheology = \"newtonian\"";
-    let cosine = dp(&case("severity = 0.5", nt, 0));
+    let cosine = dp(&case("severity_kind = \"area\"\nseverity = 0.5", nt, 0));
     let text = format!(
         "[vessel]\nupstream_d = 3.0\ndownstream_d = 8.0\n[lesion]\nshape = \"table\"\nprofile_csv = \"profile.csv\"\n[blood]\n{nt}\n[flow]\nflow_ml_s = 2.0\n[mesh]\nlevel = 0\n[solver]\nthreads = 1\n[output]\nvtk = false\n"
     );

@@ -48,10 +48,11 @@ impl Default for VesselInput {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LesionInput {
-    /// Severity S in (0, 1) (default 0.5).
-    pub severity: f64,
-    /// `area` or `diameter` (default `area`); echoed in summary.json.
-    pub severity_kind: SeverityKind,
+    /// Severity S in (0, 1). Omitted together with `severity_kind`: 0.5 by area.
+    pub severity: Option<f64>,
+    /// `area` or `diameter`: required whenever `severity` is given (40 % by area is 22.5 % by
+    /// diameter, so a bare number is ambiguous); echoed in summary.json.
+    pub severity_kind: Option<SeverityKind>,
     /// `cosine`, `irregular` or `table` (default `cosine`).
     pub shape: ShapeName,
     /// Ripple amplitude ε / R0 of `irregular` (default 0.05).
@@ -78,8 +79,8 @@ pub enum ShapeName {
 impl Default for LesionInput {
     fn default() -> Self {
         LesionInput {
-            severity: 0.5,
-            severity_kind: SeverityKind::Area,
+            severity: None,
+            severity_kind: None,
             shape: ShapeName::Cosine,
             irregularity_amplitude: 0.05,
             irregularity_ripples: 6,
@@ -523,14 +524,25 @@ impl CaseFile {
                 "a path",
             ));
         }
+        let (severity, severity_kind) = match (l.severity, l.severity_kind) {
+            (Some(s), Some(k)) => (s, k),
+            (None, k) => (0.5, k.unwrap_or(SeverityKind::Area)),
+            (Some(s), None) => {
+                return Err(field(
+                    "lesion.severity_kind",
+                    "given with lesion.severity: \"area\" or \"diameter\"",
+                    format!("nothing (severity = {s})"),
+                ))
+            }
+        };
         let vessel = Vessel {
             radius: r0,
             outlet_radius: v.outlet_radius_mm.unwrap_or(v.radius_mm) * MM_M,
             upstream: v.upstream_d * d,
             lesion_length: v.lesion_length_d * d,
             downstream: v.downstream_d * d,
-            severity: l.severity,
-            severity_kind: l.severity_kind,
+            severity,
+            severity_kind,
             shape,
         };
         if let LesionShape::Table(_) = vessel.shape {
@@ -551,8 +563,8 @@ impl CaseFile {
                     return Err(field(name, "positive", val));
                 }
             }
-            if !(l.severity > 0.0 && l.severity < 1.0) {
-                return Err(field("lesion.severity", "in (0, 1) exclusive", l.severity));
+            if !(severity > 0.0 && severity < 1.0) {
+                return Err(field("lesion.severity", "in (0, 1) exclusive", severity));
             }
         }
         vessel.validate()?;
