@@ -4,7 +4,10 @@
 //!
 //! The library is organised by concern (see the README's architecture section):
 //! - [`units`]: unit conversions at the edges (everything inside is SI);
-//! - [`msgs`]: the wire contract shared by every participant (re-export of `hemocosim-msgs`).
+//! - [`msgs`]: the wire contract shared by every participant (re-export of `hemocosim-msgs`);
+//! - [`transport`]: the bus between participants, one [`transport::Link`] trait over in-process,
+//!   iceoryx2 and zenoh backends;
+//! - [`record`]: MCAP recording of every channel of a run, and the reader replay builds on.
 //!
 //! The library has no unsafe code; all of it lives in the FMU crate.
 #![forbid(unsafe_code)]
@@ -12,4 +15,6 @@
 
 pub use hemocosim_msgs as msgs;
 
+pub mod record;
+pub mod transport;
 pub mod units;

@@ -1,0 +1,153 @@
+//! Shared pieces of the transport tests: one `Backend` per transport, unique run ids, free
+//! loopback ports, and the message values the conformance tests check bit for bit.
+#![allow(dead_code)]
+
+use hemocosim::msgs::{flags, InterfaceState, LesionResponse, Participant, RunId};
+use hemocosim::transport::inproc::{Bus, InProcLink};
+use hemocosim::transport::{Link, LinkError, LinkOptions};
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// Everything a participant needs to join one test run.
+#[derive(Debug, Clone)]
+pub struct Run {
+    /// Unique per test and process.
+    pub id: RunId,
+    /// Loopback TCP port the 1D side listens on (zenoh).
+    pub port: u16,
+}
+
+impl Run {
+    /// A fresh run: the id holds the process id and a counter, the port is free now.
+    pub fn new(tag: &str) -> Self {
+        static COUNTER: AtomicU32 = AtomicU32::new(0);
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let id = format!("t{}-{}-{}", std::process::id(), n, tag);
+        let id = RunId::new(&id[..id.len().min(32)]).expect("valid test run id");
+        Self {
+            id,
+            port: free_port(),
+        }
+    }
+}
+
+/// A loopback port nobody listens on right now.
+pub fn free_port() -> u16 {
+    let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind an ephemeral loopback port");
+    l.local_addr().expect("local address").port()
+}
+
+/// A transport under test. `open` is called on the thread that uses the link.
+pub trait Backend: Clone + Send + Sync + 'static {
+    /// The link type.
+    type L: Link;
+    /// Opens `local`'s link in `run`, talking to `partner`.
+    fn open(
+        &self,
+        run: &Run,
+        local: Participant,
+        partner: Participant,
+    ) -> Result<Self::L, LinkError>;
+}
+
+/// The in-process reference transport.
+#[derive(Debug, Clone, Default)]
+pub struct InProc(pub Bus);
+
+impl Backend for InProc {
+    type L = InProcLink;
+    fn open(
+        &self,
+        run: &Run,
+        local: Participant,
+        partner: Participant,
+    ) -> Result<InProcLink, LinkError> {
+        self.0.open(LinkOptions::new(run.id, local, partner))
+    }
+}
+
+/// iceoryx2 shared memory.
+#[cfg(feature = "iceoryx2")]
+#[derive(Debug, Clone, Default)]
+pub struct Iox;
+
+#[cfg(feature = "iceoryx2")]
+impl Backend for Iox {
+    type L = hemocosim::transport::iceoryx2::Iceoryx2Link;
+    fn open(
+        &self,
+        run: &Run,
+        local: Participant,
+        partner: Participant,
+    ) -> Result<Self::L, LinkError> {
+        hemocosim::transport::iceoryx2::Iceoryx2Link::open(LinkOptions::new(run.id, local, partner))
+    }
+}
+
+/// zenoh peer mode on loopback, multicast scouting off.
+#[cfg(feature = "zenoh")]
+#[derive(Debug, Clone, Default)]
+pub struct Zen;
+
+#[cfg(feature = "zenoh")]
+pub fn zenoh_options(run: &Run, local: Participant) -> hemocosim::transport::zenoh::ZenohOptions {
+    let mut o = hemocosim::transport::zenoh::ZenohOptions::loopback(&run.id, local);
+    let endpoint = format!("tcp/127.0.0.1:{}", run.port);
+    if local == Participant::Net1d {
+        o.listen = vec![endpoint];
+    } else {
+        o.connect = vec![endpoint];
+    }
+    o
+}
+
+#[cfg(feature = "zenoh")]
+impl Backend for Zen {
+    type L = hemocosim::transport::zenoh::ZenohLink;
+    fn open(
+        &self,
+        run: &Run,
+        local: Participant,
+        partner: Participant,
+    ) -> Result<Self::L, LinkError> {
+        hemocosim::transport::zenoh::ZenohLink::open(
+            LinkOptions::new(run.id, local, partner),
+            &zenoh_options(run, local),
+        )
+    }
+}
+
+/// The interface state of step `k` in a run tagged `tag`: values that are not round in binary
+/// and differ per step and per run, so any mix-up or rounding shows.
+pub fn state(k: u64, tag: f64) -> InterfaceState {
+    let kf = k as f64;
+    InterfaceState {
+        step: k,
+        time_s: kf * 1e-3 + 1.0 / 3.0,
+        dt_s: 1e-3,
+        q_in_m3_s: 1.1e-6 * (1.0 + 0.1 * (kf * 0.7).sin()) + tag * 1e-9,
+        p_proximal_pa: 12_000.0 + kf * std::f64::consts::PI,
+        p_distal_pa: 9_000.0 - kf / 7.0 + tag,
+        iteration: (k % 3) as u32,
+        flags: if k.is_multiple_of(5) {
+            flags::CONVERGED
+        } else {
+            0
+        },
+    }
+}
+
+/// The 2D side's deterministic answer to `s`.
+pub fn respond(s: &InterfaceState) -> LesionResponse {
+    LesionResponse {
+        step: s.step,
+        time_s: s.time_s,
+        iteration: s.iteration,
+        flags: flags::CONVERGED | (s.flags & flags::FINAL),
+        p_proximal_pa: s.p_proximal_pa - 0.5,
+        dp_pa: (s.p_proximal_pa - s.p_distal_pa) * 0.25 + s.q_in_m3_s * 1e9,
+        ddp_dq_pa_s_m3: 1.0e9 + s.step as f64,
+        p_probe_pa: s.p_distal_pa + 1.0 / 7.0,
+        wss_max_pa: s.q_in_m3_s * 1e7,
+        residual: 1e-10 / (1.0 + s.step as f64),
+    }
+}
