@@ -354,3 +354,32 @@ fn killed_recorder_loses_at_most_the_flush_interval() {
         assert_eq!(r.message, state(k as u64, 0.0));
     }
 }
+
+/// The reference Python reader (`mcap`, with `jsonschema`) accepts a recording: a channel per
+/// topic, valid JSON Schemas, every message valid, counts equal to the exchanges. Runs when
+/// `HEMOCOSIM_PYTHON` names a Python with those packages (e.g. a venv's `bin/python`).
+#[test]
+fn python_reader_accepts_the_recording() {
+    let Ok(python) = std::env::var("HEMOCOSIM_PYTHON") else {
+        eprintln!("HEMOCOSIM_PYTHON not set: skipping the Python mcap check");
+        return;
+    };
+    let path = tmp("python.mcap");
+    let id = run_id("py");
+    write_run(&path, &id, 1000, &RecorderOptions::default())
+        .finish()
+        .expect("finish");
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/check_mcap.py");
+    let out = std::process::Command::new(python)
+        .arg(script)
+        .arg(&path)
+        .args(["--exchanges", "1000"])
+        .output()
+        .expect("run the Python check");
+    assert!(
+        out.status.success(),
+        "Python check failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -3,6 +3,7 @@
 //!
 //! The partner is this test binary re-invoked with `HEMOCOSIM_TEST_PARTNER` set: its
 //! `partner_process` test then plays the 2D side instead of returning at once.
+#![cfg(any(feature = "iceoryx2", feature = "zenoh"))]
 
 mod transport_support;
 
@@ -52,7 +53,7 @@ fn partner_process() {
             .parse()
             .expect("port number"),
     };
-    let result = match role.as_str() {
+    let result: Result<(), LinkError> = match role.as_str() {
         #[cfg(feature = "iceoryx2")]
         "iceoryx2" => serve_in_child(transport_support::Iox, run),
         #[cfg(feature = "zenoh")]

@@ -6,7 +6,12 @@
 //!   publications only, so a participant never reads back its own;
 //! - one liveliness token per participant, `hemocosim/<run id>/alive/<participant>`; the partner
 //!   subscribes to it with history, so it sees the token appear, and disappear when the partner
-//!   closes its session, its process dies (the TCP connection drops) or the link lease expires.
+//!   closes its session, its process dies (the TCP connection drops) or the link lease expires;
+//! - one liveness beacon per participant, `hemocosim/<run id>/beacon/<participant>`, an empty
+//!   put every 100 ms from a background thread. zenoh can withdraw one route to a token that
+//!   is still alive (seen on loopback when a connection is replaced), so a vanished token counts
+//!   as loss only once the beacon has been silent for 350 ms as well. Loss of a killed partner is
+//!   noticed in about 0.35 s.
 //!
 //! The session runs in peer mode with multicast scouting off. By default it stays on the
 //! loopback interface: the 1D network listens on `tcp/127.0.0.1:<port of the run id>` and every
