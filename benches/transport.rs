@@ -174,22 +174,31 @@ fn main() {
     if args.iter().any(|a| a == "--list") {
         return;
     }
+    // `--only NAME` runs one backend (in-process, iceoryx2, zenoh, mcap).
+    let only = args
+        .iter()
+        .position(|a| a == "--only")
+        .and_then(|i| args.get(i + 1))
+        .cloned();
+    let want = |name: &str| only.as_deref().is_none_or(|o| o == name);
 
-    let bus = hemocosim::transport::inproc::Bus::new();
-    let id = run_id("inproc");
-    let b = bus.clone();
-    round_trip("in-process", n, move |l, p| {
-        b.open(LinkOptions::new(id, l, p))
-    })
-    .expect("in-process");
-    let id = run_id("inproc-loss");
-    loss_detection("in-process", move |l, p| {
-        bus.open(LinkOptions::new(id, l, p))
-    })
-    .expect("in-process loss");
+    if want("in-process") {
+        let bus = hemocosim::transport::inproc::Bus::new();
+        let id = run_id("inproc");
+        let b = bus.clone();
+        round_trip("in-process", n, move |l, p| {
+            b.open(LinkOptions::new(id, l, p))
+        })
+        .expect("in-process");
+        let id = run_id("inproc-loss");
+        loss_detection("in-process", move |l, p| {
+            bus.open(LinkOptions::new(id, l, p))
+        })
+        .expect("in-process loss");
+    }
 
     #[cfg(feature = "iceoryx2")]
-    {
+    if want("iceoryx2") {
         use hemocosim::transport::iceoryx2::Iceoryx2Link;
         let id = run_id("iox");
         round_trip("iceoryx2", n, move |l, p| {
@@ -206,13 +215,14 @@ fn main() {
     #[cfg(feature = "zenoh")]
     {
         use hemocosim::transport::zenoh::{ZenohLink, ZenohOptions};
-        let zopen = |id: RunId| {
+        let zopen = |id: RunId, low_latency: bool| {
             let port = std::net::TcpListener::bind("127.0.0.1:0")
                 .and_then(|l| l.local_addr())
                 .expect("free port")
                 .port();
             move |l: Participant, p: Participant| {
                 let mut o = ZenohOptions::loopback(&id, l);
+                o.low_latency = low_latency;
                 let ep = format!("tcp/127.0.0.1:{port}");
                 if l == NET {
                     o.listen = vec![ep];
@@ -222,9 +232,15 @@ fn main() {
                 ZenohLink::open(LinkOptions::new(id, l, p), &o)
             }
         };
-        round_trip("zenoh", n.min(10_000), zopen(run_id("zen"))).expect("zenoh");
-        loss_detection("zenoh", zopen(run_id("zen-loss"))).expect("zenoh loss");
+        if want("zenoh") {
+            round_trip("zenoh", n.min(10_000), zopen(run_id("zen"), true)).expect("zenoh");
+            round_trip("zenoh-queued", n.min(10_000), zopen(run_id("zenq"), false))
+                .expect("zenoh without low-latency transport");
+            loss_detection("zenoh", zopen(run_id("zen-loss"), true)).expect("zenoh loss");
+        }
     }
 
-    recording(50_000);
+    if want("mcap") {
+        recording(50_000);
+    }
 }

@@ -19,7 +19,8 @@
 //!    same `send` / `try_recv`.
 //!
 //! Waiting is "spin briefly, then block": [`Link::recv`] polls for at most the backend's spin
-//! budget (tens of µs, which catches a fast partner without a wake-up), then blocks in slices of
+//! budget (tens of µs, which catches a fast partner without a wake-up), yielding the core between
+//! polls so that a partner on the same core can run, then blocks in slices of
 //! at most [`LIVENESS_POLL`] so that a lost partner is noticed while waiting. Nothing waits
 //! without a timeout.
 
@@ -362,7 +363,9 @@ pub trait Link {
             if Instant::now() >= spin_until {
                 break;
             }
-            std::hint::spin_loop();
+            // Yield rather than burn the core: when the partner shares this core (2 cores,
+            // other work), it gets to run and answer within our spin budget.
+            std::thread::yield_now();
         }
         let deadline = start + timeout;
         loop {

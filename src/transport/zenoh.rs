@@ -57,6 +57,9 @@ pub struct ZenohOptions {
     /// `root_ca_certificate`, `listen_private_key`, `listen_certificate`, `enable_mtls`,
     /// `connect_private_key`, `connect_certificate`); use `tls/` endpoints with it.
     pub tls: Option<serde_json::Value>,
+    /// zenoh's low-latency unicast transport (no batching queues, no QoS priorities). Both
+    /// ends of a link must agree. Default on.
+    pub low_latency: bool,
 }
 
 impl ZenohOptions {
@@ -74,6 +77,7 @@ impl ZenohOptions {
             connect,
             lease: Duration::from_secs(2),
             tls: None,
+            low_latency: true,
         }
     }
 
@@ -126,6 +130,10 @@ impl ZenohOptions {
             (self.lease.as_millis() as u64).to_string(),
         )?;
         set("transport/link/tx/keep_alive", "4".into())?;
+        if self.low_latency {
+            set("transport/unicast/lowlatency", "true".into())?;
+            set("transport/unicast/qos/enabled", "false".into())?;
+        }
         if let Some(tls) = &self.tls {
             set("transport/link/tls", tls.to_string())?;
         }
