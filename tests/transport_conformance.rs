@@ -29,11 +29,12 @@ fn serve<B: Backend>(b: B, run: Run, tag: f64) -> thread::JoinHandle<Result<u64,
         link.handshake(MEET)?;
         let mut n = 0;
         loop {
-            let s = link.recv::<InterfaceState>(ANSWER)?;
-            let mut expected = state(s.step, tag);
-            expected.flags |= s.flags & flags::FINAL;
-            assert_eq!(s, expected, "2D side got a state of another step or run");
-            link.send(&respond(&s))?;
+            let s = link.answer(ANSWER, |s| {
+                let mut expected = state(s.step, tag);
+                expected.flags |= s.flags & flags::FINAL;
+                assert_eq!(*s, expected, "2D side got a state of another step or run");
+                respond(s)
+            })?;
             link.send(&StepTiming {
                 step: s.step,
                 solve_ns: s.step * 11,

@@ -453,6 +453,22 @@ pub trait Link {
         self.send(&h)
     }
 
+    /// One coupling exchange from the 2D side: waits at most `timeout` for the next
+    /// [`InterfaceState`], answers it with `solve(&state)` and returns the state (its
+    /// [`flags::FINAL`](crate::msgs::flags::FINAL) bit tells the caller to stop). The answer's
+    /// step and iteration are set from the state.
+    fn answer<F>(&mut self, timeout: Duration, solve: F) -> Result<InterfaceState, LinkError>
+    where
+        F: FnOnce(&InterfaceState) -> LesionResponse,
+    {
+        let state = self.recv::<InterfaceState>(timeout)?;
+        let mut response = solve(&state);
+        response.step = state.step;
+        response.iteration = state.iteration;
+        self.send(&response)?;
+        Ok(state)
+    }
+
     /// One coupling exchange from the 1D side: sends `state` and waits at most `timeout` for the
     /// [`LesionResponse`] with the same step and iteration (stale answers are skipped).
     fn exchange(
