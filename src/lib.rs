@@ -8,7 +8,10 @@
 //! - [`heart`]: lumped heart (time-varying elastance ventricle, valves) and its Windkessel load;
 //! - [`units`]: unit conversions at the edges (everything inside is SI);
 //! - [`stenosis2d`]: the 2D axisymmetric lesion model (Navier–Stokes, four rheologies);
-//! - [`msgs`]: the wire contract shared by every participant (re-export of `hemocosim-msgs`).
+//! - [`msgs`]: the wire contract shared by every participant (re-export of `hemocosim-msgs`);
+//! - [`transport`]: the bus between participants, one [`transport::Link`] trait over in-process,
+//!   iceoryx2 and zenoh backends;
+//! - [`record`]: MCAP recording of every channel of a run, and the reader replay builds on.
 //!
 //! The library has no unsafe code; all of it lives in the FMU crate.
 #![forbid(unsafe_code)]
@@ -19,5 +22,7 @@ pub use hemocosim_msgs as msgs;
 pub mod clinical;
 pub mod coupling;
 pub mod heart;
+pub mod record;
 pub mod stenosis2d;
+pub mod transport;
 pub mod units;
