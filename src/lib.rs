@@ -4,7 +4,8 @@
 //!
 //! The library is organised by concern (see the README's architecture section):
 //! - [`units`]: unit conversions at the edges (everything inside is SI);
-//! - [`msgs`]: the wire contract shared by every participant (re-export of `hemocosim-msgs`).
+//! - [`msgs`]: the wire contract shared by every participant (re-export of `hemocosim-msgs`);
+//! - [`network1d`]: the 1D arterial network solver (LCG and MUSCL schemes, junctions, outlets).
 //!
 //! The library has no unsafe code; all of it lives in the FMU crate.
 #![forbid(unsafe_code)]
@@ -12,4 +13,5 @@
 
 pub use hemocosim_msgs as msgs;
 
+pub mod network1d;
 pub mod units;

@@ -4,6 +4,7 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod net1d;
 mod schema;
 
 /// Coupled 1D arterial network / 2D lesion model for FFR and iFR of stenosed coronary arteries.
@@ -29,6 +30,8 @@ struct Cli {
 enum Command {
     /// Print or write the JSON Schemas of the wire messages (for writing your own participant).
     Schema(schema::Args),
+    /// Run the 1D arterial network solver (built-in network or TOML/openBF file).
+    Net1d(net1d::Args),
 }
 
 fn init_logging(verbose: u8, quiet: bool) {
@@ -50,6 +53,7 @@ fn init_logging(verbose: u8, quiet: bool) {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Schema(args) => schema::run(args),
+        Command::Net1d(args) => net1d::run(args),
     }
 }
 

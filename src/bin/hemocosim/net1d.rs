@@ -1,0 +1,258 @@
+//! `hemocosim net1d`: run the 1D arterial network solver on a built-in network or a file.
+
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use hemocosim::network1d::solver::{Probe, Quantity, RunConfig, Site};
+use hemocosim::network1d::{builtin, io, Network, SchemeKind, Simulation, SolverOptions, VesselId};
+use hemocosim::units::MMHG_PA;
+
+/// Run the 1D arterial network (LCG or MUSCL) for some cardiac cycles and write
+/// `DIR/summary.json` and `DIR/probes.csv` (last cycle; SI units).
+///
+/// NETWORK is a built-in name (arterial61, boileau-single-pulse, boileau-cca, boileau-uta,
+/// boileau-aortic-bifurcation, matthys37, adan56) or a file: our TOML format, or an openBF
+/// `.yaml` network (its inlet file beside it).
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Built-in network name or path of a network file (.toml, or openBF .yaml).
+    #[arg(default_value = "arterial61")]
+    network: String,
+
+    /// Interior scheme.
+    #[arg(long, default_value = "lcg", value_parser = ["lcg", "muscl"])]
+    scheme: String,
+
+    /// Largest number of cardiac cycles; stops earlier once periodic (see --tolerance-mmhg).
+    #[arg(long, default_value_t = 10)]
+    cycles: usize,
+
+    /// Periodic-convergence tolerance: largest change of mid-vessel pressure between two
+    /// consecutive cycles [mmHg].
+    #[arg(long, default_value_t = 0.1)]
+    tolerance_mmhg: f64,
+
+    /// Grid points per segment for every vessel (default: each vessel's own, else 100).
+    #[arg(long)]
+    points: Option<usize>,
+
+    /// Courant number of the time step, in (0, 1].
+    #[arg(long, default_value_t = 0.9)]
+    cfl: f64,
+
+    /// Samples per cycle written to probes.csv.
+    #[arg(long, default_value_t = 200)]
+    samples: usize,
+
+    /// Output directory.
+    #[arg(long, default_value = "net1d-out")]
+    out: PathBuf,
+
+    /// Probe `<vessel>.<inlet|mid|outlet>.<p|q|a|u>` (repeatable); default: all four quantities at
+    /// the inlet, middle and outlet of every vessel.
+    #[arg(long)]
+    probe: Vec<String>,
+
+    /// Grid study (the seed's Fig. 3): run at each of these points per segment and print the peak
+    /// velocity in the middle of the stenosed vessel with relative differences to the finest.
+    #[arg(long, value_delimiter = ',')]
+    grid_study: Option<Vec<usize>>,
+}
+
+fn load(name: &str) -> Result<Network> {
+    if let Some(net) = builtin::by_name(name) {
+        return Ok(net);
+    }
+    let path = Path::new(name);
+    if !path.exists() {
+        bail!(
+            "`{name}` is neither a built-in network ({}) nor an existing file",
+            builtin::NAMES.join(", ")
+        );
+    }
+    io::load(path).with_context(|| format!("loading `{name}`"))
+}
+
+fn all_probes(net: &Network) -> Vec<Probe> {
+    let mut v = Vec::new();
+    for k in 0..net.vessels.len() {
+        for site in [Site::Inlet, Site::Mid, Site::Outlet] {
+            for quantity in [Quantity::P, Quantity::Q, Quantity::A, Quantity::U] {
+                v.push(Probe {
+                    vessel: VesselId(k as u32),
+                    site,
+                    quantity,
+                });
+            }
+        }
+    }
+    v
+}
+
+fn progress(cycles: usize) -> indicatif::ProgressBar {
+    if std::io::stderr().is_terminal() {
+        let pb = indicatif::ProgressBar::new(cycles as u64);
+        pb.set_style(
+            indicatif::ProgressStyle::with_template("{bar:30} cycle {pos}/{len} {msg}")
+                .expect("static template"),
+        );
+        pb
+    } else {
+        indicatif::ProgressBar::hidden()
+    }
+}
+
+/// Runs the subcommand.
+pub fn run(args: Args) -> Result<()> {
+    let net = load(&args.network)?;
+    let scheme: SchemeKind = args.scheme.parse().map_err(anyhow::Error::msg)?;
+    if !(args.tolerance_mmhg.is_finite() && args.tolerance_mmhg > 0.0) {
+        bail!("--tolerance-mmhg must be > 0");
+    }
+    if let Some(list) = &args.grid_study {
+        return grid_study(net, scheme, &args, list);
+    }
+    let probes = if args.probe.is_empty() {
+        all_probes(&net)
+    } else {
+        args.probe
+            .iter()
+            .map(|p| Probe::parse(p, &net))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(anyhow::Error::msg)?
+    };
+    let names: Vec<String> = probes.iter().map(|p| p.name(&net)).collect();
+    let opts = SolverOptions {
+        scheme,
+        cfl: args.cfl,
+        points: args.points,
+    };
+    let segments = net.vessels.len();
+    let nodes = net.nodes.len();
+    let network = net.name.clone();
+    let mut sim = Simulation::new(net, &opts).context("solver options")?;
+    let period = sim.period();
+    let cfg = RunConfig {
+        max_cycles: args.cycles,
+        tolerance: Some(args.tolerance_mmhg * MMHG_PA),
+        samples_per_cycle: args.samples,
+        probes,
+    };
+    let pb = progress(args.cycles);
+    let start = Instant::now();
+    let report = sim
+        .run(&cfg, |cycle, change| {
+            pb.set_position(cycle as u64);
+            if let Some(c) = change {
+                pb.set_message(format!("change {:.4} mmHg", c / MMHG_PA));
+                tracing::debug!(cycle, change_mmhg = c / MMHG_PA, "cycle done");
+            }
+        })
+        .context("simulation failed")?;
+    pb.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating `{}`", args.out.display()))?;
+    let summary = serde_json::json!({
+        "network": network,
+        "segments": segments,
+        "nodes": nodes,
+        "scheme": scheme.name(),
+        "points_total": sim.solver.total_points(),
+        "cycles_run": report.cycles_run,
+        "period_s": period,
+        "sim_time_s": sim.state.t,
+        "wall_time_s": wall,
+        "real_time_factor": sim.state.t / wall,
+        "converged": report.converged,
+        "tolerance_mmhg": args.tolerance_mmhg,
+        "cycle_change_mmhg": report.cycle_change.iter().map(|c| c / MMHG_PA).collect::<Vec<_>>(),
+        "steps": report.steps,
+        "max_junction_iterations": report.max_junction_iterations,
+        "max_junction_mass_error": report.max_junction_mass_error,
+    });
+    let path = args.out.join("summary.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
+        .with_context(|| format!("writing `{}`", path.display()))?;
+    let path = args.out.join("probes.csv");
+    let mut w = std::io::BufWriter::new(
+        std::fs::File::create(&path).with_context(|| format!("creating `{}`", path.display()))?,
+    );
+    write!(w, "time_s")?;
+    for n in &names {
+        write!(w, ",{n}")?;
+    }
+    writeln!(w)?;
+    for (k, t) in report.times.iter().enumerate() {
+        write!(w, "{t:.9e}")?;
+        for col in &report.samples {
+            write!(w, ",{:.9e}", col[k])?;
+        }
+        writeln!(w)?;
+    }
+    w.flush()?;
+    tracing::info!(
+        "{network}: {} cycles ({}), {:.2} s simulated in {wall:.2} s, converged: {}",
+        report.cycles_run,
+        scheme.name(),
+        sim.state.t,
+        report.converged
+    );
+    Ok(())
+}
+
+fn grid_study(net: Network, scheme: SchemeKind, args: &Args, list: &[usize]) -> Result<()> {
+    let Some(k) = net.vessels.iter().position(|v| v.stenosis.is_some()) else {
+        bail!(
+            "network `{}` has no stenosed vessel for the grid study",
+            net.name
+        );
+    };
+    let probe = Probe {
+        vessel: VesselId(k as u32),
+        site: Site::Mid,
+        quantity: Quantity::U,
+    };
+    let mut peaks = Vec::new();
+    for &n in list {
+        let mut sim = Simulation::new(
+            net.clone(),
+            &SolverOptions {
+                scheme,
+                cfl: args.cfl,
+                points: Some(n),
+            },
+        )
+        .context("solver options")?;
+        let cfg = RunConfig {
+            max_cycles: args.cycles,
+            tolerance: Some(args.tolerance_mmhg * MMHG_PA),
+            samples_per_cycle: args.samples,
+            probes: vec![probe],
+        };
+        let r = sim
+            .run(&cfg, |_, _| {})
+            .with_context(|| format!("grid study at {n} points"))?;
+        peaks.push((n, r.samples[0].iter().cloned().fold(f64::MIN, f64::max)));
+    }
+    let finest = peaks
+        .iter()
+        .max_by_key(|p| p.0)
+        .map(|p| p.1)
+        .unwrap_or(f64::NAN);
+    println!(
+        "grid study: peak velocity at the middle of `{}` ({})",
+        net.vessels[k].name,
+        scheme.name()
+    );
+    println!(
+        "{:>8} {:>14} {:>14}",
+        "points", "peak u [m/s]", "vs finest [%]"
+    );
+    for (n, u) in peaks {
+        println!("{n:>8} {u:>14.5} {:>14.3}", 100.0 * (u - finest) / finest);
+    }
+    Ok(())
+}

@@ -1,0 +1,784 @@
+//! The time stepper: plain state ([`State`]), a solver holding only grids and scratch
+//! ([`Solver`]), and the simple path for callers ([`Simulation`]) that runs cardiac cycles to
+//! periodic convergence and samples probes.
+//!
+//! Stages of one step `t → t + Δt`:
+//! 1. copy the state to the scratch "old" arrays;
+//! 2. the scheme advances every vessel's interior points;
+//! 3. every vessel end gets its outgoing characteristic at t + Δt by tracing it back to its foot
+//!    (linear interpolation of W at t, friction integrated along it);
+//! 4. inlet, outlets, junctions and links set the end points from those characteristics.
+
+use super::boundary::{area_for_flow, outlet_resistance, Inlet, InletValue, Outlet};
+use super::junction::{solve_junction, solve_link, End, JunctionError, JunctionStats};
+use super::lumped::{ExternalLesion, PressureDrop};
+use super::network::{Network, NodeId, NodeKind, VesselId, MAX_JUNCTION_VESSELS};
+use super::scheme::{self, Scheme, SchemeKind, VesselGrid};
+use super::tube;
+use super::vessel::VesselProfile;
+
+/// Default grid points per segment (the seed's 100).
+pub const DEFAULT_POINTS: usize = 100;
+
+/// Solver parameters.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverOptions {
+    /// Interior scheme.
+    pub scheme: SchemeKind,
+    /// Courant number for the time step, in (0, 1] (default 0.9).
+    pub cfl: f64,
+    /// Points per segment for every vessel (overrides each vessel's `points`); when `None`, a
+    /// vessel's own `points` or [`DEFAULT_POINTS`].
+    pub points: Option<usize>,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        SolverOptions {
+            scheme: SchemeKind::Lcg,
+            cfl: 0.9,
+            points: None,
+        }
+    }
+}
+
+/// Why solver options were rejected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum OptionsError {
+    /// CFL outside (0, 1].
+    #[error("field `cfl` must be in (0, 1], is {0}")]
+    Cfl(f64),
+    /// Too few points.
+    #[error("field `points` must be at least 3, is {0}")]
+    Points(usize),
+}
+
+impl SolverOptions {
+    /// Checks the ranges.
+    pub fn validate(&self) -> Result<(), OptionsError> {
+        if !(self.cfl > 0.0 && self.cfl <= 1.0) {
+            return Err(OptionsError::Cfl(self.cfl));
+        }
+        if let Some(n) = self.points {
+            if n < 3 {
+                return Err(OptionsError::Points(n));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A failed time step; says where and when.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StepError {
+    /// The area became non-positive or not finite.
+    #[error("vessel `{vessel}` point {point}: area became {value:e} m² at t = {t:.6} s (unstable: reduce the CFL or refine)")]
+    NegativeArea {
+        /// Vessel name.
+        vessel: String,
+        /// Point index along the vessel.
+        point: usize,
+        /// Simulation time [s].
+        t: f64,
+        /// The offending value [m²].
+        value: f64,
+    },
+    /// A boundary condition could not be satisfied.
+    #[error("vessel `{vessel}`: {what} boundary condition has no solution at t = {t:.6} s")]
+    Boundary {
+        /// Vessel name.
+        vessel: String,
+        /// Which condition.
+        what: &'static str,
+        /// Simulation time [s].
+        t: f64,
+    },
+    /// A junction or link failed.
+    #[error(transparent)]
+    Junction(#[from] JunctionError),
+}
+
+/// The solution: areas and flows at every grid point (flat, vessel after vessel), the
+/// Windkessel capacitor pressures and the link flows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Time [s].
+    pub t: f64,
+    /// Area A [m²] at every point.
+    pub a: Vec<f64>,
+    /// Volume flow Q [m³/s] at every point.
+    pub q: Vec<f64>,
+    /// Windkessel capacitor pressure [Pa] per vessel (unused entries 0).
+    pub pc: Vec<f64>,
+    /// Flow through each link at the last step [m³/s].
+    pub link_q: Vec<f64>,
+}
+
+/// Statistics of one step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepStats {
+    /// The step size used [s].
+    pub dt: f64,
+    /// Largest Newton iteration count over junctions and links.
+    pub max_junction_iterations: u32,
+    /// Largest final junction residual (scaled).
+    pub max_junction_residual: f64,
+    /// Largest mass imbalance |Σ s Q| at any junction relative to the largest flow there.
+    pub max_junction_mass_error: f64,
+}
+
+/// Where on a vessel a probe sits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Site {
+    /// x = 0.
+    Inlet,
+    /// The middle point (point (n−1)/2; exact for odd n).
+    Mid,
+    /// x = L.
+    Outlet,
+}
+
+/// What a probe measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    /// Pressure p [Pa].
+    P,
+    /// Flow Q [m³/s].
+    Q,
+    /// Area A [m²].
+    A,
+    /// Velocity u [m/s].
+    U,
+}
+
+/// One sampled quantity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Probe {
+    /// The vessel.
+    pub vessel: VesselId,
+    /// Where on it.
+    pub site: Site,
+    /// What.
+    pub quantity: Quantity,
+}
+
+impl Probe {
+    /// Column name `<vessel>.<inlet|mid|outlet>.<p|q|a|u>`.
+    pub fn name(&self, net: &Network) -> String {
+        let s = match self.site {
+            Site::Inlet => "inlet",
+            Site::Mid => "mid",
+            Site::Outlet => "outlet",
+        };
+        let q = match self.quantity {
+            Quantity::P => "p",
+            Quantity::Q => "q",
+            Quantity::A => "a",
+            Quantity::U => "u",
+        };
+        format!("{}.{s}.{q}", net.vessels[self.vessel.index()].name)
+    }
+
+    /// Parses `<vessel>.<site>.<quantity>` against a network.
+    pub fn parse(s: &str, net: &Network) -> Result<Self, String> {
+        let mut parts = s.rsplitn(3, '.');
+        let (Some(q), Some(site), Some(v)) = (parts.next(), parts.next(), parts.next()) else {
+            return Err(format!(
+                "probe `{s}` is not `<vessel>.<inlet|mid|outlet>.<p|q|a|u>`"
+            ));
+        };
+        let vessel = net
+            .vessel_id(v)
+            .ok_or_else(|| format!("probe `{s}`: no vessel named `{v}`"))?;
+        let site = match site {
+            "inlet" => Site::Inlet,
+            "mid" => Site::Mid,
+            "outlet" => Site::Outlet,
+            _ => return Err(format!("probe `{s}`: site must be inlet, mid or outlet")),
+        };
+        let quantity = match q {
+            "p" => Quantity::P,
+            "q" => Quantity::Q,
+            "a" => Quantity::A,
+            "u" => Quantity::U,
+            _ => return Err(format!("probe `{s}`: quantity must be p, q, a or u")),
+        };
+        Ok(Probe {
+            vessel,
+            site,
+            quantity,
+        })
+    }
+}
+
+/// Grids and scratch; borrows the network and the state on every call.
+#[derive(Debug)]
+pub struct Solver {
+    grids: Vec<VesselGrid>,
+    scheme: Box<dyn Scheme>,
+    kind: SchemeKind,
+    cfl: f64,
+    a_old: Vec<f64>,
+    q_old: Vec<f64>,
+    /// External lesion models replacing links (index = link), for the coupled interface.
+    external: Vec<Option<ExternalLesion>>,
+    junction_out: [(f64, f64); MAX_JUNCTION_VESSELS],
+    /// Reference area at each vessel's outlet for the reflection condition: the initial state [m²].
+    a_ref_out: Vec<f64>,
+}
+
+/// Characteristic traced back to its foot at an end of vessel grid `g` in state (a, q).
+fn outgoing_characteristic(
+    g: &VesselGrid,
+    a: &[f64],
+    q: &[f64],
+    outlet_end: bool,
+    dt: f64,
+    rho: f64,
+) -> f64 {
+    let p = &g.profile;
+    let n = g.n;
+    let (i0, i1) = if outlet_end { (n - 1, n - 2) } else { (0, 1) };
+    let w = |i: usize| {
+        let ai = a[g.offset + i];
+        let u = q[g.offset + i] / ai;
+        let (w1, w2) = tube::characteristics(ai, u, p.beta[i], rho);
+        if outlet_end {
+            w1
+        } else {
+            w2
+        }
+    };
+    let a0 = a[g.offset + i0];
+    let u0 = q[g.offset + i0] / a0;
+    let c0 = tube::wave_speed(a0, p.beta[i0], rho);
+    let lambda = if outlet_end { u0 + c0 } else { c0 - u0 };
+    let theta = (lambda * dt / p.dx).clamp(0.0, 1.0);
+    let wf = (1.0 - theta) * w(i0) + theta * w(i1);
+    wf - dt * g.kr * u0 / a0
+}
+
+impl Solver {
+    /// Discretises `net` with `opts`.
+    pub fn new(net: &Network, opts: &SolverOptions) -> Result<Self, OptionsError> {
+        opts.validate()?;
+        let rho = net.blood.density;
+        let mut grids = Vec::with_capacity(net.vessels.len());
+        let mut offset = 0;
+        for v in &net.vessels {
+            let n = opts.points.or(v.points).unwrap_or(DEFAULT_POINTS);
+            let profile = VesselProfile::sample(v, n);
+            let kr = 2.0 * std::f64::consts::PI * (v.profile + 2.0) * net.blood.viscosity / rho;
+            grids.push(VesselGrid {
+                offset,
+                n,
+                profile,
+                kr,
+                p_ext: v.external_pressure,
+            });
+            offset += n;
+        }
+        let max_n = grids.iter().map(|g| g.n).max().unwrap_or(3);
+        let a_ref_out = grids
+            .iter()
+            .map(|g| {
+                let (a0, b) = (g.profile.a0[g.n - 1], g.profile.beta[g.n - 1]);
+                tube::area_at_pressure(net.initial_pressure.unwrap_or(g.p_ext) - g.p_ext, a0, b)
+                    .unwrap_or(a0)
+            })
+            .collect();
+        Ok(Solver {
+            scheme: scheme::build(opts.scheme, max_n),
+            kind: opts.scheme,
+            cfl: opts.cfl,
+            a_old: vec![0.0; offset],
+            q_old: vec![0.0; offset],
+            external: vec![None; net.links.len()],
+            junction_out: [(0.0, 0.0); MAX_JUNCTION_VESSELS],
+            a_ref_out,
+            grids,
+        })
+    }
+
+    /// The scheme in use.
+    pub fn scheme(&self) -> SchemeKind {
+        self.kind
+    }
+
+    /// The grid of one vessel.
+    pub fn grid(&self, v: VesselId) -> &VesselGrid {
+        &self.grids[v.index()]
+    }
+
+    /// Total number of grid points.
+    pub fn total_points(&self) -> usize {
+        self.a_old.len()
+    }
+
+    /// The initial state: at rest (Q = 0) at the network's initial pressure (or each vessel's
+    /// external pressure); Windkessel capacitors charged to the same pressure.
+    pub fn initial_state(&self, net: &Network) -> State {
+        let mut a = vec![0.0; self.a_old.len()];
+        let mut pc = vec![0.0; net.vessels.len()];
+        for (k, g) in self.grids.iter().enumerate() {
+            let p0 = net.initial_pressure.unwrap_or(g.p_ext);
+            for i in 0..g.n {
+                a[g.offset + i] =
+                    tube::area_at_pressure(p0 - g.p_ext, g.profile.a0[i], g.profile.beta[i])
+                        .unwrap_or(g.profile.a0[i]);
+            }
+            pc[k] = p0;
+        }
+        State {
+            t: 0.0,
+            q: vec![0.0; a.len()],
+            a,
+            pc,
+            link_q: vec![0.0; net.links.len()],
+        }
+    }
+
+    /// The largest stable step at the configured CFL [s].
+    pub fn stable_dt(&self, net: &Network, st: &State) -> f64 {
+        let rho = net.blood.density;
+        let mut dt = f64::INFINITY;
+        for g in &self.grids {
+            let mut smax: f64 = 0.0;
+            for i in 0..g.n {
+                let a = st.a[g.offset + i];
+                let s =
+                    (st.q[g.offset + i] / a).abs() + tube::wave_speed(a, g.profile.beta[i], rho);
+                smax = smax.max(s);
+            }
+            dt = dt.min(g.profile.dx / smax);
+        }
+        self.cfl * dt
+    }
+
+    /// Replaces the Young–Tsai model of link `link` by an external lesion (the coupled
+    /// interface of issue #6); `None` restores the network's own model.
+    pub fn set_external_lesion(&mut self, link: usize, model: Option<ExternalLesion>) {
+        self.external[link] = model;
+    }
+
+    fn end_of(&self, net: &Network, st: &State, v: VesselId, outlet_end: bool, dt: f64) -> End {
+        let g = &self.grids[v.index()];
+        let i = if outlet_end { g.n - 1 } else { 0 };
+        End {
+            w: outgoing_characteristic(
+                g,
+                &self.a_old,
+                &self.q_old,
+                outlet_end,
+                dt,
+                net.blood.density,
+            ),
+            sign: if outlet_end { 1.0 } else { -1.0 },
+            a0: g.profile.a0[i],
+            beta: g.profile.beta[i],
+            p_ext: g.p_ext,
+            a_guess: st.a[g.offset + i],
+        }
+    }
+
+    fn set_end(&self, st: &mut State, v: VesselId, outlet_end: bool, a: f64, u: f64) {
+        let g = &self.grids[v.index()];
+        let k = g.offset + if outlet_end { g.n - 1 } else { 0 };
+        st.a[k] = a;
+        st.q[k] = a * u;
+    }
+
+    /// Advances `st` by `dt` [s].
+    pub fn step(&mut self, net: &Network, st: &mut State, dt: f64) -> Result<StepStats, StepError> {
+        let rho = net.blood.density;
+        self.a_old.copy_from_slice(&st.a);
+        self.q_old.copy_from_slice(&st.q);
+        for (k, g) in self.grids.iter().enumerate() {
+            let r = g.offset..g.offset + g.n;
+            self.scheme.advance_interior(
+                g,
+                rho,
+                &self.a_old[r.clone()],
+                &self.q_old[r.clone()],
+                &mut st.a[r.clone()],
+                &mut st.q[r],
+                dt,
+            );
+            for i in 1..g.n - 1 {
+                let a = st.a[g.offset + i];
+                if a.is_nan() || a <= 0.0 {
+                    return Err(StepError::NegativeArea {
+                        vessel: net.vessels[k].name.clone(),
+                        point: i,
+                        t: st.t + dt,
+                        value: a,
+                    });
+                }
+            }
+        }
+        let t1 = st.t + dt;
+        let mut stats = StepStats {
+            dt,
+            ..Default::default()
+        };
+        for (n, node) in net.nodes.iter().enumerate() {
+            match node.kind {
+                NodeKind::Inlet => self.apply_inlet(net, st, dt, t1)?,
+                NodeKind::Terminal => self.apply_outlet(net, st, node.incoming[0], dt, t1)?,
+                NodeKind::Junction => {
+                    let mut ends = [End {
+                        w: 0.0,
+                        sign: 1.0,
+                        a0: 1.0,
+                        beta: 1.0,
+                        p_ext: 0.0,
+                        a_guess: 1.0,
+                    }; MAX_JUNCTION_VESSELS];
+                    let mut m = 0;
+                    for &v in &node.incoming {
+                        ends[m] = self.end_of(net, st, v, true, dt);
+                        m += 1;
+                    }
+                    for &v in &node.outgoing {
+                        ends[m] = self.end_of(net, st, v, false, dt);
+                        m += 1;
+                    }
+                    let mut out = self.junction_out;
+                    let js = solve_junction(&ends[..m], rho, NodeId(n as u32), t1, &mut out[..m])?;
+                    let (mut qmax, mut qsum) = (0.0f64, 0.0);
+                    for (k, &v) in node.incoming.iter().chain(&node.outgoing).enumerate() {
+                        let outlet_end = k < node.incoming.len();
+                        self.set_end(st, v, outlet_end, out[k].0, out[k].1);
+                        let qk = out[k].0 * out[k].1;
+                        qmax = qmax.max(qk.abs());
+                        qsum += ends[k].sign * qk;
+                    }
+                    // relative imbalance, counted once the flows are above 0.1 µL/s
+                    if qmax > 1e-10 {
+                        stats.max_junction_mass_error =
+                            stats.max_junction_mass_error.max(qsum.abs() / qmax);
+                    }
+                    merge(&mut stats, &js);
+                }
+                NodeKind::Link(li) => {
+                    let up = self.end_of(net, st, node.incoming[0], true, dt);
+                    let down = self.end_of(net, st, node.outgoing[0], false, dt);
+                    let model: &dyn PressureDrop = match &self.external[li] {
+                        Some(ext) => ext,
+                        None => &net.links[li].model,
+                    };
+                    let (out, js) = solve_link(
+                        &up,
+                        &down,
+                        model,
+                        &net.blood,
+                        st.link_q[li],
+                        dt,
+                        NodeId(n as u32),
+                        t1,
+                    )?;
+                    self.set_end(st, node.incoming[0], true, out[0].0, out[0].1);
+                    self.set_end(st, node.outgoing[0], false, out[1].0, out[1].1);
+                    st.link_q[li] = out[0].0 * out[0].1;
+                    merge(&mut stats, &js);
+                }
+            }
+        }
+        st.t = t1;
+        Ok(stats)
+    }
+
+    fn apply_inlet(
+        &self,
+        net: &Network,
+        st: &mut State,
+        dt: f64,
+        t1: f64,
+    ) -> Result<(), StepError> {
+        let rho = net.blood.density;
+        let v = net.inlet_vessel;
+        let e = self.end_of(net, st, v, false, dt);
+        let fail = || StepError::Boundary {
+            vessel: net.vessels[v.index()].name.clone(),
+            what: "inlet",
+            t: t1,
+        };
+        let (a, u) = match net.inlet.value(t1) {
+            InletValue::Flow(qin) => {
+                let a = area_for_flow(qin, e.w, 1.0, e.beta, rho, e.a_guess).ok_or_else(fail)?;
+                (a, qin / a)
+            }
+            InletValue::Pressure(p) => {
+                let a = tube::area_at_pressure(p - e.p_ext, e.a0, e.beta).ok_or_else(fail)?;
+                (a, e.w + 4.0 * tube::wave_speed(a, e.beta, rho))
+            }
+        };
+        self.set_end(st, v, false, a, u);
+        Ok(())
+    }
+
+    fn apply_outlet(
+        &self,
+        net: &Network,
+        st: &mut State,
+        v: VesselId,
+        dt: f64,
+        t1: f64,
+    ) -> Result<(), StepError> {
+        let rho = net.blood.density;
+        let e = self.end_of(net, st, v, true, dt);
+        let name = || net.vessels[v.index()].name.clone();
+        let outlet = net.vessels[v.index()]
+            .outlet
+            .expect("validated: terminal vessels have an outlet");
+        let (a, u) = match outlet {
+            Outlet::Reflection { rt } => {
+                // reference: the initial state at rest (u = 0)
+                let c0 = tube::wave_speed(self.a_ref_out[v.index()], e.beta, rho);
+                let w2 = -4.0 * c0 - rt * (e.w - 4.0 * c0);
+                tube::from_characteristics(e.w, w2, e.beta, rho).ok_or_else(|| {
+                    StepError::Boundary {
+                        vessel: name(),
+                        what: "reflection",
+                        t: t1,
+                    }
+                })?
+            }
+            Outlet::Resistance { r, p_out } => outlet_resistance(
+                e.w, e.a0, e.beta, rho, e.p_ext, p_out, r, e.a_guess,
+            )
+            .ok_or_else(|| StepError::Boundary {
+                vessel: name(),
+                what: "resistance",
+                t: t1,
+            })?,
+            Outlet::Windkessel3 { r1, r2, c, p_v } => {
+                let pc = st.pc[v.index()];
+                let (a, u) = outlet_resistance(e.w, e.a0, e.beta, rho, e.p_ext, pc, r1, e.a_guess)
+                    .ok_or_else(|| StepError::Boundary {
+                        vessel: name(),
+                        what: "windkessel",
+                        t: t1,
+                    })?;
+                st.pc[v.index()] = pc + dt / c * (a * u - (pc - p_v) / r2);
+                (a, u)
+            }
+        };
+        self.set_end(st, v, true, a, u);
+        Ok(())
+    }
+
+    /// Value of a probe in state `st`.
+    pub fn probe(&self, net: &Network, st: &State, p: &Probe) -> f64 {
+        let g = &self.grids[p.vessel.index()];
+        let i = match p.site {
+            Site::Inlet => 0,
+            Site::Mid => (g.n - 1) / 2,
+            Site::Outlet => g.n - 1,
+        };
+        let a = st.a[g.offset + i];
+        let q = st.q[g.offset + i];
+        match p.quantity {
+            Quantity::A => a,
+            Quantity::Q => q,
+            Quantity::U => q / a,
+            Quantity::P => {
+                let _ = net;
+                g.p_ext + tube::transmural_pressure(a, g.profile.a0[i], g.profile.beta[i])
+            }
+        }
+    }
+
+    /// Pressure [Pa] at point `i` of vessel `v`.
+    pub fn pressure_at(&self, st: &State, v: VesselId, i: usize) -> f64 {
+        let g = &self.grids[v.index()];
+        g.p_ext + tube::transmural_pressure(st.a[g.offset + i], g.profile.a0[i], g.profile.beta[i])
+    }
+
+    /// The coupled-interface state at link `link` (issue #6): flow into the lesion and the
+    /// static pressures on both sides.
+    pub fn interface_state(
+        &self,
+        net: &Network,
+        st: &State,
+        link: usize,
+    ) -> crate::msgs::InterfaceState {
+        let node = net
+            .nodes
+            .iter()
+            .find(|n| n.kind == NodeKind::Link(link))
+            .expect("link index from this network");
+        let up = node.incoming[0];
+        let down = node.outgoing[0];
+        let gu = &self.grids[up.index()];
+        crate::msgs::InterfaceState {
+            time_s: st.t,
+            q_in_m3_s: st.q[gu.offset + gu.n - 1],
+            p_proximal_pa: self.pressure_at(st, up, gu.n - 1),
+            p_distal_pa: self.pressure_at(st, down, 0),
+            ..Default::default()
+        }
+    }
+}
+
+fn merge(stats: &mut StepStats, js: &JunctionStats) {
+    stats.max_junction_iterations = stats.max_junction_iterations.max(js.iterations);
+    stats.max_junction_residual = stats.max_junction_residual.max(js.residual);
+}
+
+/// How to run cycles.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunConfig {
+    /// At most this many cardiac cycles.
+    pub max_cycles: usize,
+    /// Stop once the largest change of mid-vessel pressure between consecutive cycles, over all
+    /// vessels and sample times, is below this [Pa]; `None`: run all `max_cycles`.
+    pub tolerance: Option<f64>,
+    /// Samples per cycle for probes and the convergence check (≥ 2).
+    pub samples_per_cycle: usize,
+    /// Probes recorded over the last cycle.
+    pub probes: Vec<Probe>,
+}
+
+/// Result of [`Simulation::run`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunReport {
+    /// Cycles run.
+    pub cycles_run: usize,
+    /// Whether the tolerance was met.
+    pub converged: bool,
+    /// Largest mid-vessel pressure change versus the previous cycle [Pa], per cycle from the second.
+    pub cycle_change: Vec<f64>,
+    /// Sample times of the last cycle [s].
+    pub times: Vec<f64>,
+    /// Probe samples of the last cycle, one vector per probe (same order as the config).
+    pub samples: Vec<Vec<f64>>,
+    /// Time steps taken.
+    pub steps: u64,
+    /// Largest junction Newton iteration count seen.
+    pub max_junction_iterations: u32,
+    /// Largest relative junction mass imbalance seen.
+    pub max_junction_mass_error: f64,
+}
+
+/// Network, solver and state together: the simple path.
+#[derive(Debug)]
+pub struct Simulation {
+    /// The network.
+    pub network: Network,
+    /// The solver.
+    pub solver: Solver,
+    /// The current state.
+    pub state: State,
+}
+
+impl Simulation {
+    /// Discretises `network` and sets the initial state.
+    pub fn new(network: Network, opts: &SolverOptions) -> Result<Self, OptionsError> {
+        let solver = Solver::new(&network, opts)?;
+        let state = solver.initial_state(&network);
+        Ok(Simulation {
+            network,
+            solver,
+            state,
+        })
+    }
+
+    /// Cardiac period [s] (from the inlet).
+    pub fn period(&self) -> f64 {
+        match &self.network.inlet {
+            Inlet::FlowFile { .. } => unreachable!("validated networks have resolved inlets"),
+            i => i.period(),
+        }
+    }
+
+    /// Advances to time `t_end` [s] with CFL-limited steps, landing on it exactly.
+    pub fn advance_to(&mut self, t_end: f64, acc: &mut StepStats) -> Result<u64, StepError> {
+        let mut steps = 0;
+        while self.state.t < t_end - 1e-12 {
+            let dt = self
+                .solver
+                .stable_dt(&self.network, &self.state)
+                .min(t_end - self.state.t);
+            let s = self.solver.step(&self.network, &mut self.state, dt)?;
+            acc.max_junction_iterations =
+                acc.max_junction_iterations.max(s.max_junction_iterations);
+            acc.max_junction_mass_error =
+                acc.max_junction_mass_error.max(s.max_junction_mass_error);
+            acc.max_junction_residual = acc.max_junction_residual.max(s.max_junction_residual);
+            steps += 1;
+        }
+        Ok(steps)
+    }
+
+    /// Runs cycles; `on_cycle(cycle, change)` is called after each.
+    pub fn run(
+        &mut self,
+        cfg: &RunConfig,
+        mut on_cycle: impl FnMut(usize, Option<f64>),
+    ) -> Result<RunReport, StepError> {
+        let period = self.period();
+        let s = cfg.samples_per_cycle.max(2);
+        let nv = self.network.vessels.len();
+        let mids: Vec<Probe> = (0..nv)
+            .map(|k| Probe {
+                vessel: VesselId(k as u32),
+                site: Site::Mid,
+                quantity: Quantity::P,
+            })
+            .collect();
+        let mut prev = vec![f64::NAN; s * nv];
+        let mut cur = vec![0.0; s * nv];
+        let mut samples = vec![vec![0.0; s]; cfg.probes.len()];
+        let mut times = vec![0.0; s];
+        let mut report = RunReport {
+            cycles_run: 0,
+            converged: false,
+            cycle_change: Vec::new(),
+            times: Vec::new(),
+            samples: Vec::new(),
+            steps: 0,
+            max_junction_iterations: 0,
+            max_junction_mass_error: 0.0,
+        };
+        let mut acc = StepStats::default();
+        for cycle in 0..cfg.max_cycles {
+            let t0 = self.state.t;
+            for k in 0..s {
+                let tk = t0 + period * (k + 1) as f64 / s as f64;
+                report.steps += self.advance_to(tk, &mut acc)?;
+                times[k] = self.state.t;
+                for (j, p) in mids.iter().enumerate() {
+                    cur[k * nv + j] = self.solver.probe(&self.network, &self.state, p);
+                }
+                for (j, p) in cfg.probes.iter().enumerate() {
+                    samples[j][k] = self.solver.probe(&self.network, &self.state, p);
+                }
+            }
+            report.cycles_run = cycle + 1;
+            let change = (cycle > 0).then(|| {
+                cur.iter()
+                    .zip(&prev)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max)
+            });
+            if let Some(c) = change {
+                report.cycle_change.push(c);
+            }
+            on_cycle(cycle + 1, change);
+            std::mem::swap(&mut prev, &mut cur);
+            if let (Some(tol), Some(c)) = (cfg.tolerance, change) {
+                if c < tol {
+                    report.converged = true;
+                    break;
+                }
+            }
+        }
+        report.times = times;
+        report.samples = samples;
+        report.max_junction_iterations = acc.max_junction_iterations;
+        report.max_junction_mass_error = acc.max_junction_mass_error;
+        Ok(report)
+    }
+}
