@@ -67,6 +67,8 @@ pub enum JunctionError {
 }
 
 const TOL: f64 = 1e-12;
+/// A scaled residual this small is round-off: accepted when the line search finds no descent.
+const ROUND_OFF: f64 = 1e-9;
 
 /// Gaussian elimination with partial pivoting on a stack matrix; `None` if singular.
 fn gauss_solve<const N: usize>(
@@ -146,6 +148,47 @@ fn residual<const N: usize>(
     Some(f)
 }
 
+/// Scale of the mass equation [m³/s]: the flows at the initial guess (so the tolerance is relative
+/// to the actual flows), at least 10⁻³ of the ends' A0·c0 (below that the round-off of
+/// u = W ∓ 4c dominates).
+fn flow_scale(ends: &[End], rho: f64) -> f64 {
+    let mut q = 0.0;
+    let mut floor = 0.0;
+    for e in ends {
+        let c = tube::wave_speed(e.a_guess, e.beta, rho);
+        q += (e.a_guess * (e.w - 4.0 * e.sign * c)).abs();
+        floor += e.a0 * tube::wave_speed(e.a0, e.beta, rho);
+    }
+    q.max(1e-3 * floor)
+}
+
+/// Jacobian of [`residual`] in the scaled unknowns x_k = A_k / A0_k.
+fn jacobian<const N: usize>(
+    ends: &[End],
+    x: &SVector<f64, N>,
+    rho: f64,
+    qs: f64,
+    ps: f64,
+) -> SMatrix<f64, N, N> {
+    let mut j = SMatrix::<f64, N, N>::zeros();
+    let mut dp0 = 0.0;
+    for k in 0..N {
+        let e = &ends[k];
+        let a = x[k] * e.a0;
+        let (u, c, _) = end_state(e, a, rho);
+        let du = -e.sign * c / a;
+        j[(0, k)] = e.sign * (u + a * du) * e.a0 / qs;
+        let dp = (e.beta / (2.0 * a.sqrt()) + rho * u * du) * e.a0 / ps;
+        if k == 0 {
+            dp0 = dp;
+        } else {
+            j[(k, 0)] = dp0;
+            j[(k, k)] = -dp;
+        }
+    }
+    j
+}
+
 fn solve_n<const N: usize>(
     ends: &[End],
     rho: f64,
@@ -153,10 +196,7 @@ fn solve_n<const N: usize>(
     t: f64,
     out: &mut [(f64, f64)],
 ) -> Result<JunctionStats, JunctionError> {
-    let qs: f64 = ends
-        .iter()
-        .map(|e| e.a0 * tube::wave_speed(e.a0, e.beta, rho))
-        .sum();
+    let qs = flow_scale(ends, rho);
     let ps: f64 = ends
         .iter()
         .map(|e| e.beta * e.a0.sqrt())
@@ -178,23 +218,7 @@ fn solve_n<const N: usize>(
             return Err(fail(stats.residual, stats.iterations));
         }
         stats.iterations += 1;
-        // Jacobian in the scaled unknowns x_k = A_k / A0_k
-        let mut j = SMatrix::<f64, N, N>::zeros();
-        let mut dp0 = 0.0;
-        for k in 0..N {
-            let e = &ends[k];
-            let a = x[k] * e.a0;
-            let (u, c, _) = end_state(e, a, rho);
-            let du = -e.sign * c / a;
-            j[(0, k)] = e.sign * (u + a * du) * e.a0 / qs;
-            let dp = (e.beta / (2.0 * a.sqrt()) + rho * u * du) * e.a0 / ps;
-            if k == 0 {
-                dp0 = dp;
-            } else {
-                j[(k, 0)] = dp0;
-                j[(k, k)] = -dp;
-            }
-        }
+        let j = jacobian::<N>(ends, &x, rho, qs, ps);
         let Some(dx) = gauss_solve(j, -f) else {
             return Err(fail(stats.residual, stats.iterations));
         };
@@ -212,11 +236,27 @@ fn solve_n<const N: usize>(
             alpha *= 0.5;
             stats.backtracks += 1;
             if alpha < 1e-10 {
+                if stats.residual < ROUND_OFF {
+                    break; // converged to round-off: no descent left
+                }
                 return Err(fail(stats.residual, stats.iterations));
             }
         }
-        if (dx * alpha).amax() < 1e-15 {
+        if (dx * alpha).amax() < 1e-15 || alpha < 1e-10 {
             break;
+        }
+    }
+    // one polishing Newton step: quadratic convergence takes the residual to round-off, so
+    // mass is conserved to round-off
+    if stats.residual > 0.0 {
+        if let Some(dx) = gauss_solve(jacobian::<N>(ends, &x, rho, qs, ps), -f) {
+            let trial = x + dx;
+            if let Some(ft) = residual::<N>(ends, &trial, rho, qs, ps) {
+                if ft.amax() <= stats.residual {
+                    x = trial;
+                    stats.residual = ft.amax();
+                }
+            }
         }
     }
     for k in 0..N {
@@ -263,10 +303,7 @@ pub fn solve_link(
 ) -> Result<([(f64, f64); 2], JunctionStats), JunctionError> {
     let rho = blood.density;
     let ends = [*up, *down];
-    let qs: f64 = ends
-        .iter()
-        .map(|e| e.a0 * tube::wave_speed(e.a0, e.beta, rho))
-        .sum();
+    let qs = flow_scale(&ends, rho);
     let ps: f64 = ends
         .iter()
         .map(|e| e.beta * e.a0.sqrt())
@@ -338,11 +375,25 @@ pub fn solve_link(
             alpha *= 0.5;
             stats.backtracks += 1;
             if alpha < 1e-10 {
+                if stats.residual < ROUND_OFF {
+                    break; // converged to round-off: no descent left
+                }
                 return Err(fail(stats.residual, stats.iterations));
             }
         }
-        if (dx * alpha).amax() < 1e-15 {
+        if (dx * alpha).amax() < 1e-15 || alpha < 1e-10 {
             break;
+        }
+    }
+    // one polishing Newton step (see `solve_n`)
+    if stats.residual > 0.0 {
+        if let Some(dx) = gauss_solve(j, -f) {
+            if let Some((ft, _)) = eval(&(x + dx)) {
+                if ft.amax() <= stats.residual {
+                    x += dx;
+                    stats.residual = ft.amax();
+                }
+            }
         }
     }
     let mut out = [(0.0, 0.0); 2];

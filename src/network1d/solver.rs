@@ -240,23 +240,27 @@ fn outgoing_characteristic(
     let p = &g.profile;
     let n = g.n;
     let (i0, i1) = if outlet_end { (n - 1, n - 2) } else { (0, 1) };
-    let w = |i: usize| {
+    let sign = if outlet_end { 1.0 } else { -1.0 };
+    // W relative to the local reference, u ± 4(c − c0(x)): constant along a tapered vessel at
+    // rest, so interpolating it does not see the taper (second order with tapering)
+    let c_ref = |i: usize| tube::wave_speed(p.a0[i], p.beta[i], rho);
+    let w_rel = |i: usize| {
         let ai = a[g.offset + i];
         let u = q[g.offset + i] / ai;
-        let (w1, w2) = tube::characteristics(ai, u, p.beta[i], rho);
-        if outlet_end {
-            w1
-        } else {
-            w2
-        }
+        u + sign * 4.0 * (tube::wave_speed(ai, p.beta[i], rho) - c_ref(i))
     };
-    let a0 = a[g.offset + i0];
-    let u0 = q[g.offset + i0] / a0;
-    let c0 = tube::wave_speed(a0, p.beta[i0], rho);
-    let lambda = if outlet_end { u0 + c0 } else { c0 - u0 };
+    let a_end = a[g.offset + i0];
+    let u_end = q[g.offset + i0] / a_end;
+    let c_end = tube::wave_speed(a_end, p.beta[i0], rho);
+    let lambda = if outlet_end {
+        u_end + c_end
+    } else {
+        c_end - u_end
+    };
     let theta = (lambda * dt / p.dx).clamp(0.0, 1.0);
-    let wf = (1.0 - theta) * w(i0) + theta * w(i1);
-    wf - dt * g.kr * u0 / a0
+    let wf = (1.0 - theta) * w_rel(i0) + theta * w_rel(i1);
+    // back to the absolute W = u ± 4c at the end point, friction integrated along the path
+    wf + sign * 4.0 * c_ref(i0) - dt * g.kr * u_end / a_end
 }
 
 impl Solver {
@@ -446,7 +450,12 @@ impl Solver {
                     }
                     let mut out = self.junction_out;
                     let js = solve_junction(&ends[..m], rho, NodeId(n as u32), t1, &mut out[..m])?;
-                    let (mut qmax, mut qsum) = (0.0f64, 0.0);
+                    // relative imbalance |Σ s Q| / max(max |Q|, 10⁻³ Σ A0 c0)
+                    let mut qmax: f64 = ends[..m]
+                        .iter()
+                        .map(|e| 1e-3 * e.a0 * tube::wave_speed(e.a0, e.beta, rho))
+                        .sum();
+                    let mut qsum = 0.0;
                     for (k, &v) in node.incoming.iter().chain(&node.outgoing).enumerate() {
                         let outlet_end = k < node.incoming.len();
                         self.set_end(st, v, outlet_end, out[k].0, out[k].1);
@@ -454,11 +463,8 @@ impl Solver {
                         qmax = qmax.max(qk.abs());
                         qsum += ends[k].sign * qk;
                     }
-                    // relative imbalance, counted once the flows are above 0.1 µL/s
-                    if qmax > 1e-10 {
-                        stats.max_junction_mass_error =
-                            stats.max_junction_mass_error.max(qsum.abs() / qmax);
-                    }
+                    stats.max_junction_mass_error =
+                        stats.max_junction_mass_error.max(qsum.abs() / qmax);
                     merge(&mut stats, &js);
                 }
                 NodeKind::Link(li) => {
@@ -554,14 +560,30 @@ impl Solver {
                 t: t1,
             })?,
             Outlet::Windkessel3 { r1, r2, c, p_v } => {
+                // Crank–Nicolson for C dPc/dt = Q − (Pc − Pv)/R2, solved together with the
+                // characteristic: Pc(n+1) = α + γ Q(n+1), so p − (R1 + γ) Q = α.
                 let pc = st.pc[v.index()];
-                let (a, u) = outlet_resistance(e.w, e.a0, e.beta, rho, e.p_ext, pc, r1, e.a_guess)
-                    .ok_or_else(|| StepError::Boundary {
-                        vessel: name(),
-                        what: "windkessel",
-                        t: t1,
-                    })?;
-                st.pc[v.index()] = pc + dt / c * (a * u - (pc - p_v) / r2);
+                let g = &self.grids[v.index()];
+                let q_old = self.q_old[g.offset + g.n - 1];
+                let k = dt / (2.0 * c * r2);
+                let alpha = (pc * (1.0 - k) + dt / (2.0 * c) * q_old + 2.0 * k * p_v) / (1.0 + k);
+                let gamma = dt / (2.0 * c) / (1.0 + k);
+                let (a, u) = outlet_resistance(
+                    e.w,
+                    e.a0,
+                    e.beta,
+                    rho,
+                    e.p_ext,
+                    alpha,
+                    r1 + gamma,
+                    e.a_guess,
+                )
+                .ok_or_else(|| StepError::Boundary {
+                    vessel: name(),
+                    what: "windkessel",
+                    t: t1,
+                })?;
+                st.pc[v.index()] = alpha + gamma * a * u;
                 (a, u)
             }
         };

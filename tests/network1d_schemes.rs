@@ -1,0 +1,149 @@
+//! LCG against the independent MUSCL finite-volume scheme (a second method) on the Boileau 2015
+//! benchmark cases 2–4, and the observed order of convergence of both schemes on a smooth case.
+
+use hemocosim::network1d::boundary::{Inlet, Outlet};
+use hemocosim::network1d::network::{Blood, NetworkSpec};
+use hemocosim::network1d::solver::{Probe, Quantity, RunConfig, Site};
+use hemocosim::network1d::vessel::VesselSpec;
+use hemocosim::network1d::{
+    builtin, Network, SchemeKind, Simulation, Solver, SolverOptions, VesselId,
+};
+
+fn last_cycle(
+    name: &str,
+    scheme: SchemeKind,
+    points: usize,
+    cycles: usize,
+) -> (Vec<Vec<f64>>, usize) {
+    let net = builtin::by_name(name).unwrap();
+    let probes: Vec<Probe> = (0..net.vessels.len())
+        .flat_map(|k| {
+            [Quantity::P, Quantity::Q].map(|quantity| Probe {
+                vessel: VesselId(k as u32),
+                site: Site::Mid,
+                quantity,
+            })
+        })
+        .collect();
+    let mut sim = Simulation::new(
+        net,
+        &SolverOptions {
+            scheme,
+            points: Some(points),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let cfg = RunConfig {
+        max_cycles: cycles,
+        tolerance: Some(1e-3 * hemocosim::units::MMHG_PA),
+        samples_per_cycle: 200,
+        probes,
+    };
+    let r = sim.run(&cfg, |_, _| {}).unwrap();
+    (r.samples, r.cycles_run)
+}
+
+fn rel_l2(a: &[f64], b: &[f64]) -> f64 {
+    let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum();
+    let den: f64 = b.iter().map(|y| y * y).sum();
+    (num / den).sqrt()
+}
+
+/// Relative L2 difference of mid-vessel pressure and flow over the last cycle < 1 % at 100
+/// points per segment, LCG vs MUSCL, after both reached periodicity (cycle change < 0.001 mmHg
+/// or 30 cycles), on boileau-cca, boileau-uta and boileau-aortic-bifurcation.
+#[test]
+fn lcg_and_muscl_agree_on_boileau_cases() {
+    for name in ["boileau-cca", "boileau-uta", "boileau-aortic-bifurcation"] {
+        let (l, nl) = last_cycle(name, SchemeKind::Lcg, 100, 30);
+        let (m, nm) = last_cycle(name, SchemeKind::Muscl, 100, 30);
+        for (k, (a, b)) in l.iter().zip(&m).enumerate() {
+            let d = rel_l2(a, b);
+            let what = if k % 2 == 0 { "p" } else { "q" };
+            eprintln!(
+                "{name} vessel {} {what}: rel L2 {:.4} % (cycles {nl}/{nm})",
+                k / 2,
+                100.0 * d
+            );
+            assert!(d < 0.01, "{name} vessel {} {what}: {d}", k / 2);
+        }
+    }
+}
+
+/// A smooth case: a 2 m tapered (r 4 → 3 mm) viscous vessel driven by a Gaussian inflow pulse,
+/// non-reflecting outlet.
+fn smooth_network() -> Network {
+    Network::new(NetworkSpec {
+        name: "smooth".into(),
+        blood: Blood::default(),
+        initial_pressure: None,
+        inlet: Inlet::GaussianFlow {
+            q_peak: 1e-5,
+            t_peak: 0.1,
+            width: 0.04,
+            period: 1.0,
+        },
+        vessels: vec![VesselSpec {
+            name: "v".into(),
+            from: 1,
+            to: 2,
+            length: 2.0,
+            radius_in: 4e-3,
+            radius_out: Some(3e-3),
+            wall_thickness: Some(4e-4),
+            young_modulus: 4e5,
+            external_pressure: 0.0,
+            profile: 2.0,
+            points: None,
+            stenosis: None,
+            outlet: Some(Outlet::Reflection { rt: 0.0 }),
+        }],
+        links: vec![],
+    })
+    .unwrap()
+}
+
+/// Self-convergence: solutions on 41, 81, 161, 321 points with Δt ∝ Δx, compared on the
+/// coarse points at t = 0.2 s (the pulse inside the vessel); observed order log2(e_h / e_h/2)
+/// ≈ 2 for both schemes (measured: LCG 1.90, 1.96; MUSCL 2.01, 2.00).
+#[test]
+fn both_schemes_converge_at_second_order() {
+    let net = smooth_network();
+    for scheme in [SchemeKind::Lcg, SchemeKind::Muscl] {
+        let mut sols = Vec::new();
+        let dt0 = 2e-3;
+        for (level, n) in [41usize, 81, 161, 321].into_iter().enumerate() {
+            let mut solver = Solver::new(
+                &net,
+                &SolverOptions {
+                    scheme,
+                    points: Some(n),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let mut st = solver.initial_state(&net);
+            let dt = dt0 / (1 << level) as f64;
+            let steps = (0.2 / dt).round() as usize;
+            for _ in 0..steps {
+                solver.step(&net, &mut st, dt).unwrap();
+            }
+            let stride = (n - 1) / 40;
+            let q: Vec<f64> = (0..41).map(|i| st.q[i * stride]).collect();
+            sols.push(q);
+        }
+        let err = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let e: Vec<f64> = (0..3).map(|k| err(&sols[k], &sols[k + 1])).collect();
+        let p1 = (e[0] / e[1]).log2();
+        let p2 = (e[1] / e[2]).log2();
+        eprintln!("{scheme:?}: differences {e:?}, observed orders {p1:.2}, {p2:.2}");
+        assert!(p2 > 1.7 && p2 < 2.5, "{scheme:?}: order {p2}");
+    }
+}
