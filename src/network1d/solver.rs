@@ -241,9 +241,10 @@ fn outgoing_characteristic(
     let n = g.n;
     let (i0, i1) = if outlet_end { (n - 1, n - 2) } else { (0, 1) };
     let sign = if outlet_end { 1.0 } else { -1.0 };
-    // W relative to the local reference, u ± 4(c − c0(x)): constant along a tapered vessel at
-    // rest, so interpolating it does not see the taper (second order with tapering)
-    let c_ref = |i: usize| tube::wave_speed(p.a0[i], p.beta[i], rho);
+    // W relative to the local reference, u ± 4(c − c_ref(x)) with c_ref the wave speed of the
+    // initial state at rest: constant along a tapered vessel at rest, so interpolating it does
+    // not see the taper (second order with tapering)
+    let c_ref = |i: usize| g.c_ref[i];
     let w_rel = |i: usize| {
         let ai = a[g.offset + i];
         let u = q[g.offset + i] / ai;
@@ -274,7 +275,15 @@ impl Solver {
             let n = opts.points.or(v.points).unwrap_or(DEFAULT_POINTS);
             let profile = VesselProfile::sample(v, n);
             let kr = 2.0 * std::f64::consts::PI * (v.profile + 2.0) * net.blood.viscosity / rho;
+            let p0 = net.initial_pressure.unwrap_or(v.external_pressure) - v.external_pressure;
+            let c_ref = (0..n)
+                .map(|i| {
+                    let (a0, b) = (profile.a0[i], profile.beta[i]);
+                    tube::wave_speed(tube::area_at_pressure(p0, a0, b).unwrap_or(a0), b, rho)
+                })
+                .collect();
             grids.push(VesselGrid {
+                c_ref,
                 offset,
                 n,
                 profile,

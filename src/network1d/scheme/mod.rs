@@ -27,6 +27,9 @@ pub struct VesselGrid {
     pub kr: f64,
     /// External pressure [Pa].
     pub p_ext: f64,
+    /// Wave speed of the initial state at rest at each point [m/s] (reference of the
+    /// characteristic extrapolation).
+    pub c_ref: Vec<f64>,
 }
 
 /// Which interior scheme.

@@ -1,0 +1,149 @@
+//! The `hemocosim net1d` command: output files exactly as issue #3 specifies, errors as one
+//! sentence with exit code 1, and the grid study.
+
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hemocosim"))
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("hemocosim-net1d-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// summary.json carries the required keys; probes.csv has `time_s` and one
+/// `<vessel>.<inlet|mid|outlet>.<p|q|a|u>` column per probe.
+#[test]
+fn net1d_writes_summary_and_probes() {
+    let out = tmp("run");
+    let st = bin()
+        .args([
+            "-q",
+            "net1d",
+            "boileau-aortic-bifurcation",
+            "--points",
+            "11",
+            "--cycles",
+            "2",
+            "--samples",
+            "20",
+            "--out",
+        ])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "network",
+        "segments",
+        "nodes",
+        "scheme",
+        "cycles_run",
+        "sim_time_s",
+        "wall_time_s",
+        "converged",
+    ] {
+        assert!(s.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(s["segments"], 3);
+    assert_eq!(s["nodes"], 4);
+    assert_eq!(s["scheme"], "lcg");
+    assert_eq!(s["cycles_run"], 2);
+    let csv = std::fs::read_to_string(out.join("probes.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    assert_eq!(header[0], "time_s");
+    assert_eq!(header.len(), 1 + 3 * 3 * 4);
+    assert!(
+        header.contains(&"d1.mid.p")
+            && header.contains(&"parent.inlet.q")
+            && header.contains(&"d2.outlet.u")
+    );
+    assert_eq!(csv.lines().count(), 21);
+    // selected probes only
+    let st = bin()
+        .args([
+            "-q",
+            "net1d",
+            "boileau-cca",
+            "--scheme",
+            "muscl",
+            "--points",
+            "11",
+            "--cycles",
+            "1",
+            "--samples",
+            "10",
+            "--probe",
+            "common_carotid_artery.mid.p",
+            "--out",
+        ])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let csv = std::fs::read_to_string(out.join("probes.csv")).unwrap();
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "time_s,common_carotid_artery.mid.p"
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// A bad network file fails with exit code 1 and one line naming the vessel and field.
+#[test]
+fn net1d_bad_input_is_one_sentence() {
+    let out = tmp("bad");
+    std::fs::create_dir_all(&out).unwrap();
+    let f = out.join("bad.toml");
+    std::fs::write(
+        &f,
+        "name = \"x\"\n[inlet]\nkind = \"sigmoid_pressure\"\n[[vessel]]\nname = \"a\"\nfrom = 1\nto = 2\nlength = 0.1\nradius_in = -1.0\nyoung_modulus = 4e5\noutlet = { kind = \"reflection\", rt = 0.0 }\n",
+    )
+    .unwrap();
+    let o = bin()
+        .args(["-q", "net1d"])
+        .arg(&f)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("`a`") && err.contains("radius_in"), "{err}");
+    let o = bin()
+        .args(["-q", "net1d", "no-such-network"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `--grid-study` prints one row per resolution with the finest at 0 % difference.
+#[test]
+fn net1d_grid_study_prints_table() {
+    let dir = tmp("grid");
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("sten.toml");
+    std::fs::write(
+        &f,
+        "name = \"sten\"\n[inlet]\nkind = \"sigmoid_pressure\"\n[[vessel]]\nname = \"a\"\nfrom = 1\nto = 2\nlength = 0.05\nradius_in = 2e-3\nwall_thickness = 3e-4\nyoung_modulus = 8e5\nstenosis = { centre = 0.025, length = 0.01, severity = 0.5, kind = \"area\" }\noutlet = { kind = \"resistance\", r = 1e10 }\n",
+    )
+    .unwrap();
+    let o = bin()
+        .args(["-q", "net1d"])
+        .arg(&f)
+        .args(["--cycles", "1", "--grid-study", "11,21,31"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let rows: Vec<&str> = text.lines().skip(2).collect();
+    assert_eq!(rows.len(), 3, "{text}");
+    assert!(rows[2].trim_end().ends_with("0.000"), "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,0 +1,72 @@
+//! Tapered vessels: the tapering source term keeps a tapered vessel at uniform pressure at rest
+//! (an exact equilibrium of the continuous equations), for both schemes.
+
+use hemocosim::network1d::boundary::{Inlet, Outlet, Waveform};
+use hemocosim::network1d::network::{Blood, NetworkSpec};
+use hemocosim::network1d::vessel::VesselSpec;
+use hemocosim::network1d::{Network, SchemeKind, Solver, SolverOptions};
+
+fn tapered(p0: f64) -> Network {
+    Network::new(NetworkSpec {
+        name: "taper".into(),
+        blood: Blood::default(),
+        initial_pressure: Some(p0),
+        inlet: Inlet::Flow {
+            waveform: Waveform {
+                t: vec![0.0, 1.0],
+                v: vec![0.0, 0.0],
+            },
+        },
+        vessels: vec![VesselSpec {
+            name: "v".into(),
+            from: 1,
+            to: 2,
+            length: 0.032,
+            radius_in: 1.53e-3,
+            radius_out: Some(0.75e-3),
+            wall_thickness: Some(2.3e-4),
+            young_modulus: 8.6e5,
+            external_pressure: 0.0,
+            profile: 2.0,
+            points: None,
+            stenosis: None,
+            outlet: Some(Outlet::Reflection { rt: 0.0 }),
+        }],
+        links: vec![],
+    })
+    .unwrap()
+}
+
+/// A strongly tapered vessel (A0 falls 4×) at uniform pressure and Q = 0 stays at rest: the flow
+/// after 0.2 s is small against the flow scale A0·c0 (< 1e-3 at 41 points) and shrinks at least
+/// ∝ Δx² (measured at 11/21/41 points: LCG 1.9e-4, 2.6e-5, 3.4e-6; MUSCL 3.1e-3, 7.9e-4, 2.0e-4).
+#[test]
+fn tapered_vessel_at_rest_stays_at_rest() {
+    for scheme in [SchemeKind::Lcg, SchemeKind::Muscl] {
+        let mut errs = Vec::new();
+        for n in [11usize, 21, 41] {
+            let net = tapered(10_000.0);
+            let mut solver = Solver::new(
+                &net,
+                &SolverOptions {
+                    scheme,
+                    points: Some(n),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let mut st = solver.initial_state(&net);
+            while st.t < 0.2 {
+                let dt = solver.stable_dt(&net, &st);
+                solver.step(&net, &mut st, dt).unwrap();
+            }
+            let qmax = st.q.iter().fold(0.0f64, |m, q| m.max(q.abs()));
+            let (a0, b) = net.vessels[0].wall(0.0);
+            let scale = a0 * hemocosim::network1d::tube::wave_speed(a0, b, 1060.0);
+            errs.push(qmax / scale);
+        }
+        eprintln!("{scheme:?}: spurious |Q|/(A0 c0) at 11, 21, 41 points: {errs:?}");
+        assert!(errs[2] < 1e-3, "{scheme:?}: {errs:?}");
+        assert!(errs[2] < errs[0] / 10.0, "{scheme:?}: {errs:?}");
+    }
+}
