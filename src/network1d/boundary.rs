@@ -252,7 +252,7 @@ impl Inlet {
 }
 
 /// Outlet condition at a terminal vessel end.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Outlet {
     /// Reflection coefficient: `W2 − W2,0 = −R_t (W1 − W1,0)` relative to the initial state at
@@ -282,6 +282,65 @@ pub enum Outlet {
         #[serde(default)]
         p_v: f64,
     },
+    /// Open-loop coronary bed (Kim et al. 2010): `p —R_a— P1 (C_a to ground) —R_am— P2 (C_im to
+    /// P_im(t)) —R_v— p_v`. Intramyocardial pressure P_im from a periodic table (absent: 0).
+    Coronary(Coronary),
+}
+
+/// Parameters of the open-loop coronary outlet (Kim et al. 2010).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Coronary {
+    /// Proximal arterial resistance R_a [Pa·s/m³], ≥ 0.
+    pub ra: f64,
+    /// Microcirculation arterial resistance R_am [Pa·s/m³], > 0.
+    pub ram: f64,
+    /// Venous resistance R_v (+ R_vm) [Pa·s/m³], > 0.
+    pub rv: f64,
+    /// Arterial compliance C_a [m³/Pa], > 0.
+    pub ca: f64,
+    /// Intramyocardial compliance C_im [m³/Pa], > 0.
+    pub cim: f64,
+    /// Venous pressure p_v [Pa] (default 0).
+    #[serde(default)]
+    pub p_v: f64,
+    /// Intramyocardial pressure P_im(t) [Pa], periodic table (default: none, 0 Pa).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub p_im: Option<Waveform>,
+}
+
+impl Coronary {
+    /// P_im [Pa] at time `t` [s].
+    pub fn p_im(&self, t: f64) -> f64 {
+        self.p_im.as_ref().map_or(0.0, |w| w.eval(t))
+    }
+
+    /// One Crank–Nicolson step of the two capacitor pressures x = (P1, P2) [Pa] from `t` to
+    /// `t + dt` with inflow `q_old` at t and an unknown inflow Q at t + dt: returns (α, γ) with
+    /// x(t + dt) = α + γ Q, both linear in Q because the circuit is linear.
+    pub fn step_affine(&self, x: [f64; 2], q_old: f64, t: f64, dt: f64) -> ([f64; 2], [f64; 2]) {
+        use nalgebra::{Matrix2, Vector2};
+        let (gam, gv) = (1.0 / self.ram, 1.0 / self.rv);
+        let j = Matrix2::new(
+            -gam / self.ca,
+            gam / self.ca,
+            gam / self.cim,
+            -(gam + gv) / self.cim,
+        );
+        let src = Vector2::new(0.0, gv * self.p_v / self.cim);
+        let x = Vector2::new(x[0], x[1]);
+        let dpim = self.p_im(t + dt) - self.p_im(t);
+        let lhs = Matrix2::identity() - j * (0.5 * dt);
+        let rhs = x
+            + (j * x + Vector2::new(q_old / self.ca, 0.0) + src * 2.0) * (0.5 * dt)
+            + Vector2::new(0.0, dpim);
+        let inv = lhs
+            .try_inverse()
+            .expect("I − Δt/2 J is regular for positive R and C");
+        let a = inv * rhs;
+        let g = inv * Vector2::new(0.5 * dt / self.ca, 0.0);
+        ([a[0], a[1]], [g[0], g[1]])
+    }
 }
 
 /// Solves for the end area [m²] where the flow `A·u(A)` equals `q` [m³/s] with
@@ -382,6 +441,76 @@ mod tests {
         }
         assert!((lo - 80.0).abs() < 0.5, "{lo}");
         assert!((hi - 120.0).abs() < 1.0, "{hi}");
+    }
+
+    /// Kim 2010 coronary bed: the Crank–Nicolson step with a prescribed inflow Q(t) and a
+    /// sinusoidal P_im(t) agrees with an independent fine-step RK4 integration of the same circuit
+    /// (second method), and its error falls ∝ Δt².
+    #[test]
+    fn coronary_step_matches_rk4() {
+        let n = 200;
+        let t: Vec<f64> = (0..=n).map(|k| k as f64 / n as f64).collect();
+        let v: Vec<f64> = t
+            .iter()
+            .map(|t| 4000.0 * (2.0 * std::f64::consts::PI * t).sin().max(0.0))
+            .collect();
+        let k = Coronary {
+            ra: 1e9,
+            ram: 1.6e9,
+            rv: 5e8,
+            ca: 5e-12,
+            cim: 4e-11,
+            p_v: 500.0,
+            p_im: Some(Waveform { t, v }),
+        };
+        let q = |t: f64| 1e-6 * (1.0 + 0.5 * (2.0 * std::f64::consts::PI * t).cos());
+        let pim = |t: f64| k.p_im(t);
+        // RK4 on x = (P1, P2); dP2/dt includes dP_im/dt (finite difference of the table)
+        let f = |t: f64, x: [f64; 2]| {
+            let i_am = (x[0] - x[1]) / k.ram;
+            let dpim = (pim(t + 1e-7) - pim(t - 1e-7)) / 2e-7;
+            [
+                (q(t) - i_am) / k.ca,
+                (i_am - (x[1] - k.p_v) / k.rv) / k.cim + dpim,
+            ]
+        };
+        let rk4 = |h: f64| {
+            let mut x = [8000.0, 6000.0];
+            let mut t = 0.0;
+            while t < 0.5 - 1e-12 {
+                let k1 = f(t, x);
+                let k2 = f(
+                    t + h / 2.0,
+                    [x[0] + h / 2.0 * k1[0], x[1] + h / 2.0 * k1[1]],
+                );
+                let k3 = f(
+                    t + h / 2.0,
+                    [x[0] + h / 2.0 * k2[0], x[1] + h / 2.0 * k2[1]],
+                );
+                let k4 = f(t + h, [x[0] + h * k3[0], x[1] + h * k3[1]]);
+                for i in 0..2 {
+                    x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                }
+                t += h;
+            }
+            x
+        };
+        let reference = rk4(2e-6);
+        let cn = |dt: f64| {
+            let mut x = [8000.0, 6000.0];
+            let steps = (0.5 / dt).round() as usize;
+            for s in 0..steps {
+                let t = s as f64 * dt;
+                let (a, g) = k.step_affine(x, q(t), t, dt);
+                let qn = q(t + dt);
+                x = [a[0] + g[0] * qn, a[1] + g[1] * qn];
+            }
+            x
+        };
+        let e1 = (cn(1e-4)[0] - reference[0]).abs();
+        let e2 = (cn(5e-5)[0] - reference[0]).abs();
+        assert!(e2 < 1e-3 * reference[0].abs(), "{e2} vs {}", reference[0]);
+        assert!(e1 / e2 > 3.0, "order: {e1} {e2}");
     }
 
     /// The scalar BC Newton solves satisfy their defining equations.

@@ -16,7 +16,8 @@
 //! Ø 3.5→3.1 mm), proximal and distal RCA (26.85 mm each, Ø 3.6→3.1→2.6 mm), E 0.86 MPa and
 //! h = Ø/10 as in Reymond 2009. Inlet: the default [`SigmoidPressure`] (120/80 mmHg, 60 bpm);
 //! every outlet R_t = 0 (the seed's zero reflection), relative to the initial state at the
-//! diastolic pressure of 80 mmHg. Blood ρ = 1060 kg/m³, μ = 3.5 mPa·s.
+//! diastolic pressure of 80 mmHg. Blood ρ = 1060 kg/m³, μ = 3.5 mPa·s. `arterial61-coronary-wk` is
+//! the same network with Reymond's coronary Windkessels ([`CoronaryOutlets::Windkessel`]).
 
 use super::boundary::{Inlet, Outlet, SigmoidPressure};
 use super::io::{parse_openbf_yaml, parse_toml, LoadError};
@@ -144,8 +145,19 @@ fn snake(name: &str) -> String {
         .join("_")
 }
 
+/// Outlet models of the three coronary outlets of `arterial61`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CoronaryOutlets {
+    /// R_t = 0 like every other outlet (the seed's choice).
+    Reflection,
+    /// Three-element Windkessels of Reymond et al. 2009 (first_blood `Abel_ref1` p1–p3):
+    /// RCA R1 1.48e9, R2 5.93e9 Pa·s/m³, C 1.99e-12 m³/Pa; LAD and LCx R1 1.20e9, R2 4.81e9,
+    /// C 1.99e-12.
+    Windkessel,
+}
+
 /// Builds `arterial61` with a proximal-LAD stenosis of `severity` (fraction) of kind `kind`.
-pub fn arterial61(severity: f64, kind: SeverityKind) -> Network {
+pub fn arterial61(severity: f64, kind: SeverityKind, coronary: CoronaryOutlets) -> Network {
     let table = include_str!("builtin/Arterial_Network_55.txt");
     let inlet = SigmoidPressure::default();
     let mut vessels = Vec::with_capacity(61);
@@ -153,7 +165,7 @@ pub fn arterial61(severity: f64, kind: SeverityKind) -> Network {
     for &(_, p) in &PARENT_55 {
         has_child[p as usize] = true;
     }
-    let rt0 = Some(Outlet::Reflection { rt: 0.0 });
+    let rt0 = || Some(Outlet::Reflection { rt: 0.0 });
     for line in table.lines().filter(|l| !l.trim().is_empty()) {
         let f: Vec<&str> = line.split('&').map(str::trim).collect();
         let id: u32 = f[0].parse().expect("built-in table id");
@@ -171,7 +183,7 @@ pub fn arterial61(severity: f64, kind: SeverityKind) -> Network {
             profile: 2.0,
             points: None,
             stenosis: None,
-            outlet: if has_child[id as usize] { None } else { rt0 },
+            outlet: if has_child[id as usize] { None } else { rt0() },
         });
     }
     // coronaries: node 1 is the end of the ascending aorta
@@ -190,7 +202,7 @@ pub fn arterial61(severity: f64, kind: SeverityKind) -> Network {
                 profile: 2.0,
                 points: None,
                 stenosis: None,
-                outlet: if terminal { rt0 } else { None },
+                outlet: if terminal { rt0() } else { None },
             }
         };
     vessels.push(cor("left_main", 1, 101, 5.0, 4.9, 4.7, 7.73e5, false));
@@ -206,6 +218,21 @@ pub fn arterial61(severity: f64, kind: SeverityKind) -> Network {
     vessels.push(cor("lcx", 101, 104, 26.0, 3.5, 3.1, 8.6e5, true));
     vessels.push(cor("rca_proximal", 1, 105, 26.85, 3.6, 3.1, 8.6e5, false));
     vessels.push(cor("rca_distal", 105, 106, 26.85, 3.1, 2.6, 8.6e5, true));
+    if coronary == CoronaryOutlets::Windkessel {
+        for v in vessels.iter_mut() {
+            let (r1, r2) = match v.name.as_str() {
+                "rca_distal" => (1.48e9, 5.93e9),
+                "lad_distal" | "lcx" => (1.20e9, 4.81e9),
+                _ => continue,
+            };
+            v.outlet = Some(Outlet::Windkessel3 {
+                r1,
+                r2,
+                c: 1.99e-12,
+                p_v: 0.0,
+            });
+        }
+    }
     Network::new(NetworkSpec {
         name: "arterial61".into(),
         blood: Blood {
@@ -223,7 +250,16 @@ pub fn arterial61(severity: f64, kind: SeverityKind) -> Network {
 /// A built-in network by name.
 pub fn by_name(name: &str) -> Option<Network> {
     let net = match name {
-        "arterial61" => Ok(arterial61(0.5, SeverityKind::Area)),
+        "arterial61" => Ok(arterial61(
+            0.5,
+            SeverityKind::Area,
+            CoronaryOutlets::Reflection,
+        )),
+        "arterial61-coronary-wk" => Ok(arterial61(
+            0.5,
+            SeverityKind::Area,
+            CoronaryOutlets::Windkessel,
+        )),
         "boileau-single-pulse" => parse_toml(SINGLE_PULSE, |_| unreachable!("no files")),
         "boileau-cca" => openbf(
             include_str!("builtin/cca.yaml"),
@@ -267,6 +303,12 @@ mod tests {
             assert!(!net.vessels.is_empty());
         }
         let a = by_name("arterial61").unwrap();
+        let w = by_name("arterial61-coronary-wk").unwrap();
+        let lad = w.vessel_id("lad_distal").unwrap();
+        assert!(matches!(
+            w.vessels[lad.index()].outlet,
+            Some(Outlet::Windkessel3 { .. })
+        ));
         assert_eq!(a.vessels.len(), 61);
         assert!(a.vessels.iter().any(|v| v.stenosis.is_some()));
         assert_eq!(by_name("adan56").unwrap().vessels.len(), 77);

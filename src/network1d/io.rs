@@ -29,7 +29,9 @@
 //! outlet = { kind = "windkessel3", r1 = 6.8123e7, r2 = 3.1013e9, c = 3.6664e-10 }
 //! stenosis = { centre = 0.04, length = 0.01, severity = 0.5, kind = "area" }
 //! ```
-//! Unknown keys are errors.
+//! Outlet kinds: `reflection` (`rt`), `resistance` (`r`, `p_out`), `windkessel3` (`r1`, `r2`, `c`,
+//! `p_v`), `coronary` (Kim et al. 2010: `ra`, `ram`, `rv`, `ca`, `cim`, `p_v`, optional `p_im` table
+//! `{ t = [...], v = [...] }`). Unknown keys are errors.
 //!
 //! ## openBF YAML
 //! Keys `label, sn, tn, L, E, R0 | Rp, Rd, h0, M, gamma_profile, Pext, outlet, R1, R2, Cc, Rt` are

@@ -320,7 +320,27 @@ fn validate_vessel(v: &VesselSpec) -> Result<(), NetworkError> {
             field,
             reason,
         };
-        match *o {
+        match o.clone() {
+            Outlet::Coronary(k) => {
+                for (field, x) in [
+                    ("outlet.ram", k.ram),
+                    ("outlet.rv", k.rv),
+                    ("outlet.ca", k.ca),
+                    ("outlet.cim", k.cim),
+                ] {
+                    if !(x.is_finite() && x > 0.0) {
+                        return Err(bad(field, format!("must be > 0, is {x}")));
+                    }
+                }
+                if !(k.ra.is_finite() && k.ra >= 0.0) {
+                    return Err(bad("outlet.ra", format!("must be ≥ 0, is {}", k.ra)));
+                }
+                finite(v, "outlet.p_v", k.p_v)?;
+                if let Some(w) = &k.p_im {
+                    w.validate()
+                        .map_err(|e| bad("outlet.p_im", e.to_string()))?;
+                }
+            }
             Outlet::Reflection { rt } => {
                 if !(rt.is_finite() && rt.abs() <= 1.0) {
                     return Err(bad("outlet.rt", format!("must be in [-1, 1], is {rt}")));

@@ -111,6 +111,8 @@ pub struct State {
     pub q: Vec<f64>,
     /// Windkessel capacitor pressure [Pa] per vessel (unused entries 0).
     pub pc: Vec<f64>,
+    /// Coronary intramyocardial-node pressure P2 [Pa] per vessel (unused entries 0).
+    pub pc2: Vec<f64>,
     /// Flow through each link at the last step [m³/s].
     pub link_q: Vec<f64>,
 }
@@ -347,6 +349,7 @@ impl Solver {
             t: 0.0,
             q: vec![0.0; a.len()],
             a,
+            pc2: pc.clone(),
             pc,
             link_q: vec![0.0; net.links.len()],
         }
@@ -546,8 +549,36 @@ impl Solver {
         let name = || net.vessels[v.index()].name.clone();
         let outlet = net.vessels[v.index()]
             .outlet
+            .as_ref()
             .expect("validated: terminal vessels have an outlet");
-        let (a, u) = match outlet {
+        let (a, u) = match *outlet {
+            Outlet::Coronary(ref k) => {
+                // Crank–Nicolson for the two capacitors, affine in the new inflow Q:
+                // P1(n+1) = α + γ Q, so p − (R_a + γ) Q = α
+                let g = &self.grids[v.index()];
+                let q_old = self.q_old[g.offset + g.n - 1];
+                let x = [st.pc[v.index()], st.pc2[v.index()]];
+                let (alpha, gamma) = k.step_affine(x, q_old, t1 - dt, dt);
+                let (a, u) = outlet_resistance(
+                    e.w,
+                    e.a0,
+                    e.beta,
+                    rho,
+                    e.p_ext,
+                    alpha[0],
+                    k.ra + gamma[0],
+                    e.a_guess,
+                )
+                .ok_or_else(|| StepError::Boundary {
+                    vessel: name(),
+                    what: "coronary",
+                    t: t1,
+                })?;
+                let q = a * u;
+                st.pc[v.index()] = alpha[0] + gamma[0] * q;
+                st.pc2[v.index()] = alpha[1] + gamma[1] * q;
+                (a, u)
+            }
             Outlet::Reflection { rt } => {
                 // reference: the initial state at rest (u = 0)
                 let c0 = tube::wave_speed(self.a_ref_out[v.index()], e.beta, rho);
