@@ -175,3 +175,22 @@ fn plain_junction_has_no_drop() {
     let p_down = sim.solver.pressure_at(&sim.state, VesselId(1), 0);
     assert!((p_up - p_down).abs() < 1e-6, "{}", p_up - p_down);
 }
+
+/// The coupled inlet: a flow set by a partner replaces the network's inlet from the next step,
+/// and restoring it brings the network's waveform back (mass: inlet flow equals the set value).
+#[test]
+fn coupled_inlet_overrides_the_waveform() {
+    use hemocosim::network1d::boundary::InletValue;
+    let mut sim = Simulation::new(stenosis_tube(false), &SolverOptions::default()).unwrap();
+    let mut acc = StepStats::default();
+    sim.solver.set_inlet_override(Some(InletValue::Flow(40e-6)));
+    sim.advance_to(0.01, &mut acc).unwrap();
+    assert!((sim.state.q[0] - 40e-6).abs() < 1e-15);
+    sim.solver
+        .set_inlet_override(Some(InletValue::Pressure(2000.0)));
+    sim.advance_to(0.02, &mut acc).unwrap();
+    assert!((sim.solver.pressure_at(&sim.state, VesselId(0), 0) - 2000.0).abs() < 1e-6);
+    sim.solver.set_inlet_override(None);
+    sim.advance_to(0.03, &mut acc).unwrap();
+    assert!((sim.state.q[0] - 100e-6).abs() < 1e-15);
+}

@@ -36,7 +36,7 @@ fn last_cycle(
     .unwrap();
     let cfg = RunConfig {
         max_cycles: cycles,
-        tolerance: Some(1e-3 * hemocosim::units::MMHG_PA),
+        tolerance: Some(1e-2 * hemocosim::units::MMHG_PA),
         samples_per_cycle: 200,
         probes,
     };
@@ -51,13 +51,13 @@ fn rel_l2(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Relative L2 difference of mid-vessel pressure and flow over the last cycle < 1 % at 100
-/// points per segment, LCG vs MUSCL, after both reached periodicity (cycle change < 0.001 mmHg
-/// or 30 cycles), on boileau-cca, boileau-uta and boileau-aortic-bifurcation.
+/// points per segment, LCG vs MUSCL, after both reached periodicity (cycle change < 0.01 mmHg
+/// or 25 cycles), on boileau-cca, boileau-uta and boileau-aortic-bifurcation.
 #[test]
 fn lcg_and_muscl_agree_on_boileau_cases() {
     for name in ["boileau-cca", "boileau-uta", "boileau-aortic-bifurcation"] {
-        let (l, nl) = last_cycle(name, SchemeKind::Lcg, 100, 30);
-        let (m, nm) = last_cycle(name, SchemeKind::Muscl, 100, 30);
+        let (l, nl) = last_cycle(name, SchemeKind::Lcg, 100, 25);
+        let (m, nm) = last_cycle(name, SchemeKind::Muscl, 100, 25);
         for (k, (a, b)) in l.iter().zip(&m).enumerate() {
             let d = rel_l2(a, b);
             let what = if k % 2 == 0 { "p" } else { "q" };

@@ -225,6 +225,8 @@ pub struct Solver {
     q_old: Vec<f64>,
     /// External lesion models replacing links (index = link), for the coupled interface.
     external: Vec<Option<ExternalLesion>>,
+    /// Inlet value set by a coupled partner (heart model), replacing the network's inlet.
+    inlet_override: Option<InletValue>,
     junction_out: [(f64, f64); MAX_JUNCTION_VESSELS],
     /// Reference area at each vessel's outlet for the reflection condition: the initial state [m²].
     a_ref_out: Vec<f64>,
@@ -310,6 +312,7 @@ impl Solver {
             a_old: vec![0.0; offset],
             q_old: vec![0.0; offset],
             external: vec![None; net.links.len()],
+            inlet_override: None,
             junction_out: [(0.0, 0.0); MAX_JUNCTION_VESSELS],
             a_ref_out,
             grids,
@@ -376,6 +379,12 @@ impl Solver {
     /// interface of issue #6); `None` restores the network's own model.
     pub fn set_external_lesion(&mut self, link: usize, model: Option<ExternalLesion>) {
         self.external[link] = model;
+    }
+
+    /// The coupled inlet (for a heart model, issue #8): from the next step on the inlet prescribes
+    /// `value` (held until changed) instead of the network's inlet waveform; `None` restores it.
+    pub fn set_inlet_override(&mut self, value: Option<InletValue>) {
+        self.inlet_override = value;
     }
 
     fn end_of(&self, net: &Network, st: &State, v: VesselId, outlet_end: bool, dt: f64) -> End {
@@ -522,7 +531,8 @@ impl Solver {
             what: "inlet",
             t: t1,
         };
-        let (a, u) = match net.inlet.value(t1) {
+        let value = self.inlet_override.unwrap_or_else(|| net.inlet.value(t1));
+        let (a, u) = match value {
             InletValue::Flow(qin) => {
                 let a = area_for_flow(qin, e.w, 1.0, e.beta, rho, e.a_guess).ok_or_else(fail)?;
                 (a, qin / a)
