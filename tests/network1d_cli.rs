@@ -147,3 +147,30 @@ fn net1d_grid_study_prints_table() {
     assert!(rows[2].trim_end().ends_with("0.000"), "{text}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--dx-mm` sets the points per vessel from the length (boileau-cca: 126 mm at 2 mm → 64 points).
+#[test]
+fn net1d_dx_sets_points_from_length() {
+    let out = tmp("dx");
+    let st = bin()
+        .args([
+            "-q",
+            "net1d",
+            "boileau-cca",
+            "--dx-mm",
+            "2",
+            "--cycles",
+            "1",
+            "--samples",
+            "5",
+            "--out",
+        ])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["points_total"], 64);
+    let _ = std::fs::remove_dir_all(&out);
+}

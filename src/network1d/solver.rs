@@ -31,6 +31,9 @@ pub struct SolverOptions {
     /// Points per segment for every vessel (overrides each vessel's `points`); when `None`, a
     /// vessel's own `points` or [`DEFAULT_POINTS`].
     pub points: Option<usize>,
+    /// Target grid spacing Δx [m] for every vessel (points = ⌈L/Δx⌉ + 1, at least 3); used when
+    /// `points` is `None`, before each vessel's own `points`.
+    pub dx: Option<f64>,
 }
 
 impl Default for SolverOptions {
@@ -39,6 +42,7 @@ impl Default for SolverOptions {
             scheme: SchemeKind::Lcg,
             cfl: 0.9,
             points: None,
+            dx: None,
         }
     }
 }
@@ -52,6 +56,9 @@ pub enum OptionsError {
     /// Too few points.
     #[error("field `points` must be at least 3, is {0}")]
     Points(usize),
+    /// Non-positive target spacing.
+    #[error("field `dx` must be > 0, is {0}")]
+    Dx(f64),
 }
 
 impl SolverOptions {
@@ -63,6 +70,11 @@ impl SolverOptions {
         if let Some(n) = self.points {
             if n < 3 {
                 return Err(OptionsError::Points(n));
+            }
+        }
+        if let Some(dx) = self.dx {
+            if !(dx.is_finite() && dx > 0.0) {
+                return Err(OptionsError::Dx(dx));
             }
         }
         Ok(())
@@ -276,7 +288,14 @@ impl Solver {
         let mut grids = Vec::with_capacity(net.vessels.len());
         let mut offset = 0;
         for v in &net.vessels {
-            let n = opts.points.or(v.points).unwrap_or(DEFAULT_POINTS);
+            let from_dx = opts
+                .dx
+                .map(|dx| ((v.length / dx).ceil() as usize + 1).max(3));
+            let n = opts
+                .points
+                .or(from_dx)
+                .or(v.points)
+                .unwrap_or(DEFAULT_POINTS);
             let profile = VesselProfile::sample(v, n);
             let kr = 2.0 * std::f64::consts::PI * (v.profile + 2.0) * net.blood.viscosity / rho;
             let p0 = net.initial_pressure.unwrap_or(v.external_pressure) - v.external_pressure;

@@ -38,6 +38,10 @@ pub struct Args {
     #[arg(long)]
     points: Option<usize>,
 
+    /// Target grid spacing for every vessel [mm] (points = ⌈L/Δx⌉ + 1); ignored with --points.
+    #[arg(long)]
+    dx_mm: Option<f64>,
+
     /// Courant number of the time step, in (0, 1].
     #[arg(long, default_value_t = 0.9)]
     cfl: f64,
@@ -128,6 +132,7 @@ pub fn run(args: Args) -> Result<()> {
         scheme,
         cfl: args.cfl,
         points: args.points,
+        dx: args.dx_mm.map(|d| d * 1e-3),
     };
     let segments = net.vessels.len();
     let nodes = net.nodes.len();
@@ -223,6 +228,7 @@ fn grid_study(net: Network, scheme: SchemeKind, args: &Args, list: &[usize]) -> 
                 scheme,
                 cfl: args.cfl,
                 points: Some(n),
+                dx: None,
             },
         )
         .context("solver options")?;
