@@ -145,6 +145,8 @@ pub struct VesselProfile {
     pub dx: f64,
     /// Reference area A0 at each point [m²].
     pub a0: Vec<f64>,
+    /// √A0 at each point [m].
+    pub sqrt_a0: Vec<f64>,
     /// β at each point [Pa/m].
     pub beta: Vec<f64>,
     /// dβ/dx at each point [Pa/m²].
@@ -153,6 +155,8 @@ pub struct VesselProfile {
     pub dsqrt_a0: Vec<f64>,
     /// A0 at the element midpoints (n − 1 values) [m²].
     pub a0_mid: Vec<f64>,
+    /// √A0 at the element midpoints [m].
+    pub sqrt_a0_mid: Vec<f64>,
     /// β at the element midpoints [Pa/m].
     pub beta_mid: Vec<f64>,
     /// dβ/dx at the element midpoints [Pa/m²].
@@ -178,10 +182,12 @@ impl VesselProfile {
         let mut p = VesselProfile {
             dx,
             a0: Vec::with_capacity(n),
+            sqrt_a0: Vec::with_capacity(n),
             beta: Vec::with_capacity(n),
             dbeta: Vec::with_capacity(n),
             dsqrt_a0: Vec::with_capacity(n),
             a0_mid: Vec::with_capacity(n - 1),
+            sqrt_a0_mid: Vec::with_capacity(n - 1),
             beta_mid: Vec::with_capacity(n - 1),
             dbeta_mid: Vec::with_capacity(n - 1),
             dsqrt_a0_mid: Vec::with_capacity(n - 1),
@@ -189,12 +195,14 @@ impl VesselProfile {
         for i in 0..n {
             let (a0, b, db, ds) = eval(i as f64 * dx);
             p.a0.push(a0);
+            p.sqrt_a0.push(a0.sqrt());
             p.beta.push(b);
             p.dbeta.push(db);
             p.dsqrt_a0.push(ds);
             if i + 1 < n {
                 let (a0, b, db, ds) = eval((i as f64 + 0.5) * dx);
                 p.a0_mid.push(a0);
+                p.sqrt_a0_mid.push(a0.sqrt());
                 p.beta_mid.push(b);
                 p.dbeta_mid.push(db);
                 p.dsqrt_a0_mid.push(ds);

@@ -9,7 +9,7 @@
 //!
 //! Second order in space and time on smooth solutions (checked by `tests/network1d_convergence.rs`).
 
-use super::{momentum_flux, momentum_source, Scheme, VesselGrid};
+use super::{flux_and_source, Scheme, VesselGrid};
 
 /// Scratch buffers of the LCG scheme (element half-step fluxes and sources).
 #[derive(Debug, Clone)]
@@ -44,38 +44,38 @@ impl Scheme for Lcg {
         let p = &g.profile;
         let n = g.n;
         let r = dt / p.dx;
-        let src = |k: usize| {
-            momentum_source(
+        let inv_rho = 1.0 / rho;
+        let point = |k: usize| {
+            flux_and_source(
                 a0[k],
                 q0[k],
-                p.a0[k],
+                p.sqrt_a0[k],
                 p.beta[k],
                 p.dbeta[k],
                 p.dsqrt_a0[k],
                 g.kr,
-                rho,
+                inv_rho,
             )
         };
-        let mut f_left = momentum_flux(a0[0], q0[0], p.beta[0], rho);
-        let mut s_left = src(0);
+        let (mut f_left, mut s_left) = point(0);
         for e in 0..n - 1 {
-            let f_right = momentum_flux(a0[e + 1], q0[e + 1], p.beta[e + 1], rho);
-            let s_right = src(e + 1);
+            let (f_right, s_right) = point(e + 1);
             let ah = 0.5 * (a0[e] + a0[e + 1]) - 0.5 * r * (q0[e + 1] - q0[e]);
             let qh = 0.5 * (q0[e] + q0[e + 1]) - 0.5 * r * (f_right - f_left)
                 + 0.25 * dt * (s_left + s_right);
-            self.fa[e] = qh;
-            self.fq[e] = momentum_flux(ah, qh, p.beta_mid[e], rho);
-            self.sq[e] = momentum_source(
+            let (fh, sh) = flux_and_source(
                 ah,
                 qh,
-                p.a0_mid[e],
+                p.sqrt_a0_mid[e],
                 p.beta_mid[e],
                 p.dbeta_mid[e],
                 p.dsqrt_a0_mid[e],
                 g.kr,
-                rho,
+                inv_rho,
             );
+            self.fa[e] = qh;
+            self.fq[e] = fh;
+            self.sq[e] = sh;
             f_left = f_right;
             s_left = s_right;
         }

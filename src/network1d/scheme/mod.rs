@@ -112,3 +112,26 @@ pub(crate) fn momentum_source(
     let sa = a.sqrt();
     -kr * q / a - (dbeta * (2.0 / 3.0 * a * sa - a * a0.sqrt()) - a * beta * dsqrt_a0) / rho
 }
+
+/// Momentum flux and source together, sharing √A and 1/A (the LCG inner loop);
+/// `sqrt_a0` = √A0 [m], `inv_rho` = 1/ρ.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn flux_and_source(
+    a: f64,
+    q: f64,
+    sqrt_a0: f64,
+    beta: f64,
+    dbeta: f64,
+    dsqrt_a0: f64,
+    kr: f64,
+    inv_rho: f64,
+) -> (f64, f64) {
+    let sa = a.sqrt();
+    let inv_a = 1.0 / a;
+    let a_sa = a * sa;
+    let f = q * q * inv_a + beta * a_sa * (inv_rho / 3.0);
+    let s = -kr * q * inv_a
+        - (dbeta * (2.0 / 3.0 * a_sa - a * sqrt_a0) - a * beta * dsqrt_a0) * inv_rho;
+    (f, s)
+}
