@@ -174,3 +174,48 @@ fn net1d_dx_sets_points_from_length() {
     assert_eq!(s["points_total"], 64);
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// `--stenosis 0.7,area` raises the peak throat velocity above the file's 0.5 area; a severity
+/// without its kind is refused (the kind is required).
+#[test]
+fn net1d_stenosis_option_needs_kind_and_acts() {
+    let dir = tmp("sten");
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("sten.toml");
+    std::fs::write(
+        &f,
+        "name = \"sten\"\n[inlet]\nkind = \"sigmoid_pressure\"\n[[vessel]]\nname = \"a\"\nfrom = 1\nto = 2\nlength = 0.05\nradius_in = 2e-3\nwall_thickness = 3e-4\nyoung_modulus = 8e5\nstenosis = { centre = 0.025, length = 0.01, severity = 0.5, kind = \"area\" }\noutlet = { kind = \"resistance\", r = 1e10 }\n",
+    )
+    .unwrap();
+    let peak = |extra: &[&str]| -> f64 {
+        let o = bin()
+            .args(["-q", "net1d"])
+            .arg(&f)
+            .args(["--cycles", "1", "--grid-study", "21"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let text = String::from_utf8(o.stdout).unwrap();
+        text.lines()
+            .nth(2)
+            .unwrap()
+            .split_whitespace()
+            .nth(1)
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let base = peak(&[]);
+    let severe = peak(&["--stenosis", "0.7,area"]);
+    assert!(severe > 1.2 * base, "{severe} vs {base}");
+    let o = bin()
+        .args(["-q", "net1d"])
+        .arg(&f)
+        .args(["--stenosis", "0.5", "--cycles", "1"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("FRACTION,KIND"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

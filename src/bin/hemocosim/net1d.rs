@@ -59,6 +59,11 @@ pub struct Args {
     #[arg(long)]
     probe: Vec<String>,
 
+    /// Severity of every stenosis in the network as `FRACTION,KIND` with KIND `area` or
+    /// `diameter`, e.g. `0.7,area` (arterial61's proximal LAD defaults to `0.5,area`).
+    #[arg(long, value_name = "FRACTION,KIND")]
+    stenosis: Option<String>,
+
     /// Grid study (the seed's Fig. 3): run at each of these points per segment and print the peak
     /// velocity in the middle of the stenosed vessel with relative differences to the finest.
     #[arg(long, value_delimiter = ',')]
@@ -108,9 +113,51 @@ fn progress(cycles: usize) -> indicatif::ProgressBar {
     }
 }
 
+/// Sets the severity and kind of every stenosis of the network (validated again).
+fn set_stenosis(net: Network, spec: &str) -> Result<Network> {
+    use hemocosim::network1d::network::NetworkSpec;
+    use hemocosim::network1d::vessel::SeverityKind;
+    let Some((sev, kind)) = spec.split_once(',') else {
+        bail!("--stenosis `{spec}` is not `FRACTION,KIND` (e.g. `0.5,area`)");
+    };
+    let severity: f64 = sev
+        .trim()
+        .parse()
+        .with_context(|| format!("--stenosis severity `{sev}`"))?;
+    let kind = match kind.trim() {
+        "area" => SeverityKind::Area,
+        "diameter" => SeverityKind::Diameter,
+        other => bail!("--stenosis kind `{other}` must be `area` or `diameter`"),
+    };
+    let mut vessels = net.vessels;
+    let mut any = false;
+    for v in vessels.iter_mut() {
+        if let Some(s) = v.stenosis.as_mut() {
+            s.severity = severity;
+            s.kind = kind;
+            any = true;
+        }
+    }
+    if !any {
+        bail!("--stenosis: network `{}` has no stenosed vessel", net.name);
+    }
+    let spec = NetworkSpec {
+        name: net.name,
+        blood: net.blood,
+        initial_pressure: net.initial_pressure,
+        inlet: net.inlet,
+        vessels,
+        links: net.links,
+    };
+    Ok(Network::new(spec).context("--stenosis")?)
+}
+
 /// Runs the subcommand.
 pub fn run(args: Args) -> Result<()> {
-    let net = load(&args.network)?;
+    let mut net = load(&args.network)?;
+    if let Some(s) = &args.stenosis {
+        net = set_stenosis(net, s)?;
+    }
     let scheme: SchemeKind = args.scheme.parse().map_err(anyhow::Error::msg)?;
     if !(args.tolerance_mmhg.is_finite() && args.tolerance_mmhg > 0.0) {
         bail!("--tolerance-mmhg must be > 0");
