@@ -149,7 +149,7 @@ fn set_stenosis(net: Network, spec: &str) -> Result<Network> {
         vessels,
         links: net.links,
     };
-    Ok(Network::new(spec).context("--stenosis")?)
+    Network::new(spec).context("--stenosis")
 }
 
 /// Runs the subcommand.
