@@ -70,3 +70,91 @@ fn tapered_vessel_at_rest_stays_at_rest() {
         assert!(errs[2] < errs[0] / 10.0, "{scheme:?}: {errs:?}");
     }
 }
+
+/// A 50 % (area) cosine stenosis in a tapered 15 mm proximal-LAD-like segment, driven by the
+/// default sigmoid pressure into a non-reflecting outlet: at 81 points the two independent schemes
+/// agree on the cycle-mean outlet flow (< 1 %) and the mean and peak throat velocity (< 3 %).
+/// (At 9 points MUSCL's dissipation across the steep A0 gives spurious reverse flow; resolve a
+/// stenosis with ≥ 40 points.)
+#[test]
+fn stenosis_resolved_schemes_agree() {
+    use hemocosim::network1d::boundary::SigmoidPressure;
+    use hemocosim::network1d::solver::{Probe, Quantity, RunConfig, Simulation, Site};
+    use hemocosim::network1d::vessel::{CosineStenosis, SeverityKind};
+    use hemocosim::network1d::VesselId;
+    let inlet = SigmoidPressure::default();
+    let net = Network::new(NetworkSpec {
+        name: "sten".into(),
+        blood: Blood::default(),
+        initial_pressure: Some(inlet.diastolic),
+        inlet: Inlet::SigmoidPressure(inlet),
+        vessels: vec![VesselSpec {
+            name: "a".into(),
+            from: 1,
+            to: 2,
+            length: 0.015,
+            radius_in: 1.9e-3,
+            radius_out: Some(1.533e-3),
+            wall_thickness: Some(3.4e-4),
+            young_modulus: 8.6e5,
+            external_pressure: 0.0,
+            profile: 2.0,
+            points: None,
+            stenosis: Some(CosineStenosis {
+                centre: 0.0075,
+                length: 0.01,
+                severity: 0.5,
+                kind: SeverityKind::Area,
+            }),
+            outlet: Some(Outlet::Reflection { rt: 0.0 }),
+        }],
+        links: vec![],
+    })
+    .unwrap();
+    let probes = vec![
+        Probe {
+            vessel: VesselId(0),
+            site: Site::Mid,
+            quantity: Quantity::U,
+        },
+        Probe {
+            vessel: VesselId(0),
+            site: Site::Outlet,
+            quantity: Quantity::Q,
+        },
+    ];
+    let run = |scheme| {
+        let mut sim = Simulation::new(
+            net.clone(),
+            &SolverOptions {
+                scheme,
+                points: Some(81),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let r = sim
+            .run(
+                &RunConfig {
+                    max_cycles: 3,
+                    tolerance: None,
+                    samples_per_cycle: 200,
+                    probes: probes.clone(),
+                },
+                |_, _| {},
+            )
+            .unwrap();
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        (
+            mean(&r.samples[0]),
+            r.samples[0].iter().cloned().fold(f64::MIN, f64::max),
+            mean(&r.samples[1]),
+        )
+    };
+    let (lu, lp, lq) = run(SchemeKind::Lcg);
+    let (mu, mp, mq) = run(SchemeKind::Muscl);
+    eprintln!("throat mean u {lu:.4}/{mu:.4} m/s, peak {lp:.4}/{mp:.4} m/s, mean Q {lq:.4e}/{mq:.4e} m³/s (LCG/MUSCL)");
+    assert!((lq / mq - 1.0).abs() < 0.01);
+    assert!((lu / mu - 1.0).abs() < 0.03);
+    assert!((lp / mp - 1.0).abs() < 0.03);
+}
