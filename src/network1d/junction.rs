@@ -56,6 +56,19 @@ pub enum JunctionError {
         /// Iterations used.
         iterations: u32,
     },
+    /// Newton converged to a collapsed or exploded vessel end (A/A0 outside [10⁻³, 10³]): the
+    /// characteristics admit no physical state.
+    #[error("junction at node {} has no physical solution at t = {t:.6} s: end {end} reaches A/A0 = {ratio:.3e}", node.0)]
+    Collapse {
+        /// The node.
+        node: NodeId,
+        /// Simulation time [s].
+        t: f64,
+        /// Index of the end (incoming vessels first, then outgoing).
+        end: usize,
+        /// The area ratio A/A0 reached.
+        ratio: f64,
+    },
     /// More ends than supported.
     #[error("junction at node {} joins {count} vessels (at most {MAX_JUNCTION_VESSELS})", node.0)]
     TooManyEnds {
@@ -260,6 +273,14 @@ fn solve_n<const N: usize>(
         }
     }
     for k in 0..N {
+        if !(1e-3..=1e3).contains(&x[k]) {
+            return Err(JunctionError::Collapse {
+                node,
+                t,
+                end: k,
+                ratio: x[k],
+            });
+        }
         let a = x[k] * ends[k].a0;
         out[k] = (a, end_state(&ends[k], a, rho).0);
     }
@@ -398,6 +419,14 @@ pub fn solve_link(
     }
     let mut out = [(0.0, 0.0); 2];
     for k in 0..2 {
+        if !(1e-3..=1e3).contains(&x[k]) {
+            return Err(JunctionError::Collapse {
+                node,
+                t,
+                end: k,
+                ratio: x[k],
+            });
+        }
         let a = x[k] * ends[k].a0;
         out[k] = (
             a,
@@ -451,6 +480,31 @@ mod tests {
         for k in 1..4 {
             assert!((ptot(k) - ptot(0)).abs() < 1e-8 * ptot(0).abs().max(1.0));
         }
+    }
+
+    /// No silent divergence: an end whose outgoing characteristic admits no state with zero net
+    /// flow (W1 < 0 at an outlet end: u = W1 − 4c < 0 for every area, so only A → 0 zeroes the
+    /// flow) is an error naming the node and the time.
+    #[test]
+    fn impossible_junction_is_an_error() {
+        let mut e = end(1.0, 1e-4, 0.0, 1e-4);
+        e.w = -1.0;
+        let mut out = [(0.0, 0.0); 1];
+        match solve_junction(&[e], 1060.0, NodeId(7), 0.25, &mut out) {
+            Err(JunctionError::NoConvergence { node, t, .. })
+            | Err(JunctionError::Collapse { node, t, .. }) => {
+                assert_eq!(node, NodeId(7));
+                assert_eq!(t, 0.25);
+            }
+            other => panic!("expected an error, got {other:?}"),
+        }
+        let msg = solve_junction(&[e], 1060.0, NodeId(7), 0.25, &mut out)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            msg.contains("node 7") && msg.contains("0.250000 s"),
+            "{msg}"
+        );
     }
 
     /// A 2-end junction between identical vessels at rest returns the rest state (trivial solution).
