@@ -3,15 +3,18 @@
 //! a 2D axisymmetric Navier–Stokes model of the lesion.
 //!
 //! The library is organised by concern (see the README's architecture section):
-//! - [`clinical`]: FFR, iFR (wave-free window) and pressure drop from pressure waveforms;
-//! - [`coupling`]: explicit and implicit (Aitken, IQN-ILS) coupling windows, subcycling;
-//! - [`heart`]: lumped heart (time-varying elastance ventricle, valves) and its Windkessel load;
-//! - [`units`]: unit conversions at the edges (everything inside is SI);
+//! - [`network1d`]: the 1D arterial network solver (LCG and MUSCL schemes, junctions, outlets);
 //! - [`stenosis2d`]: the 2D axisymmetric lesion model (Navier–Stokes, four rheologies);
-//! - [`msgs`]: the wire contract shared by every participant (re-export of `hemocosim-msgs`);
+//! - [`clinical`]: FFR, iFR (wave-free window) and pressure drop from pressure waveforms, and the
+//!   study's tables and figures;
+//! - [`coupling`]: explicit and implicit (Aitken, IQN-ILS) coupling windows, subcycling;
 //! - [`transport`]: the bus between participants, one [`transport::Link`] trait over in-process,
 //!   iceoryx2 and zenoh backends;
-//! - [`record`]: MCAP recording of every channel of a run, and the reader replay builds on.
+//! - [`record`]: MCAP recording of every channel of a run, and the reader replay builds on;
+//! - [`heart`]: lumped heart (time-varying elastance ventricle, valves) and its Windkessel load;
+//! - [`severity`]: what a stenosis severity number means (area or diameter reduction);
+//! - [`units`]: unit conversions at the edges (everything inside is SI);
+//! - [`msgs`]: the wire contract shared by every participant (re-export of `hemocosim-msgs`).
 //!
 //! The library has no unsafe code; all of it lives in the FMU crate.
 #![forbid(unsafe_code)]
@@ -22,7 +25,9 @@ pub use hemocosim_msgs as msgs;
 pub mod clinical;
 pub mod coupling;
 pub mod heart;
+pub mod network1d;
 pub mod record;
+pub mod severity;
 pub mod stenosis2d;
 pub mod transport;
 pub mod units;

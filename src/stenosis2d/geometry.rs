@@ -10,28 +10,9 @@
 //!   to a coronary cast and assumes a periodic shape; the defaults ε = 0.05, N = 6 follow it;
 //! - `table`: a measured radius profile R(z) (e.g. from CT), linearly interpolated.
 
-use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-/// How a severity number is meant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum SeverityKind {
-    /// Fraction of lumen area removed at the throat: S = 1 − (R_min/R0)².
-    Area,
-    /// Fraction of diameter removed at the throat: S = 1 − R_min/R0.
-    Diameter,
-}
-
-impl SeverityKind {
-    /// Relative radius reduction δ = 1 − R_min/R0 at the throat for severity `s` (0 < s < 1).
-    pub fn radius_reduction(self, s: f64) -> f64 {
-        match self {
-            SeverityKind::Area => 1.0 - (1.0 - s).sqrt(),
-            SeverityKind::Diameter => s,
-        }
-    }
-}
+pub use crate::severity::SeverityKind;
 
 /// Lesion shape.
 #[derive(Debug, Clone, PartialEq)]

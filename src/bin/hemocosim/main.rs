@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 mod heart;
 mod local2d;
+mod net1d;
 mod schema;
 
 /// Coupled 1D arterial network / 2D lesion model for FFR and iFR of stenosed coronary arteries.
@@ -35,6 +36,8 @@ enum Command {
     Heart(heart::Args),
     /// Solve the 2D axisymmetric lesion model for one case file and write summary.json.
     Local2d(local2d::Args),
+    /// Run the 1D arterial network solver (built-in network or TOML/openBF file).
+    Net1d(net1d::Args),
 }
 
 fn init_logging(verbose: u8, quiet: bool) {
@@ -58,6 +61,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Schema(args) => schema::run(args),
         Command::Heart(args) => heart::run(args),
         Command::Local2d(args) => local2d::run(args),
+        Command::Net1d(args) => net1d::run(args),
     }
 }
 

@@ -5,15 +5,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-/// How a stenosis severity is measured.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum SeverityKind {
-    /// Reduction of the lumen cross-sectional area, 1 − A_min / A_ref.
-    Area,
-    /// Reduction of the lumen diameter, 1 − D_min / D_ref.
-    Diameter,
-}
+pub use crate::severity::SeverityKind;
 
 /// Blood rheology of a 2D lesion run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
