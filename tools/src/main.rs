@@ -6,6 +6,7 @@ use anyhow::{bail, Result};
 use clap::{Parser, Subcommand};
 use std::path::{Path, PathBuf};
 
+mod fmu;
 mod provenance;
 
 /// hemocosim developer tools.
@@ -26,6 +27,9 @@ enum Command {
         #[arg(long)]
         root: Option<PathBuf>,
     },
+    /// Build the 2D lesion model as FMI co-simulation FMUs: target/fmu/Stenosis2D-fmi2.fmu and
+    /// target/fmu/Stenosis2D-fmi3.fmu (the library is built in the profile tools runs in).
+    Fmu,
 }
 
 fn main() -> Result<()> {
@@ -46,6 +50,13 @@ fn main() -> Result<()> {
                     "{} data files have no SOURCE note in their folder or above",
                     report.missing.len()
                 );
+            }
+            Ok(())
+        }
+        Command::Fmu => {
+            let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+            for f in fmu::build(&root, !cfg!(debug_assertions))? {
+                println!("wrote {}", f.display());
             }
             Ok(())
         }
