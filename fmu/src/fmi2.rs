@@ -2,6 +2,7 @@
 //! in [`guard`], which catches panics and maps errors to an FMI status after logging them
 //! through the importer's callback.
 
+use crate::ffi::{slice, slice_mut, Logs};
 use crate::instance::{FmuError, Instance};
 use crate::vars::{self, Kind};
 use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
@@ -38,6 +39,23 @@ pub struct Component {
     start_time: f64,
 }
 
+impl Logs for Component {
+    fn log_status(&self, status: c_int, message: &str) {
+        let category = if status == FATAL {
+            "logStatusFatal"
+        } else {
+            "logStatusError"
+        };
+        self.log(status, category, message);
+    }
+}
+
+fn guard(c: *mut c_void, f: impl FnOnce(&mut Component) -> Result<Status, FmuError>) -> Status {
+    // SAFETY: a non-NULL fmi2Component is a pointer returned by fmi2Instantiate (Box::into_raw)
+    // and not yet freed; the FMI standard forbids concurrent calls on one instance.
+    unsafe { crate::ffi::guard(c as *mut Component, f) }
+}
+
 impl Component {
     fn log(&self, status: Status, category: &str, message: &str) {
         let Some(logger) = self.logger else { return };
@@ -59,64 +77,6 @@ impl Component {
             )
         };
     }
-}
-
-/// Runs `f` on the component behind `c`: NULL check, panic guard, error → logged `Error`.
-fn guard(c: *mut c_void, f: impl FnOnce(&mut Component) -> Result<Status, FmuError>) -> Status {
-    if c.is_null() {
-        return ERROR;
-    }
-    // SAFETY: a non-NULL fmi2Component is a pointer returned by fmi2Instantiate (Box::into_raw)
-    // and not yet freed; the FMI standard forbids concurrent calls on one instance.
-    let comp = unsafe { &mut *(c as *mut Component) };
-    match catch_unwind(AssertUnwindSafe(|| f(comp))) {
-        Ok(Ok(s)) => s,
-        Ok(Err(e)) => {
-            comp.log(ERROR, "logStatusError", &e.to_string());
-            ERROR
-        }
-        Err(p) => {
-            let what = p
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| p.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown".into());
-            comp.log(
-                FATAL,
-                "logStatusFatal",
-                &format!("internal error (panic): {what}"),
-            );
-            FATAL
-        }
-    }
-}
-
-/// Slices from an importer's (pointer, length) pair; NULL is fine only for length 0.
-///
-/// # Safety
-/// `p` must point to `n` valid `T`s (or be anything when `n == 0`).
-unsafe fn slice<'a, T>(p: *const T, n: usize) -> Result<&'a [T], FmuError> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    if p.is_null() {
-        return Err(FmuError::Argument("NULL array"));
-    }
-    // SAFETY: non-NULL and the caller guarantees n elements.
-    Ok(unsafe { std::slice::from_raw_parts(p, n) })
-}
-
-/// # Safety
-/// `p` must point to `n` writable `T`s (or be anything when `n == 0`).
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Result<&'a mut [T], FmuError> {
-    if n == 0 {
-        return Ok(&mut []);
-    }
-    if p.is_null() {
-        return Err(FmuError::Argument("NULL array"));
-    }
-    // SAFETY: non-NULL and the caller guarantees n writable elements.
-    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
 
 static TYPES_PLATFORM: &CStr = c"default";

@@ -12,6 +12,8 @@
 
 #![deny(missing_docs)]
 
+mod ffi;
 pub mod fmi2;
+pub mod fmi3;
 pub mod instance;
 pub mod vars;

@@ -60,11 +60,13 @@ def simulate(path):
     )
 
 
-def test_simulate_fmi2():
+def test_simulate_fmi2_and_fmi3_agree():
     r2 = simulate(FMU2)
+    r3 = simulate(FMU3)
     assert len(r2) == STEPS + 1
     for name in OUTPUTS:
         assert np.all(np.isfinite(r2[name]))
+        np.testing.assert_array_equal(r2[name], r3[name])
     # the input table drives the model (at 10 Hz the drop is mostly inertial, and it turns
     # negative while the flow decelerates), and the running FFR stays a pressure ratio below 1
     assert r2["dP"].max() - r2["dP"].min() > 100.0
