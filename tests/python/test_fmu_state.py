@@ -1,4 +1,4 @@
-"""FMU state, independence and misuse, for both FMI versions (FMPy slaves; see fmu_util).
+"""FMU state, independence and misuse, for both FMI versions (FMPy slaves; see test_fmu_util).
 
 - get/set/serialise: a run continued from a serialised, deserialised and restored state
   reproduces the run continued after taking it, bit for bit, in the same instance and in a
@@ -14,7 +14,7 @@ import math
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from fmu_util import Slave
+from test_fmu_util import Slave
 
 H = 0.005
 

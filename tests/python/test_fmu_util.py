@@ -1,4 +1,4 @@
-"""Shared helpers of the FMU tests: open a Stenosis2D FMU (FMI 2 or 3) as an FMPy slave with a
+"""Shared helpers of the FMU tests (no tests here): open a Stenosis2D FMU (FMI 2 or 3) as an FMPy slave with a
 logger that records the messages, and read or write variables by name."""
 import os
 import tempfile
