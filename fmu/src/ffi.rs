@@ -78,3 +78,51 @@ pub unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Result<&'a mut [T], FmuEr
     // SAFETY: non-NULL and the caller guarantees n writable elements.
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::cell::RefCell;
+
+    #[derive(Default)]
+    struct Recorder(RefCell<Vec<(c_int, String)>>);
+
+    impl Logs for Recorder {
+        fn log_status(&self, status: c_int, message: &str) {
+            self.0.borrow_mut().push((status, message.to_string()));
+        }
+    }
+
+    #[test]
+    fn a_panic_becomes_fatal_and_is_logged() {
+        let mut r = Recorder::default();
+        // SAFETY: a live, unshared local.
+        let s = unsafe { guard(&mut r as *mut Recorder, |_| panic!("forced solver panic")) };
+        assert_eq!(s, FATAL);
+        let log = r.0.borrow();
+        assert_eq!(log[0].0, FATAL);
+        assert!(log[0].1.contains("forced solver panic"), "{:?}", log);
+    }
+
+    #[test]
+    fn errors_are_logged_and_null_is_refused() {
+        let mut r = Recorder::default();
+        // SAFETY: a live, unshared local.
+        let s = unsafe { guard(&mut r as *mut Recorder, |_| Err(FmuError::UnknownVr(7))) };
+        assert_eq!(s, ERROR);
+        assert_eq!(r.0.borrow()[0].1, "unknown value reference 7");
+        // SAFETY: NULL is checked before any use.
+        let s = unsafe { guard(std::ptr::null_mut::<Recorder>(), |_| Ok(0)) };
+        assert_eq!(s, ERROR);
+    }
+
+    #[test]
+    fn arrays_need_pointers_unless_empty() {
+        // SAFETY: length 0 never reads; a NULL pointer with a length is refused before reading.
+        unsafe {
+            assert!(slice::<f64>(std::ptr::null(), 0).unwrap().is_empty());
+            assert!(slice::<f64>(std::ptr::null(), 2).is_err());
+            assert!(slice_mut::<f64>(std::ptr::null_mut(), 1).is_err());
+        }
+    }
+}

@@ -637,6 +637,54 @@ mod tests {
     }
 
     #[test]
+    fn long_steps_are_split_and_other_sizes_restart_the_integrator() {
+        let mut a = initialised();
+        let mut b = initialised();
+        // 2 max_step = two substeps of the solver's own dt: identical to two doSteps
+        a.do_step(0.0, 1e-2).unwrap();
+        b.do_step(0.0, 5e-3).unwrap();
+        b.do_step(5e-3, 5e-3).unwrap();
+        for vr in [vars::VR_DP, vars::VR_P_DISTAL, vars::VR_FFR] {
+            let (x, y) = (
+                a.get(vr, Kind::Real).unwrap(),
+                b.get(vr, Kind::Real).unwrap(),
+            );
+            assert_eq!(x.to_bits(), y.to_bits());
+        }
+        // another size: 3 substeps of 4 ms, then back to 5 ms; the time lands on the sum
+        a.do_step(1e-2, 1.2e-2).unwrap();
+        a.do_step(2.2e-2, 5e-3).unwrap();
+        assert_eq!(a.time(), 2.2e-2 + 5e-3);
+        assert!(a.get(vars::VR_DP, Kind::Real).unwrap().is_finite());
+        assert!(matches!(
+            a.do_step(a.time(), 0.0),
+            Err(FmuError::BadStep(_))
+        ));
+    }
+
+    #[test]
+    fn model_descriptions_list_the_table() {
+        for xml in [
+            vars::model_description_fmi2(),
+            vars::model_description_fmi3(),
+        ] {
+            let doc = roxmltree::Document::parse(&xml).unwrap();
+            for v in VARS {
+                let node = doc
+                    .descendants()
+                    .find(|n| n.attribute("name") == Some(v.name))
+                    .unwrap_or_else(|| panic!("{} missing", v.name));
+                assert_eq!(node.attribute("valueReference"), Some(&*v.vr.to_string()));
+                let unit = node
+                    .attribute("unit")
+                    .or_else(|| node.first_element_child().and_then(|c| c.attribute("unit")));
+                assert_eq!(unit, v.unit, "{}", v.name);
+            }
+            assert!(xml.contains(&vars::token()));
+        }
+    }
+
+    #[test]
     fn misuse_is_refused() {
         let mut inst = Instance::new();
         assert!(matches!(
