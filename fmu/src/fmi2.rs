@@ -1,5 +1,5 @@
 //! The FMI 2.0 co-simulation C API: thin shims over [`Instance`]. Every export runs its body
-//! in [`guard`], which catches panics and maps errors to an FMI status after logging them
+//! in one panic guard, which catches panics and maps errors to an FMI status after logging them
 //! through the importer's callback.
 
 use crate::ffi::{slice, slice_mut, Logs};

@@ -54,7 +54,9 @@ fn main() -> Result<()> {
             Ok(())
         }
         Command::Fmu => {
-            let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+            let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("..")
+                .canonicalize()?;
             for f in fmu::build(&root, !cfg!(debug_assertions))? {
                 println!("wrote {}", f.display());
             }
