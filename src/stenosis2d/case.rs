@@ -722,9 +722,10 @@ pub struct Summary {
     pub dofs: usize,
     /// Wall time of the solve [s].
     pub wall_time_s: f64,
-    /// Reattachment point past the lesion centre / D (steady; null without separation).
+    /// Reattachment point past the lesion centre / D (pulsatile: at the last cycle's peak
+    /// inflow; null without separation).
     pub reattachment_z_over_d: Option<f64>,
-    /// Separation point past the lesion centre / D.
+    /// Separation point past the lesion centre / D (pulsatile: at the last cycle's peak inflow).
     pub separation_z_over_d: Option<f64>,
     /// Largest |WSS| along the wall [Pa] (pulsatile: over the last cycle).
     pub wss_max_pa: f64,
@@ -880,13 +881,20 @@ impl Case {
         let mut ddp_dq = solver.ddp_dq(&model);
         let mut series = Vec::new();
         let mut wss_max_cycle: f64 = 0.0;
+        let mut peak_separation = (None, None);
         if let Flow::Waveform(w) = &self.flow {
             let n = self.input.flow.steps_per_cycle as u64;
             let total = n * self.input.flow.cycles as u64;
+            // Separation and reattachment are reported at the last cycle's peak inflow.
+            let k_peak = (total - n + 1..=total)
+                .max_by(|a, b| w.at(*a as f64 * dt).0.total_cmp(&w.at(*b as f64 * dt).0));
             for k in 1..=total {
                 let t = k as f64 * dt;
                 let (q, p) = w.at(t);
                 let rep = solver.step(&model, &mut state, q, p)?;
+                if Some(k) == k_peak {
+                    peak_separation = model.separation(&state.x);
+                }
                 iterations += rep.stats.iterations as u64;
                 factorizations += rep.stats.factorizations as u64;
                 ddp_dq = rep.ddp_dq;
@@ -910,7 +918,7 @@ impl Case {
         let (sep, reat) = if series.is_empty() {
             model.separation(&state.x)
         } else {
-            (None, None)
+            peak_separation
         };
         let mean = |f: fn(&TimeSample) -> f64| {
             if series.is_empty() {
