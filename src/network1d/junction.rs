@@ -202,26 +202,16 @@ fn jacobian<const N: usize>(
     j
 }
 
-fn solve_n<const N: usize>(
-    ends: &[End],
-    rho: f64,
-    node: NodeId,
-    t: f64,
-    out: &mut [(f64, f64)],
-) -> Result<JunctionStats, JunctionError> {
-    let qs = flow_scale(ends, rho);
-    let ps: f64 = ends
-        .iter()
-        .map(|e| e.beta * e.a0.sqrt())
-        .fold(0.0, f64::max);
-    let mut x = SVector::<f64, N>::from_fn(|k, _| ends[k].a_guess / ends[k].a0);
-    let fail = |residual, iterations| JunctionError::NoConvergence {
-        node,
-        t,
-        residual,
-        iterations,
-    };
-    let mut f = residual::<N>(ends, &x, rho, qs, ps).ok_or_else(|| fail(f64::INFINITY, 0))?;
+/// Damped Newton on `N` scaled unknowns, shared by junctions and links: each full step is halved
+/// until the scaled residual (∞-norm) falls by the factor 1 − 1e-4·α, then one polishing step
+/// takes the residual to round-off, so mass is conserved to round-off. `eval` returns the
+/// residual and its Jacobian, or `None` where the state is not physical.
+fn damped_newton<const N: usize>(
+    mut x: SVector<f64, N>,
+    eval: impl Fn(&SVector<f64, N>) -> Option<(SVector<f64, N>, SMatrix<f64, N, N>)>,
+    fail: impl Fn(f64, u32) -> JunctionError,
+) -> Result<(SVector<f64, N>, JunctionStats), JunctionError> {
+    let (mut f, mut j) = eval(&x).ok_or_else(|| fail(f64::INFINITY, 0))?;
     let mut stats = JunctionStats {
         residual: f.amax(),
         ..Default::default()
@@ -231,17 +221,17 @@ fn solve_n<const N: usize>(
             return Err(fail(stats.residual, stats.iterations));
         }
         stats.iterations += 1;
-        let j = jacobian::<N>(ends, &x, rho, qs, ps);
         let Some(dx) = gauss_solve(j, -f) else {
             return Err(fail(stats.residual, stats.iterations));
         };
         let mut alpha = 1.0;
         loop {
             let trial = x + dx * alpha;
-            if let Some(ft) = residual::<N>(ends, &trial, rho, qs, ps) {
+            if let Some((ft, jt)) = eval(&trial) {
                 if ft.amax() < (1.0 - 1e-4 * alpha) * stats.residual || ft.amax() <= TOL {
                     x = trial;
                     f = ft;
+                    j = jt;
                     stats.residual = f.amax();
                     break;
                 }
@@ -259,19 +249,43 @@ fn solve_n<const N: usize>(
             break;
         }
     }
-    // one polishing Newton step: quadratic convergence takes the residual to round-off, so
-    // mass is conserved to round-off
+    // one polishing Newton step
     if stats.residual > 0.0 {
-        if let Some(dx) = gauss_solve(jacobian::<N>(ends, &x, rho, qs, ps), -f) {
-            let trial = x + dx;
-            if let Some(ft) = residual::<N>(ends, &trial, rho, qs, ps) {
+        if let Some(dx) = gauss_solve(j, -f) {
+            if let Some((ft, _)) = eval(&(x + dx)) {
                 if ft.amax() <= stats.residual {
-                    x = trial;
+                    x += dx;
                     stats.residual = ft.amax();
                 }
             }
         }
     }
+    Ok((x, stats))
+}
+
+fn solve_n<const N: usize>(
+    ends: &[End],
+    rho: f64,
+    node: NodeId,
+    t: f64,
+    out: &mut [(f64, f64)],
+) -> Result<JunctionStats, JunctionError> {
+    let qs = flow_scale(ends, rho);
+    let ps: f64 = ends
+        .iter()
+        .map(|e| e.beta * e.a0.sqrt())
+        .fold(0.0, f64::max);
+    let x = SVector::<f64, N>::from_fn(|k, _| ends[k].a_guess / ends[k].a0);
+    let fail = |residual, iterations| JunctionError::NoConvergence {
+        node,
+        t,
+        residual,
+        iterations,
+    };
+    let eval = |x: &SVector<f64, N>| {
+        residual::<N>(ends, x, rho, qs, ps).map(|f| (f, jacobian::<N>(ends, x, rho, qs, ps)))
+    };
+    let (x, stats) = damped_newton(x, eval, fail)?;
     for k in 0..N {
         if !(1e-3..=1e3).contains(&x[k]) {
             return Err(JunctionError::Collapse {
@@ -367,56 +381,8 @@ pub fn solve_link(
         residual,
         iterations,
     };
-    let mut x = SVector::<f64, 2>::new(up.a_guess / up.a0, down.a_guess / down.a0);
-    let (mut f, mut j) = eval(&x).ok_or_else(|| fail(f64::INFINITY, 0))?;
-    let mut stats = JunctionStats {
-        residual: f.amax(),
-        ..Default::default()
-    };
-    while stats.residual > TOL {
-        if stats.iterations >= MAX_IT {
-            return Err(fail(stats.residual, stats.iterations));
-        }
-        stats.iterations += 1;
-        let Some(dx) = gauss_solve(j, -f) else {
-            return Err(fail(stats.residual, stats.iterations));
-        };
-        let mut alpha = 1.0;
-        loop {
-            let trial = x + dx * alpha;
-            if let Some((ft, jt)) = eval(&trial) {
-                if ft.amax() < (1.0 - 1e-4 * alpha) * stats.residual || ft.amax() <= TOL {
-                    x = trial;
-                    f = ft;
-                    j = jt;
-                    stats.residual = f.amax();
-                    break;
-                }
-            }
-            alpha *= 0.5;
-            stats.backtracks += 1;
-            if alpha < 1e-10 {
-                if stats.residual < ROUND_OFF {
-                    break; // converged to round-off: no descent left
-                }
-                return Err(fail(stats.residual, stats.iterations));
-            }
-        }
-        if (dx * alpha).amax() < 1e-15 || alpha < 1e-10 {
-            break;
-        }
-    }
-    // one polishing Newton step (see `solve_n`)
-    if stats.residual > 0.0 {
-        if let Some(dx) = gauss_solve(j, -f) {
-            if let Some((ft, _)) = eval(&(x + dx)) {
-                if ft.amax() <= stats.residual {
-                    x += dx;
-                    stats.residual = ft.amax();
-                }
-            }
-        }
-    }
+    let x = SVector::<f64, 2>::new(up.a_guess / up.a0, down.a_guess / down.a0);
+    let (x, stats) = damped_newton(x, eval, fail)?;
     let mut out = [(0.0, 0.0); 2];
     for k in 0..2 {
         if !(1e-3..=1e3).contains(&x[k]) {
