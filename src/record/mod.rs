@@ -13,7 +13,8 @@
 //!
 //! The [`Recorder`] closes the open chunk at least every [`RecorderOptions::flush_interval`]
 //! (1 s by default), so a killed recorder loses at most that much, and finalises the file (summary,
-//! footer) on [`Recorder::finish`] or on drop. The [`reader`] reads files, whole or damaged.
+//! footer) on [`Recorder::finish`] or on drop. The [`reader`] reads files, whole or damaged; [`replay`]
+//! republishes them on the bus with the recorded timing, or exports them as CSV.
 
 use crate::msgs::{Message, RunId, Topic, Topics, SCHEMA_VERSION};
 use std::collections::BTreeMap;
@@ -24,6 +25,7 @@ use std::time::{Duration, Instant};
 
 pub mod reader;
 mod recording_link;
+pub mod replay;
 
 pub use reader::{
     ChannelInfo, ChannelRecord, Damage, ReadError, Recorded, RecordedMessage, RecordedRun, RunInfo,
