@@ -192,7 +192,10 @@ impl ReplayOptions {
             }
             let s = self.start_s.unwrap_or(0.0);
             if e < s {
-                return bad("end", format!("must not be before start ({s} s), got {e} s"));
+                return bad(
+                    "end",
+                    format!("must not be before start ({s} s), got {e} s"),
+                );
             }
         }
         for (field, globs) in [("topics", &self.topics), ("exclude", &self.exclude)] {
@@ -319,7 +322,12 @@ impl ReplayPlan {
                 }),
             }
         }
-        let first = run.messages.iter().map(|m| m.log_time_ns).min().unwrap_or(0);
+        let first = run
+            .messages
+            .iter()
+            .map(|m| m.log_time_ns)
+            .min()
+            .unwrap_or(0);
         let to_ns = |s: f64| (s * 1e9).round() as u64;
         let window_start = first.saturating_add(options.start_s.map_or(0, to_ns));
         let window_end = options
@@ -459,8 +467,7 @@ pub fn replay<L: Link>(
         source,
     };
     if let Some(timeout) = options.handshake {
-        link.handshake(timeout)
-            .map_err(|e| link_err(link, 0, e))?;
+        link.handshake(timeout).map_err(|e| link_err(link, 0, e))?;
     } else {
         let header = RunHeader::now(link.run_id(), Participant::Replay, 0);
         link.send(&header).map_err(|e| link_err(link, 0, e))?;
@@ -739,7 +746,10 @@ mod tests {
         }
         let parts: Vec<_> = s.split('|').collect();
         assert_eq!(parts[0].parse::<f64>().unwrap().to_bits(), 0.1f64.to_bits());
-        assert_eq!(parts[1].parse::<f64>().unwrap().to_bits(), 1e-300f64.to_bits());
+        assert_eq!(
+            parts[1].parse::<f64>().unwrap().to_bits(),
+            1e-300f64.to_bits()
+        );
         assert_eq!(parts[2], "\"x,y\"");
         assert_eq!(parts[3], "");
         assert_eq!(parts[4], "18446744073709551615");
