@@ -23,14 +23,14 @@ enum Transport {
 }
 
 /// Arguments of `hemocosim replay`.
-///
-/// Without `--info` or `--export-csv` the recorded channels are republished on the bus: each
-/// message on its topic `hemocosim/<run id>/<topic>`, at its recorded log time (relative to the
-/// start of the window) divided by `--rate`. The replayer announces itself as participant
-/// `replay`; a live subscriber opens its link with `replay` as its partner. A damaged or
-/// truncated file is replayed (or exported) up to the damage, then the command says where it
-/// stopped and exits with status 1. A file of another wire schema version is refused.
 #[derive(Debug, clap::Args)]
+#[command(after_long_help = "\
+Without --info or --export-csv the recorded channels are republished on the bus: each message on \
+its topic hemocosim/<run id>/<topic>, at its recorded log time (counted from the start of the \
+window) divided by --rate. The replayer announces itself as participant `replay`; a live \
+subscriber opens its link with `replay` as its partner. A damaged or truncated file is replayed \
+(or exported) up to the damage, then the command says where it stopped and exits with status 1. \
+A file of another wire schema version is refused.")]
 pub struct Args {
     /// The recording (one MCAP file of a run). Give it before --topics / --exclude, which take
     /// several values.
@@ -47,7 +47,7 @@ pub struct Args {
     #[arg(long, value_name = "DIR", conflicts_with_all = ["transport", "looping", "rate"])]
     export_csv: Option<PathBuf>,
 
-    /// The bus.
+    /// The bus to republish on [default: iceoryx2].
     #[arg(long, value_enum)]
     transport: Option<Transport>,
 
