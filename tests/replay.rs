@@ -348,8 +348,10 @@ fn republish_delivers_every_message_in_order<B: Backend>(backend: B, tag: &str) 
     // 30 steps 2 ms apart: per topic well inside every backend's queue depth.
     record(&path, &run.id, 30, 2_000_000, &RecorderOptions::default());
     let recorded = RecordedRun::open(&path).unwrap();
+    // Linger until the subscriber has taken everything and left.
     let options = ReplayOptions {
         handshake: Some(Duration::from_secs(20)),
+        linger: Duration::from_secs(30),
         ..Default::default()
     };
     let plan = ReplayPlan::new(&recorded, &options).unwrap();
@@ -539,7 +541,10 @@ fn topic_filters_and_time_windows_select_exactly() {
 
 /// `--rate max` never waits for a due time; `--rate 1` and `--rate 2` take the recorded span
 /// (2.000004 s by construction) divided by the rate, at least (messages are never early) and
-/// within 5 % more.
+/// within 5 % more. The machine is shared (2 cores, parallel builds and tests): a thread that the
+/// scheduler leaves out for a while (0.49 s once seen) is not a pacing error, so each rate gets up
+/// to three tries to meet 5 %; a systematic error fails all three, and the lower bound holds in
+/// every try.
 #[test]
 fn rate_max_never_waits_and_rates_pace_within_5_percent() {
     let path = tmp("pace.mcap");
@@ -574,19 +579,26 @@ fn rate_max_never_waits_and_rates_pace_within_5_percent() {
             rate: Rate::Factor(rate),
             ..Default::default()
         };
-        let r = replay::replay(&mut link, &plan, &o, &stop).unwrap();
         let expected = plan.span_ns() as f64 * 1e-9 / rate;
-        let took = r.last_pass.as_secs_f64();
-        println!(
-            "rate {rate}: {took:.6} s for {expected:.6} s ({:+.3} %), latest {:?} late",
-            (took / expected - 1.0) * 100.0,
-            r.max_late
-        );
-        assert_eq!(r.published, 805);
-        assert!(took >= expected, "rate {rate}: {took} s < {expected} s");
+        let mut tries = Vec::new();
+        for _ in 0..3 {
+            let r = replay::replay(&mut link, &plan, &o, &stop).unwrap();
+            let took = r.last_pass.as_secs_f64();
+            println!(
+                "rate {rate}: {took:.6} s for {expected:.6} s ({:+.3} %), latest {:?} late",
+                (took / expected - 1.0) * 100.0,
+                r.max_late
+            );
+            assert_eq!(r.published, 805);
+            assert!(took >= expected, "rate {rate}: {took} s < {expected} s");
+            tries.push(took);
+            if took <= expected * 1.05 {
+                break;
+            }
+        }
         assert!(
-            took <= expected * 1.05,
-            "rate {rate}: {took} s > 1.05 × {expected} s"
+            tries.iter().any(|&t| t <= expected * 1.05),
+            "rate {rate}: every try took more than 1.05 × {expected} s: {tries:?}"
         );
     }
 }
@@ -787,6 +799,8 @@ fn damaged_files_replay_up_to_the_damage() {
                 "max",
                 "--transport",
                 "iceoryx2",
+                "--linger",
+                "0",
             ]);
             assert_eq!(status.code(), Some(1), "{name}: {err}");
             assert!(

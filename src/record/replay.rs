@@ -13,7 +13,9 @@
 //!    beat 0), then sends each message on its topic when it is due: at
 //!    `pass start + offset / rate`, or at once with [`Rate::Max`]. It sleeps until shortly before
 //!    the due time and yields the core for the last [`SPIN`], so it never busy-waits long. With
-//!    [`ReplayOptions::looping`] it starts over until the stop flag is raised;
+//!    [`ReplayOptions::looping`] it starts over until the stop flag is raised; at the end it keeps
+//!    the link open for [`ReplayOptions::linger`] (or until the partner leaves) so that
+//!    subscribers can take the last messages;
 //! 4. **export** — [`export_csv`] writes one CSV per selected channel instead.
 //!
 //! # Who receives a replay
@@ -34,7 +36,7 @@
 
 use super::{Damage, ReadError, RecordedRun};
 use crate::msgs::{Participant, RunHeader, Topic};
-use crate::transport::{topic_index, Envelope, Link, LinkError};
+use crate::transport::{topic_index, Envelope, Link, LinkError, PartnerStatus};
 use serde::de::{MapAccess, Visitor};
 use std::fmt;
 use std::io::Write;
@@ -174,6 +176,11 @@ pub struct ReplayOptions {
     /// Before the first message, wait at most this long for the partner's run header
     /// ([`Link::handshake`]) [s]; range 0.01–3600 s. Default: start at once.
     pub handshake: Option<Duration>,
+    /// After the last message, keep the link open this long so that subscribers can take what
+    /// was sent (an iceoryx2 subscriber loses the samples of a publisher that has gone, a zenoh
+    /// session may drop what is still queued) [s]; ends early when the partner leaves. Range
+    /// 0–600 s; default 0 (the caller keeps the link open).
+    pub linger: Duration,
 }
 
 impl ReplayOptions {
@@ -208,6 +215,10 @@ impl ReplayOptions {
             if !(0.01..=3600.0).contains(&s) {
                 return bad("handshake", format!("must be 0.01 to 3600 s, got {s} s"));
             }
+        }
+        if self.linger > Duration::from_secs(600) {
+            let s = self.linger.as_secs_f64();
+            return bad("linger", format!("must be 0 to 600 s, got {s} s"));
         }
         Ok(())
     }
@@ -513,6 +524,16 @@ pub fn replay<L: Link>(
             report.stopped = true;
             break;
         }
+    }
+    // Linger so that subscribers drain what was sent before the link closes.
+    let linger_end = Instant::now() + options.linger;
+    while !stop.load(Ordering::Relaxed) {
+        let now = Instant::now();
+        if now >= linger_end || matches!(link.partner_status(), PartnerStatus::Lost(_)) {
+            break;
+        }
+        link.wait((linger_end - now).min(STOP_POLL))
+            .map_err(|e| link_err(link, report.published, e))?;
     }
     Ok(report)
 }

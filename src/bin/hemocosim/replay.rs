@@ -90,6 +90,11 @@ pub struct Args {
     #[arg(long, value_name = "S")]
     wait_subscriber: Option<f64>,
 
+    /// After the last message, keep the link open up to S seconds (less if the subscriber
+    /// leaves) so that subscribers can take the last messages.
+    #[arg(long, value_name = "S", default_value = "1")]
+    linger: f64,
+
     /// zenoh: endpoints to listen on (default: listen on the run's loopback port unless the
     /// subscriber is net1d, which listens there itself).
     #[arg(long, value_name = "ENDPOINT")]
@@ -121,7 +126,14 @@ fn options(args: &Args) -> Result<ReplayOptions> {
         Some(s) if s.is_finite() && s > 0.0 => Some(Duration::from_secs_f64(s)),
         Some(s) => bail!("replay option wait-subscriber: must be a time > 0 s, got {s}"),
     };
+    if !(args.linger.is_finite() && args.linger >= 0.0) {
+        bail!(
+            "replay option linger: must be a time >= 0 s, got {}",
+            args.linger
+        );
+    }
     let o = ReplayOptions {
+        linger: Duration::from_secs_f64(args.linger.min(1e6)),
         rate: args.rate,
         start_s: args.start,
         end_s: args.end,
