@@ -188,6 +188,10 @@ fn damaged(plan: &ReplayPlan, did: &str) -> Result<()> {
 }
 
 /// Runs the subcommand.
+#[cfg_attr(
+    not(any(feature = "iceoryx2", feature = "zenoh")),
+    allow(unreachable_code, unused_variables)
+)]
 pub fn run(args: Args) -> Result<()> {
     if args.info {
         let run = RecordedRun::open_any_version(&args.file)?;
@@ -232,7 +236,7 @@ pub fn run(args: Args) -> Result<()> {
         #[cfg(not(any(feature = "zenoh", feature = "iceoryx2")))]
         None => bail!("this build has no transport (features iceoryx2, zenoh)"),
     };
-    let report = match transport {
+    let report: replay::ReplayReport = match transport {
         #[cfg(feature = "iceoryx2")]
         Transport::Iceoryx2 => {
             let mut link = hemocosim::transport::iceoryx2::Iceoryx2Link::open(link_options)?;
