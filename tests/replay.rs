@@ -776,6 +776,17 @@ fn damaged_files_replay_up_to_the_damage() {
         let r = replay::replay(&mut link, &plan, &max, &AtomicBool::new(false)).unwrap();
         assert_eq!(r.published as usize, d.messages_before);
 
+        // --info reports the damage and exits 0.
+        let (status, out, err) = hemocosim(&["replay", p.to_str().unwrap(), "--info"]);
+        assert!(status.success(), "{name}: {err}");
+        assert!(
+            out.contains(&format!(
+                "damaged:        stopped at byte {} after {} messages",
+                d.offset, d.messages_before
+            )),
+            "{name}: {out}"
+        );
+
         let dir = tmp(&format!("damaged-{name}-csv"));
         let (status, _, err) = hemocosim(&[
             "replay",
