@@ -13,8 +13,12 @@
 //! holds no global mutable state and starts no threads (the sparse LU runs sequentially), so
 //! instances are independent and free-instance has nothing to join; it is linked with
 //! `-z nodelete` because importers such as FMPy `dlclose` it. The glibc floor of the binary is
-//! that of the build host (2.35 for the one built here: check with
-//! `objdump -T Stenosis2D.so | grep GLIBC_`).
+//! set by the build host's glibc (symbols bind to the newest version the host offers): built on
+//! Debian 12 (glibc 2.36), the newest version the shipped `Stenosis2D.so` needs is GLIBC_2.35
+//! (`hypot`, from the solver's libm calls), then GLIBC_2.34 (the `pthread_*` and `dlsym` of
+//! Rust's standard library); so it loads on glibc ≥ 2.35 (e.g. Ubuntu 22.04, Debian 12, RHEL
+//! 10). Check a build with `objdump -T Stenosis2D.so | grep -o 'GLIBC_[0-9.]*' | sort -uV | tail -1`.
+//! An older floor needs a build on (or a sysroot of) an older glibc; not done here.
 //!
 //! Communication steps of any size: a step longer than the `max_step` parameter is split into
 //! equal substeps; when the substep differs from the previous one, the BDF2 integrator restarts
