@@ -61,6 +61,10 @@
 //! # Ok(()) }
 //! ```
 //!
+//! [`HeartInlet`] (module `coupled`) does exactly this for a [`crate::network1d::Simulation`]:
+//! the exact W₂ trace of the 1D step, the tangent linearisation of the inlet's pressure–flow
+//! relation, Newton iterations on the interface equation, and beats with [`run_heart_driven`].
+//!
 //! `HeartStep::dq_dp0` lets an implicit coupling form a Newton or IQN update. Time is carried in
 //! the state (`HeartState::t`); the caller's Δt may vary from step to step (BDF2 is
 //! variable-step).
@@ -71,12 +75,17 @@
 //! beat until the beat indices are periodic.
 
 mod activation;
+mod coupled;
 mod params;
 mod run;
 mod solver;
 mod windkessel;
 
 pub use activation::Activation;
+pub use coupled::{
+    inlet_characteristic, run_heart_driven, CoupledError, CouplingParams, HeartBeat,
+    HeartDrivenConfig, HeartDrivenReport, HeartInlet, HeartInletFile, InletStep,
+};
 pub use params::{Atrium, HeartParams, ParamError, Valve, Ventricle, Windkessel3, DEFAULT_PERIOD};
 pub use run::{
     run_to_periodic, BeatIndices, HeartRun, HeartScenario, HeartSummary, RunError, RunParams,
