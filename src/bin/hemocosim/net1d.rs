@@ -68,6 +68,20 @@ pub struct Args {
     /// velocity in the middle of the stenosed vessel with relative differences to the finest.
     #[arg(long, value_delimiter = ',')]
     grid_study: Option<Vec<usize>>,
+
+    /// What drives the network's inlet: `network` (the network's own inlet condition) or
+    /// `heart` (the lumped left ventricle and aortic valve, coupled to the inlet each time step;
+    /// summary.json then also has the heart's indices: aortic_systolic_mmhg,
+    /// aortic_diastolic_mmhg, cardiac_output_l_min, stroke_volume_ml, ...). --cycles counts
+    /// beats of the heart's period.
+    #[arg(long, default_value = "network", value_parser = ["network", "heart"])]
+    inlet: String,
+
+    /// Heart parameters for `--inlet heart`: a TOML file with `[heart]` (as in `hemocosim heart`
+    /// scenarios) and `[inlet]` (max_iterations, tolerance_pa, initial_volume); omitted tables
+    /// and keys take the documented literature defaults.
+    #[arg(long, value_name = "HEART.toml")]
+    heart: Option<PathBuf>,
 }
 
 fn load(name: &str) -> Result<Network> {
@@ -162,6 +176,12 @@ pub fn run(args: Args) -> Result<()> {
     if !(args.tolerance_mmhg.is_finite() && args.tolerance_mmhg > 0.0) {
         bail!("--tolerance-mmhg must be > 0");
     }
+    if args.heart.is_some() && args.inlet != "heart" {
+        bail!("--heart needs --inlet heart");
+    }
+    if args.inlet == "heart" && args.grid_study.is_some() {
+        bail!("--grid-study runs the network's own inlet: drop --inlet heart");
+    }
     if let Some(list) = &args.grid_study {
         return grid_study(net, scheme, &args, list);
     }
@@ -181,6 +201,9 @@ pub fn run(args: Args) -> Result<()> {
         points: args.points,
         dx: args.dx_mm.map(|d| d * 1e-3),
     };
+    if args.inlet == "heart" {
+        return heart_inlet(&args, net, &opts, probes, &names);
+    }
     let segments = net.vessels.len();
     let nodes = net.nodes.len();
     let network = net.name.clone();
@@ -251,6 +274,111 @@ pub fn run(args: Args) -> Result<()> {
         scheme.name(),
         sim.state.t,
         report.converged
+    );
+    Ok(())
+}
+
+/// `--inlet heart`: the heart drives the network's inlet (`hemocosim::heart::HeartInlet`).
+fn heart_inlet(
+    args: &Args,
+    net: Network,
+    opts: &SolverOptions,
+    probes: Vec<Probe>,
+    names: &[String],
+) -> Result<()> {
+    use hemocosim::heart::{run_heart_driven, HeartDrivenConfig, HeartInlet, HeartInletFile};
+    let file: HeartInletFile = match &args.heart {
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("reading `{}`", p.display()))?;
+            toml::from_str(&text).with_context(|| format!("parsing `{}`", p.display()))?
+        }
+        None => HeartInletFile::default(),
+    };
+    file.validate()?;
+    let mut heart = HeartInlet::new(file.heart, file.inlet)?;
+    let (segments, nodes, network) = (net.vessels.len(), net.nodes.len(), net.name.clone());
+    let mut sim = Simulation::new(net, opts).context("solver options")?;
+    let cfg = HeartDrivenConfig {
+        max_beats: args.cycles,
+        tolerance: Some(args.tolerance_mmhg * MMHG_PA),
+        samples_per_beat: args.samples,
+        probes,
+    };
+    let pb = progress(args.cycles);
+    let start = Instant::now();
+    let report = run_heart_driven(&mut sim, &mut heart, &cfg, |beat, b| {
+        pb.set_position(beat as u64);
+        pb.set_message(format!(
+            "aortic {:.1}/{:.1} mmHg",
+            b.indices.p_sys / MMHG_PA,
+            b.indices.p_dia / MMHG_PA
+        ));
+    })
+    .context("heart-driven simulation failed")?;
+    pb.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    let last = report.beats.last().expect("at least one beat");
+    let mut summary = serde_json::json!({
+        "network": network,
+        "segments": segments,
+        "nodes": nodes,
+        "scheme": opts.scheme.name(),
+        "inlet": "heart",
+        "points_total": sim.solver.total_points(),
+        "cycles_run": report.beats.len(),
+        "period_s": file.heart.period,
+        "sim_time_s": sim.state.t,
+        "wall_time_s": wall,
+        "real_time_factor": sim.state.t / wall,
+        "converged": report.converged,
+        "tolerance_mmhg": args.tolerance_mmhg,
+        "steps": report.steps,
+        "max_junction_iterations": report.max_junction_iterations,
+        "max_junction_mass_error": report.max_junction_mass_error,
+        "inlet_volume_ml": last.inlet_volume * 1e6,
+        "max_interface_gap_pa": last.max_gap_pa,
+        "max_coupling_iterations": last.max_iterations,
+        "beat_systolic_mmhg": report.beats.iter().map(|b| b.indices.p_sys / MMHG_PA).collect::<Vec<_>>(),
+        "beat_diastolic_mmhg": report.beats.iter().map(|b| b.indices.p_dia / MMHG_PA).collect::<Vec<_>>(),
+    });
+    if let (Some(obj), serde_json::Value::Object(h)) = (
+        summary.as_object_mut(),
+        serde_json::to_value(report.summary)?,
+    ) {
+        for (k, v) in h {
+            // the heart's own `converged`/`beats` are the run's `converged`/`cycles_run`
+            obj.entry(k).or_insert(v);
+        }
+    }
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating `{}`", args.out.display()))?;
+    let path = args.out.join("summary.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
+        .with_context(|| format!("writing `{}`", path.display()))?;
+    let path = args.out.join("probes.csv");
+    let mut w = std::io::BufWriter::new(
+        std::fs::File::create(&path).with_context(|| format!("creating `{}`", path.display()))?,
+    );
+    write!(w, "time_s")?;
+    for n in names {
+        write!(w, ",{n}")?;
+    }
+    writeln!(w)?;
+    for (k, t) in report.times.iter().enumerate() {
+        write!(w, "{t:.9e}")?;
+        for col in &report.samples {
+            write!(w, ",{:.9e}", col[k])?;
+        }
+        writeln!(w)?;
+    }
+    w.flush()?;
+    tracing::info!(
+        "{network} driven by the heart: {} beats, aortic {:.1}/{:.1} mmHg, stroke volume {:.1} mL",
+        report.beats.len(),
+        report.summary.aortic_systolic_mmhg,
+        report.summary.aortic_diastolic_mmhg,
+        report.summary.stroke_volume_ml
     );
     Ok(())
 }

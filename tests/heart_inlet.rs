@@ -1,0 +1,255 @@
+//! The lumped heart as the inlet of the 1D arterial network (`hemocosim::heart::HeartInlet`,
+//! `hemocosim net1d --inlet heart`): physiological pressures and output on arterial61, mass
+//! balance across the interface, the interface gap of the iterated and of the explicit
+//! coupling, and the CLI's keys and errors.
+
+use hemocosim::heart::{
+    run_heart_driven, CouplingParams, HeartDrivenConfig, HeartDrivenReport, HeartInlet, HeartParams,
+};
+use hemocosim::network1d::{builtin, Simulation, SolverOptions};
+use hemocosim::units::MMHG_PA;
+use std::path::PathBuf;
+use std::process::Command;
+
+/// Beats run. Measured (arterial61, Δx = 4 mm): systolic/diastolic 128.63/78.71 mmHg in beat
+/// 1, 126.52/78.66 in beat 2, 126.505/78.611 from beat 3 on (changes < 0.001 mmHg).
+const BEATS: usize = 5;
+
+fn print_beats(r: &HeartDrivenReport) {
+    for b in &r.beats {
+        eprintln!(
+            "beat: {:.3}/{:.3} mmHg, SV {:.4} mL, 1D inlet {:.4} mL, gap {:.2e} Pa, {} solves",
+            b.indices.p_sys / MMHG_PA,
+            b.indices.p_dia / MMHG_PA,
+            b.indices.aortic_volume * 1e6,
+            b.inlet_volume * 1e6,
+            b.max_gap_pa,
+            b.max_iterations
+        );
+    }
+}
+
+fn arterial61(coupling: CouplingParams, beats: usize) -> HeartDrivenReport {
+    let net = builtin::by_name("arterial61").unwrap();
+    let opts = SolverOptions {
+        dx: Some(4e-3),
+        ..SolverOptions::default()
+    };
+    let mut sim = Simulation::new(net, &opts).unwrap();
+    let mut heart = HeartInlet::new(HeartParams::default(), coupling).unwrap();
+    let cfg = HeartDrivenConfig {
+        max_beats: beats,
+        tolerance: None,
+        samples_per_beat: 100,
+        probes: vec![],
+    };
+    run_heart_driven(&mut sim, &mut heart, &cfg, |_, _| {}).unwrap()
+}
+
+/// Heart-driven arterial61 (Δx = 4 mm, LCG, default heart, 5 beats) reaches a normal resting
+/// adult: aortic-root pressure 100–140 / 60–90 mmHg (the ESC/ESH 2018 guideline's optimal to
+/// high-normal band, < 140/90, widened below to 100/60 as the usual normal lower bound),
+/// stroke volume 50–100 mL and cardiac output 4–8 L/min (Guyton & Hall, Textbook of Medical
+/// Physiology, ch. 9 and 20), ejection fraction 0.5–0.75 (Lang et al. 2015, J Am Soc
+/// Echocardiogr 28:1). Also: the last two beats differ by < 2 mmHg (near periodic), and
+/// CO = SV × HR by definition. Measured: 126.5/78.6 mmHg, SV 69.26 mL, CO 5.19 L/min, EF 0.60
+/// (the standalone heart against its Windkessel: 121.0/79.2 mmHg, 69.4 mL).
+#[test]
+fn heart_driven_arterial61_is_physiological() {
+    let r = arterial61(CouplingParams::default(), BEATS);
+    let s = r.summary;
+    print_beats(&r);
+    assert!((100.0..140.0).contains(&s.aortic_systolic_mmhg), "{s:?}");
+    assert!((60.0..90.0).contains(&s.aortic_diastolic_mmhg), "{s:?}");
+    assert!((50.0..100.0).contains(&s.stroke_volume_ml), "{s:?}");
+    assert!((4.0..8.0).contains(&s.cardiac_output_l_min), "{s:?}");
+    assert!((0.5..0.75).contains(&s.ejection_fraction), "{s:?}");
+    assert!((s.cardiac_output_l_min - s.stroke_volume_ml * 75.0 / 1000.0).abs() < 1e-9);
+    let n = r.beats.len();
+    let (a, b) = (&r.beats[n - 2].indices, &r.beats[n - 1].indices);
+    assert!((a.p_sys - b.p_sys).abs() < 2.0 * MMHG_PA, "{a:?} {b:?}");
+    assert!((a.p_dia - b.p_dia).abs() < 2.0 * MMHG_PA, "{a:?} {b:?}");
+}
+
+/// Mass balance across the interface, each beat: the heart's aortic-valve outflow ∫Q_av dt
+/// equals the 1D inlet volume ∫Q dt (the 1D inlet takes the heart's flow as its boundary
+/// value; both sums use the same steps; measured equal to the printed 6 digits, asserted to
+/// 1e-12 relative). Over the periodic
+/// last beat the ventricle's own balance closes too: ∫Q_mv dt = ∫Q_av dt (the BDF2 volume
+/// balance summed over a near-periodic beat, as in `tests/heart_model.rs`; measured 6e-6
+/// relative at beat 5, asserted < 1e-4 at beat 3), and
+/// EDV − ESV exceeds the stroke volume only by the regurgitation through the closed valves
+/// (R_max = 1e10 Pa·s/m³: ~1 mL per beat; measured 70.18 mL against 69.26 mL).
+#[test]
+fn heart_outflow_equals_the_1d_inlet_volume_each_beat() {
+    let r = arterial61(CouplingParams::default(), 3);
+    print_beats(&r);
+    for b in &r.beats {
+        let rel = (b.indices.aortic_volume - b.inlet_volume).abs() / b.inlet_volume;
+        assert!(rel < 1e-12, "{b:?}: {rel:e}");
+    }
+    let b = r.beats.last().unwrap().indices;
+    let rel = (b.mitral_volume - b.aortic_volume).abs() / b.aortic_volume;
+    assert!(rel < 1e-4, "{rel:e}");
+    let swing = b.v_lv.1 - b.v_lv.0;
+    assert!(
+        swing > b.aortic_volume && swing < 1.03 * b.aortic_volume,
+        "{b:?}"
+    );
+}
+
+/// The interface equation P_heart(Q) = p_1D(Q) at the inlet: iterated (default, Newton on the
+/// exact W₂ relation), the aortic pressure of the heart and the pressure the 1D solver has at
+/// its inlet after the step differ by less than the tolerance (1e-6 Pa) at every step, within
+/// 2 heart solves per step (measured: 2). Explicit (one solve, linearised about the previous
+/// flow), the gap is the linearisation error, second order in the flow change of one step:
+/// measured 0.016 Pa at most (1.2e-4 mmHg, at valve opening), asserted < 0.1 Pa; the second
+/// beat's indices differ from the iterated run's by 2.2e-5 mmHg (systolic), 3e-7 mmHg
+/// (diastolic) and 1.1e-6 mL (stroke volume), asserted < 1e-3 mmHg and < 1e-3 mL: the explicit
+/// splitting is accurate at the 1D (CFL) time step of ~0.2 ms.
+#[test]
+fn iterated_coupling_closes_the_interface_and_explicit_is_close() {
+    let it = arterial61(CouplingParams::default(), 2);
+    print_beats(&it);
+    let ex = arterial61(
+        CouplingParams {
+            max_iterations: 1,
+            ..CouplingParams::default()
+        },
+        2,
+    );
+    print_beats(&ex);
+    for b in &it.beats {
+        assert!(b.max_gap_pa <= 1e-6, "{b:?}");
+        assert!(b.max_iterations <= 3, "{b:?}");
+    }
+    for b in &ex.beats {
+        assert_eq!(b.max_iterations, 1);
+        assert!(b.max_gap_pa > 1e-6 && b.max_gap_pa < 0.1, "{b:?}");
+    }
+    let (a, b) = (&it.beats[1].indices, &ex.beats[1].indices);
+    eprintln!(
+        "explicit - iterated: {:.2e} / {:.2e} mmHg, {:.2e} mL",
+        (b.p_sys - a.p_sys) / MMHG_PA,
+        (b.p_dia - a.p_dia) / MMHG_PA,
+        (b.aortic_volume - a.aortic_volume) * 1e6
+    );
+    assert!((a.p_sys - b.p_sys).abs() < 1e-3 * MMHG_PA, "{a:?} {b:?}");
+    assert!((a.p_dia - b.p_dia).abs() < 1e-3 * MMHG_PA, "{a:?} {b:?}");
+    assert!(
+        (a.aortic_volume - b.aortic_volume).abs() < 1e-9,
+        "{a:?} {b:?}"
+    );
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!(
+        "hemocosim-heart-inlet-{}-{name}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn net1d(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_hemocosim"))
+        .arg("net1d")
+        .args(args)
+        .output()
+        .expect("the hemocosim binary runs")
+}
+
+/// `hemocosim net1d arterial61 --inlet heart --heart FILE`: summary.json has the heart keys
+/// (values in the ranges of `heart_driven_arterial61_is_physiological`), probes.csv the probe;
+/// the file's `[heart]` table is read (a 1 s period gives 60 bpm).
+#[test]
+fn cli_heart_inlet_writes_the_heart_keys() {
+    let dir = tmp("cli");
+    let heart = dir.join("heart.toml");
+    std::fs::write(&heart, "[inlet]\nmax_iterations = 4\n").unwrap();
+    let out_dir = dir.join("out");
+    let out = net1d(&[
+        "arterial61",
+        "--inlet",
+        "heart",
+        "--heart",
+        heart.to_str().unwrap(),
+        "--dx-mm",
+        "4",
+        "--cycles",
+        "2",
+        "--samples",
+        "20",
+        "--probe",
+        "ascending_aorta.inlet.p",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+            .unwrap();
+    let get = |k: &str| {
+        s[k].as_f64()
+            .unwrap_or_else(|| panic!("{k} missing in {s}"))
+    };
+    assert!((100.0..140.0).contains(&get("aortic_systolic_mmhg")), "{s}");
+    assert!((60.0..90.0).contains(&get("aortic_diastolic_mmhg")), "{s}");
+    assert!((4.0..8.0).contains(&get("cardiac_output_l_min")), "{s}");
+    assert!((50.0..100.0).contains(&get("stroke_volume_ml")), "{s}");
+    assert_eq!(s["inlet"], "heart");
+    assert_eq!(get("cycles_run"), 2.0);
+    assert!(get("max_interface_gap_pa") <= 1e-6, "{s}");
+    let csv = std::fs::read_to_string(out_dir.join("probes.csv")).unwrap();
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "time_s,ascending_aorta.inlet.p"
+    );
+    assert_eq!(csv.lines().count(), 21);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Bad input: a heart field breaking its constraint is named with the constraint, an unknown
+/// key is named, and `--heart` without `--inlet heart` is refused; each exits non-zero.
+#[test]
+fn cli_heart_inlet_rejects_bad_input() {
+    let dir = tmp("bad");
+    let cases: [(&str, &[&str]); 3] = [
+        (
+            "[heart.ventricle]\ne_max = -1.0\n",
+            &["heart.ventricle.e_max", "> e_min"],
+        ),
+        ("[inlet]\ntolerance = 1.0\n", &["tolerance"]),
+        (
+            "[inlet]\nmax_iterations = 0\n",
+            &["inlet.max_iterations", ">= 1"],
+        ),
+    ];
+    for (k, (text, words)) in cases.iter().enumerate() {
+        let f = dir.join(format!("h{k}.toml"));
+        std::fs::write(&f, text).unwrap();
+        let out = net1d(&[
+            "arterial61",
+            "--inlet",
+            "heart",
+            "--heart",
+            f.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{text}");
+        for w in *words {
+            assert!(err.contains(w), "`{w}` not in: {err}");
+        }
+    }
+    let out = net1d(&["arterial61", "--heart", "x.toml"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--inlet heart"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
