@@ -337,8 +337,8 @@ fn heart_inlet(
         "max_junction_iterations": report.max_junction_iterations,
         "max_junction_mass_error": report.max_junction_mass_error,
         "inlet_volume_ml": last.inlet_volume * 1e6,
-        "max_interface_gap_pa": last.max_gap_pa,
-        "max_coupling_iterations": last.max_iterations,
+        "max_interface_gap_pa": report.beats.iter().map(|b| b.max_gap_pa).fold(0.0, f64::max),
+        "max_coupling_iterations": report.beats.iter().map(|b| b.max_iterations).max(),
         "beat_systolic_mmhg": report.beats.iter().map(|b| b.indices.p_sys / MMHG_PA).collect::<Vec<_>>(),
         "beat_diastolic_mmhg": report.beats.iter().map(|b| b.indices.p_dia / MMHG_PA).collect::<Vec<_>>(),
     });
