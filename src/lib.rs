@@ -8,6 +8,7 @@
 //! - [`clinical`]: FFR, iFR (wave-free window) and pressure drop from pressure waveforms, and the
 //!   study's tables and figures;
 //! - [`coupling`]: explicit and implicit (Aitken, IQN-ILS) coupling windows, subcycling;
+//! - [`cosim`]: the co-simulation — 1D and 2D participants over a transport, recorded to MCAP;
 //! - [`transport`]: the bus between participants, one [`transport::Link`] trait over in-process,
 //!   iceoryx2 and zenoh backends;
 //! - [`record`]: MCAP recording of every channel of a run, and the reader replay builds on;
@@ -23,6 +24,7 @@
 pub use hemocosim_msgs as msgs;
 
 pub mod clinical;
+pub mod cosim;
 pub mod coupling;
 pub mod heart;
 pub mod network1d;

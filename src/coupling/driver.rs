@@ -76,6 +76,19 @@ pub struct WindowStats {
     pub omega: f64,
 }
 
+/// One implicit iteration, as passed to the observer of [`Coupler::step_observed`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IterationReport<'a> {
+    /// Iteration index within the window, from 1.
+    pub iteration: u32,
+    /// Relative residual per component group (dimensionless).
+    pub residuals: &'a [f64],
+    /// Relaxation factor of the accelerator's last update (dimensionless).
+    pub omega: f64,
+    /// Whether this iteration is accepted.
+    pub converged: bool,
+}
+
 /// Why a window failed.
 #[derive(Debug, thiserror::Error)]
 pub enum CouplingError {
@@ -185,6 +198,20 @@ impl Coupler {
         t: f64,
         dt: f64,
     ) -> Result<WindowStats, CouplingError> {
+        self.step_observed(a, b, t, dt, |_| {})
+    }
+
+    /// [`Coupler::step`], calling `observe` after every implicit iteration with its index,
+    /// residuals and relaxation (how residuals and iteration counts get logged). Explicit
+    /// windows call it never.
+    pub fn step_observed<A: Participant, B: Participant>(
+        &mut self,
+        a: &mut A,
+        b: &mut B,
+        t: f64,
+        dt: f64,
+        mut observe: impl FnMut(&IterationReport<'_>),
+    ) -> Result<WindowStats, CouplingError> {
         let t1 = t + dt;
         // The new window starts where the last one ended.
         for w in [&mut self.x_in, &mut self.y_in] {
@@ -244,7 +271,14 @@ impl Coupler {
                         });
                     }
                     residuals = conv.residuals(&self.x_in.end, &self.x_tilde, &self.groups);
-                    if residuals.iter().all(|r| *r <= conv.rel_tol) {
+                    let converged = residuals.iter().all(|r| *r <= conv.rel_tol);
+                    observe(&IterationReport {
+                        iteration: k,
+                        residuals: &residuals,
+                        omega: accel.omega(),
+                        converged,
+                    });
+                    if converged {
                         // Accept the participants' states as they are (both advanced with x_k,
                         // consistent with x̃_k to the tolerance); x̃_k seeds the next window.
                         self.x_in.end.copy_from_slice(&self.x_tilde);

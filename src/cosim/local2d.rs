@@ -1,0 +1,163 @@
+//! The 2D side of a coupled run: answers every interface state with a lesion response.
+//!
+//! The loop, per received [`InterfaceState`]:
+//! 1. [`flags::FINAL`]: send the last step's [`StepTiming`], answer with the last response
+//!    flagged `FINAL`, stop;
+//! 2. the very first state: solve the steady lesion at its flow and distal pressure (the
+//!    initial condition at the window start);
+//! 3. iteration 0 of a new step: the previous step is accepted — send its timing, checkpoint the
+//!    state, and take the previous state's values as this window's start;
+//!    [`flags::RESTORED`]: restore the checkpoint (another implicit iteration of the window);
+//! 4. step the solver `window / Δt_2d` times, reading flow and outlet pressure linearly in time
+//!    between the window's start and end (subcycling);
+//! 5. answer with [`StepReport::to_response`](crate::stenosis2d::StepReport::to_response).
+
+use super::net1d::HEARTBEAT;
+use super::scenario::Scenario;
+use super::setup;
+use super::CosimError;
+use crate::msgs::{flags, InterfaceState, LesionResponse, Participant, StepTiming};
+use crate::stenosis2d::LesionState;
+use crate::transport::Link;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// What the 2D side did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Local2dReport {
+    /// States answered (exchanges, the closing one included).
+    pub exchanges: u64,
+    /// Coupling steps completed.
+    pub steps: u64,
+    /// 2D time steps taken (restored iterations included).
+    pub solver_steps: u64,
+    /// Restores of the checkpoint.
+    pub restores: u64,
+    /// Unknowns of the 2D model.
+    pub dofs: usize,
+}
+
+/// Runs the 2D side of scenario `s` over `link` until the 1D side sends [`flags::FINAL`],
+/// the partner is lost, a time-out passes or `stop` is set.
+pub fn run_local2d<L: Link>(
+    mut link: L,
+    s: &Scenario,
+    stop: &AtomicBool,
+) -> Result<Local2dReport, CosimError> {
+    s.validate()?;
+    let result = serve(&mut link, s, stop);
+    let closed = link.close();
+    let report = result?;
+    closed?;
+    Ok(report)
+}
+
+fn serve<L: Link>(
+    link: &mut L,
+    s: &Scenario,
+    stop: &AtomicBool,
+) -> Result<Local2dReport, CosimError> {
+    // Handshake first so that the 1D side learns early that we exist; then build the model
+    // while it warms up.
+    link.handshake(s.transport.handshake_timeout())?;
+    let (model, mut solver) = setup::lesion_model(s)?;
+    let substeps = s.substeps_2d();
+    let timeout = s.transport.exchange_timeout();
+    let mut report = Local2dReport {
+        exchanges: 0,
+        steps: 0,
+        solver_steps: 0,
+        restores: 0,
+        dofs: model.dofs(),
+    };
+    let mut state: Option<LesionState> = None;
+    let mut checkpoint = model.zero_state(0.0);
+    // (Q, P_out) at the window start and at the end of the last state received.
+    let mut start = (0.0, 0.0);
+    let mut last_end = (0.0, 0.0);
+    let mut last = LesionResponse::default();
+    let mut timing = StepTiming {
+        participant: Participant::Local2d,
+        ..Default::default()
+    };
+    let mut current_step: Option<u64> = None;
+    let mut beat = 1u64;
+    let mut last_beat = Instant::now();
+    loop {
+        if stop.load(Ordering::Relaxed) {
+            return Err(CosimError::Interrupted);
+        }
+        let wait = Instant::now();
+        let msg: InterfaceState = link.recv(timeout)?;
+        let waited = wait.elapsed().as_nanos() as u64;
+        report.exchanges += 1;
+        if msg.flags & flags::FINAL != 0 {
+            if current_step.is_some() {
+                timing.exchange_ns += waited;
+                link.send(&timing)?;
+            }
+            let mut r = last;
+            r.step = msg.step;
+            r.iteration = msg.iteration;
+            r.flags |= flags::FINAL;
+            link.send(&r)?;
+            return Ok(report);
+        }
+        let solve = Instant::now();
+        let st = match &mut state {
+            Some(st) => st,
+            None => {
+                let t0 = msg.time_s - msg.dt_s;
+                let (st, _) = solver
+                    .solve_steady(&model, msg.q_in_m3_s, msg.p_distal_pa, t0)
+                    .map_err(|source| CosimError::Solve2d { source })?;
+                last_end = (msg.q_in_m3_s, msg.p_distal_pa);
+                state.insert(st)
+            }
+        };
+        if msg.iteration == 0 && current_step != Some(msg.step) {
+            if current_step.is_some() {
+                link.send(&timing)?;
+                report.steps += 1;
+            }
+            timing = StepTiming {
+                step: msg.step,
+                participant: Participant::Local2d,
+                ..Default::default()
+            };
+            current_step = Some(msg.step);
+            checkpoint.clone_from(st);
+            start = last_end;
+        } else if msg.flags & flags::RESTORED != 0 {
+            st.clone_from(&checkpoint);
+            report.restores += 1;
+        }
+        timing.exchange_ns += waited;
+        timing.iterations = msg.iteration + 1;
+        let end = (msg.q_in_m3_s, msg.p_distal_pa);
+        let mut rep = None;
+        for j in 1..=substeps {
+            let w = f64::from(j) / f64::from(substeps);
+            let q = start.0 + w * (end.0 - start.0);
+            let p = start.1 + w * (end.1 - start.1);
+            rep = Some(
+                solver
+                    .step(&model, st, q, p)
+                    .map_err(|source| CosimError::Solve2d { source })?,
+            );
+            report.solver_steps += 1;
+        }
+        last_end = end;
+        let rep = rep.expect("at least one 2D step per window");
+        let mut r = rep.to_response(msg.step, msg.iteration);
+        r.time_s = msg.time_s;
+        timing.solve_ns += solve.elapsed().as_nanos() as u64;
+        link.send(&r)?;
+        last = r;
+        if last_beat.elapsed() >= HEARTBEAT {
+            link.heartbeat(beat)?;
+            beat += 1;
+            last_beat = Instant::now();
+        }
+    }
+}

@@ -1,0 +1,484 @@
+//! The 1D side of a coupled run: it drives the coupling and records the run.
+//!
+//! The [`Coupler`] runs here with two participants: the local 1D network ([`Net1dSide`]) and a
+//! proxy for the remote 2D model ([`Local2dProxy`]), whose `advance` is one exchange on the bus.
+//! The coupling vectors (SI, with flows scaled so that every component is O(1–1000), which keeps
+//! the accelerators' least squares well conditioned):
+//! - `x` (2D → 1D, the fixed-point unknown): `[ΔP [Pa], Q_lin [mL/s], dΔP/dQ [Pa·s/mL]]`, the
+//!   2D answer's linearisation `ΔP(Q) = ΔP + dΔP/dQ·(Q − Q_lin)` (an `ExternalLesion`);
+//!   convergence is judged on the pressure group `ΔP` and the flow group `Q_lin`;
+//! - `y` (1D → 2D): `[Q [m³/s], P_proximal [Pa], P_distal [Pa]]` at the window end, seen by the
+//!   2D side linearly in time over the window (its subcycling).
+//!
+//! Checkpoint / restore of the remote side map onto the wire: the proxy's checkpoint is the
+//! iteration index returning to 0 (the 2D side checkpoints when it sees iteration 0 of a new
+//! step); its restore sets [`flags::RESTORED`] on the next state (the 2D side restores its own
+//! checkpoint). The 1D side checkpoints its `State` by value.
+
+use super::scenario::{Scenario, SchemeName};
+use super::setup;
+use super::summary::{self, Summary};
+use super::CosimError;
+use crate::coupling::{Coupler, IterationReport, Participant as CouplingParticipant};
+use crate::msgs::{
+    flags, CouplingIteration, InterfaceState, LesionResponse, Participant, StepTiming,
+};
+use crate::network1d::lumped::ExternalLesion;
+use crate::network1d::solver::{StepError, StepStats};
+use crate::network1d::{Simulation, State};
+use crate::record::{Recorder, RecorderOptions, RecordingLink};
+use crate::transport::{Link, LinkError};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// Interval between heartbeats and recorder flush checks of a running participant.
+pub const HEARTBEAT: Duration = Duration::from_secs(1);
+
+/// How the 1D side runs, beyond the scenario.
+#[derive(Debug, Clone)]
+pub struct Net1dOptions {
+    /// Output folder: `run.mcap` and `summary.json` go here.
+    pub out_dir: PathBuf,
+    /// Set (e.g. by Ctrl-C) to stop at the next window; the recording is finalised.
+    pub stop: Arc<AtomicBool>,
+    /// Recorder settings.
+    pub recorder: RecorderOptions,
+}
+
+impl Net1dOptions {
+    /// Defaults: write to `out_dir`, never stopped from outside, 1 s flushes.
+    pub fn new(out_dir: impl Into<PathBuf>) -> Self {
+        Self {
+            out_dir: out_dir.into(),
+            stop: Arc::new(AtomicBool::new(false)),
+            recorder: RecorderOptions::default(),
+        }
+    }
+}
+
+/// The local 1D network as a coupling participant: advances to the window end with the 2D
+/// answer's linearised ΔP(Q) on the coupled link and reports the interface state.
+#[derive(Debug)]
+pub struct Net1dSide {
+    /// The network, solver and state.
+    pub sim: Simulation,
+    /// The coupled link.
+    pub link: usize,
+    /// One-way: keep the network's Young–Tsai model, ignore the 2D answers.
+    pub one_way: bool,
+    acc: StepStats,
+    /// Wall time spent in the 1D solver in the current window [ns].
+    pub solve_ns: u64,
+    /// 1D time steps taken.
+    pub steps: u64,
+    extrapolate: bool,
+    q_lin_prev: Option<f64>,
+}
+
+impl Net1dSide {
+    /// The 1D participant over `sim`, coupled at `link`; `explicit` selects the extrapolated
+    /// linearisation point of explicit coupling.
+    pub fn new(sim: Simulation, link: usize, one_way: bool, explicit: bool) -> Self {
+        Self {
+            sim,
+            link,
+            one_way,
+            extrapolate: explicit,
+            q_lin_prev: None,
+            acc: StepStats::default(),
+            solve_ns: 0,
+            steps: 0,
+        }
+    }
+
+    /// The interface state now, as `[Q, P_proximal, P_distal]`.
+    pub fn interface(&self) -> [f64; 3] {
+        let s = self
+            .sim
+            .solver
+            .interface_state(&self.sim.network, &self.sim.state, self.link);
+        [s.q_in_m3_s, s.p_proximal_pa, s.p_distal_pa]
+    }
+}
+
+impl CouplingParticipant for Net1dSide {
+    type Checkpoint = State;
+    type Error = StepError;
+
+    fn advance(
+        &mut self,
+        input: &crate::coupling::WindowInterpolant,
+        output: &mut [f64],
+    ) -> Result<(), StepError> {
+        let t = Instant::now();
+        let q_lin = input.end[1] * 1e-6;
+        // Explicit coupling: the answer linearises the 2D step that has just been taken; its
+        // ΔP holds that step's inertial part L·(dQ/dt), which the next step does not repeat at
+        // the same flow. Moving the linearisation point to the extrapolated flow
+        // 2·Q_n − Q_(n−1) removes it to first order (holding Q_n instead counts it twice, and
+        // the windows oscillate with a growing amplitude: ρL/(A·Δt) dominates ∂ΔP/∂Q).
+        // Implicit coupling linearises the very step being iterated: no shift.
+        let q0 = match (self.extrapolate, self.q_lin_prev) {
+            (true, Some(prev)) => 2.0 * q_lin - prev,
+            _ => q_lin,
+        };
+        let model = (!self.one_way).then(|| ExternalLesion {
+            dp: input.end[0],
+            q0,
+            ddp_dq: input.end[2] * 1e6,
+        });
+        self.sim.solver.set_external_lesion(self.link, model);
+        self.steps += self.sim.advance_to(input.t1, &mut self.acc)?;
+        output.copy_from_slice(&self.interface());
+        self.solve_ns += t.elapsed().as_nanos() as u64;
+        if self.extrapolate {
+            self.q_lin_prev = Some(q_lin);
+        }
+        Ok(())
+    }
+
+    fn checkpoint(&self) -> State {
+        self.sim.state.clone()
+    }
+
+    fn restore(&mut self, checkpoint: &State) {
+        self.sim.state.clone_from(checkpoint);
+    }
+}
+
+/// The remote 2D model as a coupling participant: `advance` sends the window-end interface
+/// state and waits for the [`LesionResponse`].
+#[derive(Debug)]
+pub struct Local2dProxy<'a, L: Link> {
+    /// The link to the 2D side.
+    pub link: &'a mut L,
+    step: u64,
+    iteration: u32,
+    restored: bool,
+    explicit: bool,
+    one_way: bool,
+    timeout: Duration,
+    /// Round trip of every exchange [µs].
+    pub rtt_us: Vec<f64>,
+    /// Wall time spent exchanging in the current window [ns].
+    pub exchange_ns: u64,
+    /// The last answer.
+    pub last: LesionResponse,
+}
+
+impl<'a, L: Link> Local2dProxy<'a, L> {
+    /// A proxy over `link`; `capacity` exchanges are reserved for the round-trip log.
+    pub fn new(link: &'a mut L, s: &Scenario, capacity: usize) -> Self {
+        Self {
+            link,
+            step: 0,
+            iteration: 0,
+            restored: false,
+            explicit: s.coupling.scheme == SchemeName::Explicit,
+            one_way: s.coupling.one_way,
+            timeout: s.transport.exchange_timeout(),
+            rtt_us: Vec::with_capacity(capacity),
+            exchange_ns: 0,
+            last: LesionResponse::default(),
+        }
+    }
+
+    /// Starts coupling step `step` (iteration 0, nothing restored).
+    pub fn begin_step(&mut self, step: u64) {
+        self.step = step;
+        self.iteration = 0;
+        self.restored = false;
+        self.exchange_ns = 0;
+    }
+
+    /// One exchange of `state` (step and iteration set here); logs the round trip.
+    pub fn exchange(&mut self, mut state: InterfaceState) -> Result<LesionResponse, LinkError> {
+        state.step = self.step;
+        state.iteration = self.iteration;
+        let t = Instant::now();
+        let r = self.link.exchange(&state, self.timeout)?;
+        let dt = t.elapsed();
+        self.rtt_us.push(dt.as_secs_f64() * 1e6);
+        self.exchange_ns += dt.as_nanos() as u64;
+        self.iteration += 1;
+        self.restored = false;
+        self.last = r;
+        Ok(r)
+    }
+}
+
+impl<L: Link> CouplingParticipant for Local2dProxy<'_, L> {
+    type Checkpoint = ();
+    type Error = LinkError;
+
+    fn advance(
+        &mut self,
+        input: &crate::coupling::WindowInterpolant,
+        output: &mut [f64],
+    ) -> Result<(), LinkError> {
+        let mut f = 0;
+        if self.restored {
+            f |= flags::RESTORED;
+        }
+        if self.one_way {
+            f |= flags::ONE_WAY;
+        }
+        if self.explicit {
+            // Explicit coupling: every exchange is the window's only one, accepted as sent.
+            f |= flags::CONVERGED;
+        }
+        let state = InterfaceState {
+            time_s: input.t1,
+            dt_s: input.dt(),
+            q_in_m3_s: input.end[0],
+            p_proximal_pa: input.end[1],
+            p_distal_pa: input.end[2],
+            flags: f,
+            ..Default::default()
+        };
+        let r = self.exchange(state)?;
+        output[0] = r.dp_pa;
+        output[1] = state.q_in_m3_s * 1e6;
+        output[2] = r.ddp_dq_pa_s_m3 * 1e-6;
+        Ok(())
+    }
+
+    fn checkpoint(&self) {}
+
+    fn restore(&mut self, _checkpoint: &()) {
+        self.restored = true;
+    }
+}
+
+fn stopped(stop: &AtomicBool) -> bool {
+    stop.load(Ordering::Relaxed)
+}
+
+/// Runs the 1D side of scenario `s` over `link`: handshake, warm-up, the coupled windows, the
+/// closing exchange ([`flags::FINAL`]), then `summary.json`. Every message through the link is
+/// recorded to `out_dir/run.mcap`, which is finalised on every exit path (normal end, error,
+/// partner loss, stop request).
+pub fn run_net1d<L: Link>(
+    link: L,
+    s: &Scenario,
+    opts: &Net1dOptions,
+) -> Result<Summary, CosimError> {
+    s.validate()?;
+    let wall = Instant::now();
+    std::fs::create_dir_all(&opts.out_dir).map_err(|source| CosimError::Io {
+        path: opts.out_dir.clone(),
+        source,
+    })?;
+    let backend = link.backend();
+    let config = BTreeMap::from([
+        ("scenario".to_string(), s.to_toml()),
+        ("transport".to_string(), backend.to_string()),
+        ("coupling".to_string(), s.coupling.scheme.as_str().to_string()),
+        ("one_way".to_string(), s.coupling.one_way.to_string()),
+        ("recorded_by".to_string(), Participant::Net1d.name().to_string()),
+    ]);
+    let mcap = opts.out_dir.join("run.mcap");
+    let recorder = Recorder::create(&mcap, &link.run_id(), &config, &opts.recorder)?;
+    let mut link = RecordingLink::new(link, recorder);
+    let result = drive(&mut link, s, opts, wall);
+    let (inner, recorder) = link.into_parts();
+    let finished = recorder.finish();
+    let closed = inner.close();
+    let mut summary = result?;
+    let rec = finished?;
+    closed?;
+    summary.mcap_counts = summary::counts_map(&rec.counts);
+    summary.wall_time_s = wall.elapsed().as_secs_f64();
+    summary.write(&opts.out_dir.join("summary.json"))?;
+    Ok(summary)
+}
+
+fn drive<L: Link>(
+    link: &mut RecordingLink<L>,
+    s: &Scenario,
+    opts: &Net1dOptions,
+    wall: Instant,
+) -> Result<Summary, CosimError> {
+    let (net, site) = setup::coupled_network(s)?;
+    let sim = Simulation::new(net, &setup::solver_options(s)).map_err(|e| CosimError::Setup {
+        field: "network",
+        detail: e.to_string(),
+    })?;
+    let period = sim.period();
+    let window = s.coupling.window_s;
+    let per_cycle = (period / window).round();
+    if per_cycle < 2.0 || (per_cycle * window - period).abs() > 1e-9 * period {
+        return Err(CosimError::Setup {
+            field: "coupling.window_s",
+            detail: format!(
+                "the cardiac period {period} s must be a whole number (≥ 2) of windows of {window} s"
+            ),
+        });
+    }
+    let per_cycle = per_cycle as usize;
+    let windows = per_cycle * s.run.cycles as usize;
+
+    link.handshake(s.transport.handshake_timeout())?;
+    let mut beat = 1u64;
+    let mut last_beat = Instant::now();
+    let mut side = Net1dSide::new(
+        sim,
+        site.link,
+        s.coupling.one_way,
+        s.coupling.scheme == SchemeName::Explicit,
+    );
+
+    // Warm-up: the uncoupled network (Young–Tsai link) to a periodic state, in slices so that
+    // heartbeats keep flowing while the 2D side waits for its first state.
+    let warm = Instant::now();
+    let mut acc = StepStats::default();
+    let slices = 20 * s.run.warmup_cycles as usize;
+    let mut warmup_change = None;
+    let mut prev_cycle: Option<[f64; 3]> = None;
+    for k in 1..=slices {
+        if stopped(&opts.stop) {
+            return Err(CosimError::Interrupted);
+        }
+        let t_end = period * k as f64 / 20.0;
+        side.sim
+            .advance_to(t_end, &mut acc)
+            .map_err(|source| CosimError::Step1d { source })?;
+        if k % 20 == 0 {
+            let now = side.interface();
+            if let Some(p) = prev_cycle {
+                warmup_change = Some((now[1] - p[1]).abs().max((now[2] - p[2]).abs()));
+            }
+            prev_cycle = Some(now);
+        }
+        if last_beat.elapsed() >= HEARTBEAT {
+            link.heartbeat(beat)?;
+            beat += 1;
+            last_beat = Instant::now();
+            link.recorder().tick()?;
+        }
+    }
+    let warmup_wall = warm.elapsed().as_secs_f64();
+
+    let t0 = side.sim.state.t;
+    let y0 = side.interface();
+    let x0 = setup::young_tsai_x(&site, &side.sim.network, y0[0]);
+    let mut coupler = Coupler::new(
+        s.coupling.to_scheme(),
+        ["net1d", "local2d"],
+        x0.to_vec(),
+        y0.to_vec(),
+        &[0..1, 1..2],
+    );
+    // The last cycle's interface record, with the state at its start.
+    let mut t_rec = Vec::with_capacity(windows + 1);
+    let mut pa = Vec::with_capacity(windows + 1);
+    let mut pd = Vec::with_capacity(windows + 1);
+    let mut dp2d = Vec::with_capacity(windows);
+    t_rec.push(t0);
+    pa.push(y0[1]);
+    pd.push(y0[2]);
+    let mut iterations: Vec<CouplingIteration> = Vec::with_capacity(64);
+    let mut iter_total = 0u64;
+    let mut iter_max = 0u32;
+    let mut partner_timings = 0u64;
+    let coupled_wall = Instant::now();
+    let mut proxy = Local2dProxy::new(link, s, windows + 1);
+    for k in 0..windows {
+        if stopped(&opts.stop) {
+            return Err(CosimError::Interrupted);
+        }
+        let t = t0 + k as f64 * window;
+        proxy.begin_step(k as u64);
+        side.solve_ns = 0;
+        iterations.clear();
+        let t1 = t + window;
+        let stats = coupler
+            .step_observed(&mut side, &mut proxy, t, window, |r: &IterationReport<'_>| {
+                iterations.push(CouplingIteration {
+                    step: k as u64,
+                    time_s: t1,
+                    residual_p: r.residuals[0],
+                    residual_q: r.residuals[1],
+                    omega: r.omega,
+                    iteration: r.iteration - 1,
+                    flags: if r.converged { flags::CONVERGED } else { 0 },
+                })
+            })
+            .map_err(|e| CosimError::from_coupling(e, k as u64))?;
+        for it in &iterations {
+            proxy.link.send(it)?;
+        }
+        proxy.link.send(&StepTiming {
+            step: k as u64,
+            solve_ns: side.solve_ns,
+            exchange_ns: proxy.exchange_ns,
+            iterations: stats.iterations,
+            participant: Participant::Net1d,
+        })?;
+        while proxy.link.try_recv::<StepTiming>()?.is_some() {
+            partner_timings += 1;
+        }
+        iter_total += u64::from(stats.iterations);
+        iter_max = iter_max.max(stats.iterations);
+        let y = coupler.y();
+        t_rec.push(t1);
+        pa.push(y[1]);
+        pd.push(y[2]);
+        dp2d.push(proxy.last.dp_pa);
+        if last_beat.elapsed() >= HEARTBEAT {
+            proxy.link.heartbeat(beat)?;
+            beat += 1;
+            last_beat = Instant::now();
+            proxy.link.recorder().tick()?;
+        }
+    }
+    // Closing exchange: the accepted end state, flagged FINAL; the 2D side answers and stops.
+    proxy.begin_step(windows as u64);
+    let y = coupler.y();
+    let fin = InterfaceState {
+        time_s: t0 + windows as f64 * window,
+        dt_s: window,
+        q_in_m3_s: y[0],
+        p_proximal_pa: y[1],
+        p_distal_pa: y[2],
+        flags: flags::FINAL | flags::CONVERGED,
+        ..Default::default()
+    };
+    proxy.exchange(fin)?;
+    let coupled_wall = coupled_wall.elapsed().as_secs_f64();
+    // The 2D side's last timing was published before its final answer.
+    let deadline = Instant::now() + Duration::from_millis(200);
+    while partner_timings < windows as u64 && Instant::now() < deadline {
+        match proxy.link.try_recv::<StepTiming>()? {
+            Some(_) => partner_timings += 1,
+            None => std::thread::sleep(Duration::from_millis(1)),
+        }
+    }
+    let rtt = std::mem::take(&mut proxy.rtt_us);
+    let last = t_rec.len() - 1 - per_cycle;
+    let input = summary::Inputs {
+        scenario: s,
+        transport: proxy.link.backend(),
+        network: &side.sim.network.name,
+        period,
+        t: &t_rec[last..],
+        p_a: &pa[last..],
+        p_d: &pd[last..],
+        dp_2d: &dp2d[dp2d.len() - per_cycle..],
+        rtt_us: rtt,
+        windows: windows as u64,
+        iterations_total: iter_total,
+        iterations_max: iter_max,
+        partner_timings,
+        steps_1d: side.steps,
+        warmup_change_pa: warmup_change,
+        warmup_wall_s: warmup_wall,
+        coupled_wall_s: coupled_wall,
+        wall_s: wall.elapsed().as_secs_f64(),
+        site: &site,
+    };
+    Ok(Summary::from_inputs(input))
+}

@@ -1,0 +1,480 @@
+//! The scenario of a coupled run: one TOML file read by the supervisor and both participants.
+
+use crate::coupling::{AcceleratorKind, Convergence, CouplingScheme};
+use crate::network1d::SchemeKind;
+use crate::severity::SeverityKind;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::time::Duration;
+
+/// Why a scenario was refused. Each variant names the field and the broken constraint.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("cannot read the scenario {path}: {source}")]
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// TOML syntax, an unknown key or a value of the wrong type.
+    #[error("scenario: {0}")]
+    Toml(String),
+    /// A field is out of range.
+    #[error("scenario field {field} must be {constraint}, got {value}")]
+    Field {
+        /// `section.key`.
+        field: &'static str,
+        /// The constraint.
+        constraint: String,
+        /// The value given.
+        value: String,
+    },
+}
+
+fn bad(field: &'static str, constraint: impl Into<String>, value: impl ToString) -> ScenarioError {
+    ScenarioError::Field {
+        field,
+        constraint: constraint.into(),
+        value: value.to_string(),
+    }
+}
+
+/// `[network]`: the 1D side.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NetworkInput {
+    /// Built-in network name (`arterial61`, …) or path of a network file (default `arterial61`).
+    pub name: String,
+    /// The vessel whose cosine stenosis the 2D model replaces (default `lad_proximal`).
+    pub vessel: String,
+    /// Interior scheme (default `lcg`).
+    pub scheme: SchemeKind,
+    /// Target grid spacing [mm], > 0 (default 2).
+    pub dx_mm: f64,
+    /// Courant number of the 1D time step, in (0, 1] (default 0.9). The 1D Δt is CFL-limited
+    /// and the 1D side subcycles: it takes as many steps as it needs to land on each window end.
+    pub cfl: f64,
+}
+
+impl Default for NetworkInput {
+    fn default() -> Self {
+        Self {
+            name: "arterial61".into(),
+            vessel: "lad_proximal".into(),
+            scheme: SchemeKind::Lcg,
+            dx_mm: 2.0,
+            cfl: 0.9,
+        }
+    }
+}
+
+/// Lesion outline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LesionGeometry {
+    /// Cosine narrowing (default).
+    #[default]
+    Smooth,
+    /// Cosine envelope with a periodic ripple (ε = 0.05 R0, N = 6).
+    Irregular,
+}
+
+/// `[lesion]`: the 2D side. The vessel radius and lesion length come from the 1D vessel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LesionInput {
+    /// Severity in (0, 1) (default 0.7).
+    pub severity: f64,
+    /// `area` or `diameter`; required whenever `severity` is given (default `area` with the
+    /// default severity).
+    pub severity_kind: Option<SeverityKind>,
+    /// `newtonian`, `power-law`, `carreau-yasuda` or `casson` (default `carreau-yasuda`).
+    pub rheology: String,
+    /// `smooth` or `irregular` (default `smooth`).
+    pub geometry: LesionGeometry,
+    /// Mesh level 0–6 (default 0).
+    pub mesh_level: u32,
+    /// Override of the axial cells per diameter (≥ 1).
+    pub cells_per_d: Option<u32>,
+    /// Override of the radial cells (≥ 2).
+    pub radial_cells: Option<u32>,
+    /// Straight inlet length of the 2D domain before the lesion, in diameters, ≥ 0 (default 1).
+    pub upstream_d: f64,
+    /// Straight length after the lesion for pressure recovery, in diameters, ≥ 0 (default 6).
+    pub downstream_d: f64,
+    /// The 2D time step [s], > 0; the coupling window must be a whole multiple of it
+    /// (default 2 ms, = the default window).
+    pub dt_s: f64,
+    /// Newton tolerance of the 2D solves, in (0, 1e-2) (default 1e-9).
+    pub newton_tol: f64,
+}
+
+impl Default for LesionInput {
+    fn default() -> Self {
+        Self {
+            severity: 0.7,
+            severity_kind: None,
+            rheology: "carreau-yasuda".into(),
+            geometry: LesionGeometry::Smooth,
+            mesh_level: 0,
+            cells_per_d: None,
+            radial_cells: None,
+            upstream_d: 1.0,
+            downstream_d: 6.0,
+            dt_s: 2e-3,
+            newton_tol: 1e-9,
+        }
+    }
+}
+
+/// Coupling scheme name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SchemeName {
+    /// Serial explicit (default).
+    #[default]
+    Explicit,
+    /// Implicit with checkpoint / restore and acceleration.
+    Implicit,
+}
+
+impl SchemeName {
+    /// The name as on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SchemeName::Explicit => "explicit",
+            SchemeName::Implicit => "implicit",
+        }
+    }
+}
+
+/// `[coupling]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CouplingInput {
+    /// `explicit` (default) or `implicit`.
+    pub scheme: SchemeName,
+    /// Acceleration of implicit coupling (default Aitken, ω₀ = 0.5).
+    pub accelerator: AcceleratorKind,
+    /// Convergence of implicit coupling: relative residuals of flow and pressure (default
+    /// rel_tol 1e-6, at most 50 iterations).
+    pub convergence: Convergence,
+    /// Coupling window Δt [s], > 0; a cardiac period must be a whole number of windows
+    /// (default 2 ms).
+    pub window_s: f64,
+    /// One-way coupling: the 1D side keeps its Young–Tsai lesion and ignores the answers.
+    pub one_way: bool,
+}
+
+impl Default for CouplingInput {
+    fn default() -> Self {
+        Self {
+            scheme: SchemeName::Explicit,
+            accelerator: AcceleratorKind::default(),
+            convergence: Convergence::default(),
+            window_s: 2e-3,
+            one_way: false,
+        }
+    }
+}
+
+impl CouplingInput {
+    /// The coupling scheme of the library.
+    pub fn to_scheme(&self) -> CouplingScheme {
+        match self.scheme {
+            SchemeName::Explicit => CouplingScheme::Explicit,
+            SchemeName::Implicit => CouplingScheme::Implicit {
+                accelerator: self.accelerator,
+                convergence: self.convergence.clone(),
+            },
+        }
+    }
+}
+
+/// `[run]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunInput {
+    /// Coupled cardiac cycles, ≥ 1 (default 2); FFR and iFR come from the last one.
+    pub cycles: u32,
+    /// Uncoupled 1D cycles (Young–Tsai lesion) before coupling starts, ≥ 0 (default 3).
+    pub warmup_cycles: u32,
+}
+
+impl Default for RunInput {
+    fn default() -> Self {
+        Self {
+            cycles: 2,
+            warmup_cycles: 3,
+        }
+    }
+}
+
+/// Transport name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TransportKind {
+    /// Shared memory between processes on one host (default).
+    #[default]
+    Iceoryx2,
+    /// TCP between processes or hosts.
+    Zenoh,
+    /// Two threads of one process (the reference).
+    InProcess,
+}
+
+impl TransportKind {
+    /// The name as on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            TransportKind::Iceoryx2 => "iceoryx2",
+            TransportKind::Zenoh => "zenoh",
+            TransportKind::InProcess => "in-process",
+        }
+    }
+
+    /// Parses a command-line name.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "iceoryx2" => Some(TransportKind::Iceoryx2),
+            "zenoh" => Some(TransportKind::Zenoh),
+            "in-process" => Some(TransportKind::InProcess),
+            _ => None,
+        }
+    }
+}
+
+/// `[transport]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TransportInput {
+    /// `iceoryx2` (default), `zenoh` or `in-process`.
+    pub kind: TransportKind,
+    /// How long a participant waits for its partner to appear [s], in (0, 3600] (default 30).
+    pub handshake_timeout_s: f64,
+    /// How long one exchange may take before it is a time-out [s], in (0, 3600] (default 60).
+    pub exchange_timeout_s: f64,
+    /// zenoh endpoints the 1D side listens on (default: loopback, port from the run id).
+    pub zenoh_listen: Vec<String>,
+    /// zenoh endpoints the 2D side connects to (default: loopback, port from the run id).
+    pub zenoh_connect: Vec<String>,
+}
+
+impl Default for TransportInput {
+    fn default() -> Self {
+        Self {
+            kind: TransportKind::Iceoryx2,
+            handshake_timeout_s: 30.0,
+            exchange_timeout_s: 60.0,
+            zenoh_listen: Vec::new(),
+            zenoh_connect: Vec::new(),
+        }
+    }
+}
+
+impl TransportInput {
+    /// The handshake time-out.
+    pub fn handshake_timeout(&self) -> Duration {
+        Duration::from_secs_f64(self.handshake_timeout_s)
+    }
+
+    /// The exchange time-out.
+    pub fn exchange_timeout(&self) -> Duration {
+        Duration::from_secs_f64(self.exchange_timeout_s)
+    }
+}
+
+/// A coupled run. `Default` is the default scenario: `arterial61` with the 2D lesion in
+/// the proximal LAD, 70 % by area, Carreau–Yasuda blood, explicit coupling over iceoryx2.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    /// `[network]`.
+    pub network: NetworkInput,
+    /// `[lesion]`.
+    pub lesion: LesionInput,
+    /// `[coupling]`.
+    pub coupling: CouplingInput,
+    /// `[run]`.
+    pub run: RunInput,
+    /// `[transport]`.
+    pub transport: TransportInput,
+}
+
+impl Scenario {
+    /// Parses TOML text (not yet validated).
+    pub fn parse(text: &str) -> Result<Self, ScenarioError> {
+        toml::from_str(text).map_err(|e| ScenarioError::Toml(e.message().to_string()))
+    }
+
+    /// Reads, parses and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.into(),
+            source,
+        })?;
+        let s = Self::parse(&text)?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// The scenario as TOML (what the supervisor hands to its participants and the MCAP
+    /// metadata stores).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a scenario always serialises")
+    }
+
+    /// The severity kind, `area` when the default severity is used.
+    pub fn severity_kind(&self) -> SeverityKind {
+        self.lesion.severity_kind.unwrap_or(SeverityKind::Area)
+    }
+
+    /// Number of 2D steps per coupling window.
+    pub fn substeps_2d(&self) -> u32 {
+        (self.coupling.window_s / self.lesion.dt_s).round() as u32
+    }
+
+    /// Checks every field; the error names the field and the broken constraint.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let n = &self.network;
+        if n.name.trim().is_empty() {
+            return Err(bad("network.name", "a built-in name or a file", "\"\""));
+        }
+        if !(n.dx_mm.is_finite() && n.dx_mm > 0.0) {
+            return Err(bad("network.dx_mm", "> 0", n.dx_mm));
+        }
+        if !(n.cfl > 0.0 && n.cfl <= 1.0) {
+            return Err(bad("network.cfl", "in (0, 1]", n.cfl));
+        }
+        let l = &self.lesion;
+        if !(l.severity > 0.0 && l.severity < 1.0) {
+            return Err(bad("lesion.severity", "in (0, 1) exclusive", l.severity));
+        }
+        if l.severity_kind.is_none() && l.severity != LesionInput::default().severity {
+            return Err(bad(
+                "lesion.severity_kind",
+                "given with lesion.severity: \"area\" or \"diameter\"",
+                format!("nothing (severity = {})", l.severity),
+            ));
+        }
+        if crate::stenosis2d::Rheology::by_name(&l.rheology).is_none() {
+            return Err(bad(
+                "lesion.rheology",
+                "one of newtonian, power-law, carreau-yasuda, casson",
+                &l.rheology,
+            ));
+        }
+        if l.mesh_level > 6 {
+            return Err(bad("lesion.mesh_level", "in 0..=6", l.mesh_level));
+        }
+        if l.cells_per_d == Some(0) {
+            return Err(bad("lesion.cells_per_d", "≥ 1", 0));
+        }
+        if let Some(r) = l.radial_cells.filter(|r| *r < 2) {
+            return Err(bad("lesion.radial_cells", "≥ 2", r));
+        }
+        for (field, v) in [
+            ("lesion.upstream_d", l.upstream_d),
+            ("lesion.downstream_d", l.downstream_d),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(bad(field, "≥ 0", v));
+            }
+        }
+        if !(l.newton_tol > 0.0 && l.newton_tol < 1e-2) {
+            return Err(bad("lesion.newton_tol", "in (0, 1e-2)", l.newton_tol));
+        }
+        let c = &self.coupling;
+        if !(c.window_s.is_finite() && c.window_s > 0.0 && c.window_s <= 0.1) {
+            return Err(bad("coupling.window_s", "in (0, 0.1] s", c.window_s));
+        }
+        if !(l.dt_s.is_finite() && l.dt_s > 0.0 && l.dt_s <= c.window_s * (1.0 + 1e-9)) {
+            return Err(bad(
+                "lesion.dt_s",
+                format!("in (0, coupling.window_s = {}] s", c.window_s),
+                l.dt_s,
+            ));
+        }
+        let ratio = c.window_s / l.dt_s;
+        if (ratio - ratio.round()).abs() > 1e-6 * ratio {
+            return Err(bad(
+                "lesion.dt_s",
+                format!("a whole fraction of coupling.window_s = {} s", c.window_s),
+                l.dt_s,
+            ));
+        }
+        c.accelerator
+            .validate()
+            .map_err(|e| bad("coupling.accelerator", e, format!("{:?}", c.accelerator)))?;
+        let cv = &c.convergence;
+        if !(cv.rel_tol.is_finite() && cv.rel_tol > 0.0) {
+            return Err(bad("coupling.convergence.rel_tol", "> 0", cv.rel_tol));
+        }
+        if !(cv.abs_floor.is_finite() && cv.abs_floor >= 0.0) {
+            return Err(bad("coupling.convergence.abs_floor", "≥ 0", cv.abs_floor));
+        }
+        if cv.max_iterations < 1 {
+            return Err(bad("coupling.convergence.max_iterations", "≥ 1", 0));
+        }
+        if self.run.cycles < 1 {
+            return Err(bad("run.cycles", "≥ 1", 0));
+        }
+        if self.run.warmup_cycles > 1000 {
+            return Err(bad("run.warmup_cycles", "≤ 1000", self.run.warmup_cycles));
+        }
+        let t = &self.transport;
+        for (field, v) in [
+            ("transport.handshake_timeout_s", t.handshake_timeout_s),
+            ("transport.exchange_timeout_s", t.exchange_timeout_s),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= 3600.0) {
+                return Err(bad(field, "in (0, 3600] s", v));
+            }
+        }
+        for e in t.zenoh_listen.iter().chain(&t.zenoh_connect) {
+            if !e.contains('/') {
+                return Err(bad(
+                    "transport.zenoh_listen/zenoh_connect",
+                    "endpoints such as tcp/127.0.0.1:7447",
+                    format!("{e:?}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The default scenario validates and survives a TOML round trip unchanged.
+    #[test]
+    fn default_validates_and_round_trips() {
+        let s = Scenario::default();
+        s.validate().unwrap();
+        let back = Scenario::parse(&s.to_toml()).unwrap();
+        assert_eq!(back, s);
+        assert_eq!(s.substeps_2d(), 1);
+    }
+
+    /// A bare severity is ambiguous; unknown keys and a window that is no multiple of the 2D
+    /// step are refused with the field named.
+    #[test]
+    fn bad_input_names_the_field() {
+        let e = Scenario::parse("[lesion]\nseverity = 0.5\n")
+            .unwrap()
+            .validate()
+            .unwrap_err();
+        assert!(e.to_string().contains("lesion.severity_kind"), "{e}");
+        let e = Scenario::parse("[lesion]\nseverty = 0.5\n").unwrap_err();
+        assert!(e.to_string().contains("severty"), "{e}");
+        let e = Scenario::parse("[lesion]\ndt_s = 0.0015\n")
+            .unwrap()
+            .validate()
+            .unwrap_err();
+        assert!(e.to_string().contains("lesion.dt_s"), "{e}");
+    }
+}

@@ -1,0 +1,241 @@
+//! `summary.json` of a coupled run and its printed table.
+
+use super::scenario::Scenario;
+use super::setup::LesionSite;
+use super::CosimError;
+use crate::clinical::{self, Record};
+use crate::msgs::Topic;
+use crate::units::pa_to_mmhg;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The physiological state every scenario of this version is in: the network's outlets are
+/// not changed to model hyperaemia.
+pub const PHYSIOLOGICAL_STATE: &str = "rest: the network's outlet conditions are those of the \
+     resting circulation (no hyperaemic vasodilation is modelled), so `ffr` is the whole-cycle \
+     Pd/Pa at rest, an estimate of FFR that reads high against a hyperaemic measurement";
+
+/// The results of a coupled run (`DIR/summary.json`). Pressures in Pa unless the key says mmHg.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Whole-cycle mean P_d / mean P_a over the last coupled cycle (dimensionless).
+    pub ffr: f64,
+    /// Mean P_d / P_a over the wave-free window of the last cycle; `null` when the pressure has
+    /// no dicrotic notch to find the window (`ifr_error` says why).
+    pub ifr: Option<f64>,
+    /// Why `ifr` could not be computed.
+    pub ifr_error: Option<String>,
+    /// Mean pressure drop P_a − P_d over the last cycle [Pa].
+    pub dp_mean_pa: f64,
+    /// Peak pressure drop over the last cycle [Pa].
+    pub dp_peak_pa: f64,
+    /// Mean of the 2D model's ΔP answers over the last cycle [Pa].
+    pub dp_2d_mean_pa: f64,
+    /// Mean proximal (P_a) and distal (P_d) pressure over the last cycle [mmHg].
+    pub p_a_mean_mmhg: f64,
+    /// See `p_a_mean_mmhg`.
+    pub p_d_mean_mmhg: f64,
+    /// Which physiological state the scenario is in.
+    pub physiological_state: String,
+    /// Interface-state / lesion-response pairs exchanged (the closing one included).
+    pub exchanges: u64,
+    /// Coupling windows.
+    pub windows: u64,
+    /// Largest and mean implicit iterations per window (1 for explicit).
+    pub iterations_max: u32,
+    /// See `iterations_max`.
+    pub iterations_mean: f64,
+    /// Median round trip of one exchange, as the 1D side measures it (2D solve included) [µs].
+    pub rtt_median_us: f64,
+    /// 99th percentile of the round trip [µs].
+    pub rtt_p99_us: f64,
+    /// Wall time of the 1D process's run, handshake to finalised recording [s].
+    pub wall_time_s: f64,
+    /// Wall time of the uncoupled 1D warm-up [s].
+    pub warmup_wall_time_s: f64,
+    /// Wall time of the coupled windows [s].
+    pub coupled_wall_time_s: f64,
+    /// Largest change of the interface pressures over the last warm-up cycle [Pa].
+    pub warmup_change_pa: Option<f64>,
+    /// `iceoryx2`, `zenoh` or `in-process`.
+    pub transport: String,
+    /// `explicit` or `implicit`.
+    pub coupling: String,
+    /// One-way coupling (the 1D side kept its Young–Tsai lesion).
+    pub one_way: bool,
+    /// The coupled network's name.
+    pub network: String,
+    /// Coupled and warm-up cycles.
+    pub cycles: u32,
+    /// See `cycles`.
+    pub warmup_cycles: u32,
+    /// Coupling window [s] and 2D time step [s].
+    pub window_s: f64,
+    /// See `window_s`.
+    pub dt_2d_s: f64,
+    /// 1D time steps of the coupled part.
+    pub steps_1d: u64,
+    /// StepTiming messages received from the 2D side.
+    pub partner_timings: u64,
+    /// Radius [m] and length [m] of the replaced lesion, as the 2D domain uses them.
+    pub lesion_radius_m: f64,
+    /// See `lesion_radius_m`.
+    pub lesion_length_m: f64,
+    /// Messages per topic in `run.mcap`.
+    pub mcap_counts: BTreeMap<String, u64>,
+}
+
+/// What the 1D side gathered, for [`Summary::from_inputs`].
+#[derive(Debug)]
+pub(crate) struct Inputs<'a> {
+    pub scenario: &'a Scenario,
+    pub transport: &'static str,
+    pub network: &'a str,
+    pub period: f64,
+    pub t: &'a [f64],
+    pub p_a: &'a [f64],
+    pub p_d: &'a [f64],
+    pub dp_2d: &'a [f64],
+    pub rtt_us: Vec<f64>,
+    pub windows: u64,
+    pub iterations_total: u64,
+    pub iterations_max: u32,
+    pub partner_timings: u64,
+    pub steps_1d: u64,
+    pub warmup_change_pa: Option<f64>,
+    pub warmup_wall_s: f64,
+    pub coupled_wall_s: f64,
+    pub wall_s: f64,
+    pub site: &'a LesionSite,
+}
+
+/// The `q`-quantile (0–1) of sorted data, nearest rank.
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let k = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
+    sorted[k - 1]
+}
+
+/// Per-topic counts as a name → count map.
+pub(crate) fn counts_map(counts: &[u64; 5]) -> BTreeMap<String, u64> {
+    Topic::ALL
+        .iter()
+        .zip(counts)
+        .map(|(t, c)| (t.name().to_string(), *c))
+        .collect()
+}
+
+impl Summary {
+    pub(crate) fn from_inputs(i: Inputs<'_>) -> Self {
+        let s = i.scenario;
+        let mut rtt = i.rtt_us;
+        rtt.sort_by(f64::total_cmp);
+        let (ffr, dp_mean, dp_peak, pa_mean, pd_mean, ifr, ifr_error) =
+            match Record::new(i.t, i.p_a, i.p_d, i.period) {
+                Ok(r) => {
+                    let f = clinical::ffr(&r);
+                    let d = clinical::pressure_drop(&r);
+                    let ifr = clinical::ifr(&r);
+                    let (ffr, pa, pd) = f.map_or((f64::NAN, f64::NAN, f64::NAN), |f| {
+                        (f.value, f.p_a_mean_pa, f.p_d_mean_pa)
+                    });
+                    let (dm, dpk) = d.map_or((f64::NAN, f64::NAN), |d| (d.mean_pa, d.peak_pa));
+                    let (v, e) = match ifr {
+                        Ok(v) => (Some(v.value), None),
+                        Err(e) => (None, Some(e.to_string())),
+                    };
+                    (ffr, dm, dpk, pa, pd, v, e)
+                }
+                Err(e) => (
+                    f64::NAN,
+                    f64::NAN,
+                    f64::NAN,
+                    f64::NAN,
+                    f64::NAN,
+                    None,
+                    Some(e.to_string()),
+                ),
+            };
+        let dp_2d_mean = i.dp_2d.iter().sum::<f64>() / i.dp_2d.len().max(1) as f64;
+        Summary {
+            ffr,
+            ifr,
+            ifr_error,
+            dp_mean_pa: dp_mean,
+            dp_peak_pa: dp_peak,
+            dp_2d_mean_pa: dp_2d_mean,
+            p_a_mean_mmhg: pa_to_mmhg(pa_mean),
+            p_d_mean_mmhg: pa_to_mmhg(pd_mean),
+            physiological_state: PHYSIOLOGICAL_STATE.to_string(),
+            exchanges: rtt.len() as u64,
+            windows: i.windows,
+            iterations_max: i.iterations_max,
+            iterations_mean: i.iterations_total as f64 / i.windows.max(1) as f64,
+            rtt_median_us: quantile(&rtt, 0.5),
+            rtt_p99_us: quantile(&rtt, 0.99),
+            wall_time_s: i.wall_s,
+            warmup_wall_time_s: i.warmup_wall_s,
+            coupled_wall_time_s: i.coupled_wall_s,
+            warmup_change_pa: i.warmup_change_pa,
+            transport: i.transport.to_string(),
+            coupling: s.coupling.scheme.as_str().to_string(),
+            one_way: s.coupling.one_way,
+            network: i.network.to_string(),
+            cycles: s.run.cycles,
+            warmup_cycles: s.run.warmup_cycles,
+            window_s: s.coupling.window_s,
+            dt_2d_s: s.lesion.dt_s,
+            steps_1d: i.steps_1d,
+            partner_timings: i.partner_timings,
+            lesion_radius_m: i.site.radius,
+            lesion_length_m: i.site.length,
+            mcap_counts: BTreeMap::new(),
+        }
+    }
+
+    /// Writes `path` as pretty JSON (NaN is written as `null`).
+    pub fn write(&self, path: &Path) -> Result<(), CosimError> {
+        let text = serde_json::to_string_pretty(self).expect("a summary always serialises");
+        std::fs::write(path, text + "\n").map_err(|source| CosimError::Io {
+            path: path.into(),
+            source,
+        })
+    }
+
+    /// Reads a `summary.json`.
+    pub fn read(path: &Path) -> Result<Self, CosimError> {
+        let text = std::fs::read_to_string(path).map_err(|source| CosimError::Io {
+            path: path.into(),
+            source,
+        })?;
+        serde_json::from_str(&text).map_err(|e| CosimError::Setup {
+            field: "summary.json",
+            detail: format!("{}: {e}", path.display()),
+        })
+    }
+
+    /// The short table printed at the end of a run.
+    pub fn table(&self) -> String {
+        let ifr = self
+            .ifr
+            .map_or("n/a".to_string(), |v| format!("{v:.3}"));
+        format!(
+            "{:<22} {}\n{:<22} {:.3}\n{:<22} {}\n{:<22} {:.2} mmHg ({:.1} Pa)\n{:<22} {:.1} / {:.1} mmHg\n\
+             {:<22} {} ({} windows, {:.2} iterations per window)\n{:<22} {:.1} µs median, {:.1} µs p99\n\
+             {:<22} {} / {}{}\n{:<22} {:.2} s\n",
+            "network", self.network,
+            "FFR (rest, Pd/Pa)", self.ffr,
+            "iFR", ifr,
+            "mean ΔP", pa_to_mmhg(self.dp_mean_pa), self.dp_mean_pa,
+            "mean Pa / Pd", self.p_a_mean_mmhg, self.p_d_mean_mmhg,
+            "exchanges", self.exchanges, self.windows, self.iterations_mean,
+            "round trip", self.rtt_median_us, self.rtt_p99_us,
+            "transport / coupling", self.transport, self.coupling,
+            if self.one_way { " (one-way)" } else { "" },
+            "wall time", self.wall_time_s,
+        )
+    }
+}
