@@ -12,7 +12,8 @@ use std::path::PathBuf;
 pub struct Args {
     /// The case file (TOML; sections [vessel] [lesion] [blood] [flow] [mesh] [solver] [output],
     /// every key optional with documented defaults).
-    case: PathBuf,
+    #[arg(required_unless_present = "couple")]
+    case: Option<PathBuf>,
     /// Output folder (created if missing).
     #[arg(long, value_name = "DIR", default_value = "local2d-out")]
     out: PathBuf,
@@ -20,12 +21,18 @@ pub struct Args {
     /// level with its difference to the finest (the seed's Fig. 6); writes grid_study.csv.
     #[arg(long)]
     grid_study: bool,
+    /// Coupled mode (`--couple RUN_ID`): answer the 1D network process of that run.
+    #[command(flatten)]
+    couple: crate::cosim::CoupleArgs,
 }
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> Result<()> {
+    let Some(case_path) = args.case else {
+        return crate::cosim::local2d(&args.couple);
+    };
     let case =
-        CaseFile::load(&args.case).with_context(|| format!("case {}", args.case.display()))?;
+        CaseFile::load(&case_path).with_context(|| format!("case {}", case_path.display()))?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     if args.grid_study {

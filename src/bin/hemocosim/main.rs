@@ -4,6 +4,7 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod cosim;
 mod heart;
 mod local2d;
 mod net1d;
@@ -38,6 +39,8 @@ enum Command {
     Local2d(local2d::Args),
     /// Run the 1D arterial network solver (built-in network or TOML/openBF file).
     Net1d(net1d::Args),
+    /// Run the coupled 1D network / 2D lesion co-simulation (two supervised processes).
+    Run(cosim::RunArgs),
 }
 
 fn init_logging(verbose: u8, quiet: bool) {
@@ -62,6 +65,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Heart(args) => heart::run(args),
         Command::Local2d(args) => local2d::run(args),
         Command::Net1d(args) => net1d::run(args),
+        Command::Run(args) => cosim::run(args),
     }
 }
 

@@ -68,6 +68,10 @@ pub struct Args {
     /// velocity in the middle of the stenosed vessel with relative differences to the finest.
     #[arg(long, value_delimiter = ',')]
     grid_study: Option<Vec<usize>>,
+
+    /// Coupled mode (`--couple RUN_ID`): the scenario's network drives the 2D lesion process.
+    #[command(flatten)]
+    couple: crate::cosim::CoupleArgs,
 }
 
 fn load(name: &str) -> Result<Network> {
@@ -154,6 +158,9 @@ fn set_stenosis(net: Network, spec: &str) -> Result<Network> {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> Result<()> {
+    if args.couple.couple.is_some() {
+        return crate::cosim::net1d(&args.couple, &args.out);
+    }
     let mut net = load(&args.network)?;
     if let Some(s) = &args.stenosis {
         net = set_stenosis(net, s)?;

@@ -1,0 +1,318 @@
+//! The co-simulation on the command line: `hemocosim run` (the supervisor) and the
+//! `--couple RUN_ID` mode of `hemocosim net1d` and `hemocosim local2d` (the participants).
+
+use anyhow::{bail, Context, Result};
+use hemocosim::cosim::{self, Net1dOptions, Scenario, SchemeName, Summary, TransportKind};
+use hemocosim::msgs::{Participant, RunId};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
+use std::time::{Duration, Instant};
+
+/// Options of a participant started with `--couple` (by `hemocosim run` or by hand).
+#[derive(Debug, Clone, clap::Args)]
+pub struct CoupleArgs {
+    /// Join coupled run RUN_ID (1–32 of [A-Za-z0-9_-]) as this participant; start the other
+    /// participant with the same RUN_ID, scenario and transport (see `hemocosim run`).
+    #[arg(long, value_name = "RUN_ID")]
+    pub couple: Option<String>,
+    /// Scenario of the coupled run (TOML; default: the built-in default scenario).
+    #[arg(long, value_name = "FILE", requires = "couple")]
+    pub scenario: Option<PathBuf>,
+    /// Transport of the coupled run (overrides the scenario's).
+    #[arg(long, value_parser = ["iceoryx2", "zenoh"], requires = "couple")]
+    pub transport: Option<String>,
+    /// zenoh endpoint to listen on, e.g. tcp/0.0.0.0:7447 (repeatable; the 1D side).
+    #[arg(long, value_name = "ENDPOINT", requires = "couple")]
+    pub zenoh_listen: Vec<String>,
+    /// zenoh endpoint of the partner, e.g. tcp/10.0.0.1:7447 (repeatable; the 2D side).
+    #[arg(long, value_name = "ENDPOINT", requires = "couple")]
+    pub zenoh_connect: Vec<String>,
+}
+
+fn stop_flag() -> Arc<AtomicBool> {
+    static STOP: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    STOP.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let f = flag.clone();
+        // Ctrl-C: finish the current window, finalise the recording, exit non-zero.
+        if let Err(e) = ctrlc::set_handler(move || f.store(true, Ordering::Relaxed)) {
+            tracing::warn!("cannot install the Ctrl-C handler: {e}");
+        }
+        flag
+    })
+    .clone()
+}
+
+fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
+    let s = match path {
+        Some(p) => Scenario::load(p)?,
+        None => Scenario::default(),
+    };
+    Ok(s)
+}
+
+fn participant_scenario(c: &CoupleArgs) -> Result<(RunId, Scenario)> {
+    let id = c.couple.as_deref().unwrap_or_default();
+    let run_id = RunId::new(id).map_err(|e| anyhow::anyhow!("--couple {id:?}: {e}"))?;
+    let mut s = load_scenario(c.scenario.as_deref())?;
+    if let Some(t) = &c.transport {
+        s.transport.kind = TransportKind::parse(t).expect("clap checked the name");
+    }
+    if !c.zenoh_listen.is_empty() {
+        s.transport.zenoh_listen = c.zenoh_listen.clone();
+    }
+    if !c.zenoh_connect.is_empty() {
+        s.transport.zenoh_connect = c.zenoh_connect.clone();
+    }
+    s.validate()?;
+    Ok((run_id, s))
+}
+
+/// `hemocosim net1d --couple RUN_ID`: the 1D side; writes `out/run.mcap`, `out/summary.json`.
+pub fn net1d(c: &CoupleArgs, out: &Path) -> Result<()> {
+    let (run_id, s) = participant_scenario(c)?;
+    let mut opts = Net1dOptions::new(out);
+    opts.stop = stop_flag();
+    let options = cosim::link_options(run_id, Participant::Net1d);
+    let summary = match s.transport.kind {
+        #[cfg(feature = "iceoryx2")]
+        TransportKind::Iceoryx2 => cosim::run_net1d(
+            hemocosim::transport::iceoryx2::Iceoryx2Link::open(options)?,
+            &s,
+            &opts,
+        ),
+        #[cfg(feature = "zenoh")]
+        TransportKind::Zenoh => {
+            let z = cosim::zenoh_options(&s, &run_id, Participant::Net1d);
+            cosim::run_net1d(
+                hemocosim::transport::zenoh::ZenohLink::open(options, &z)?,
+                &s,
+                &opts,
+            )
+        }
+        other => bail!(
+            "transport {} is not available to a participant process (in-process runs only \
+             inside `hemocosim run`; iceoryx2 and zenoh need their cargo features)",
+            other.as_str()
+        ),
+    }
+    .context("net1d")?;
+    println!("{}", summary.table());
+    Ok(())
+}
+
+/// `hemocosim local2d --couple RUN_ID`: the 2D side.
+pub fn local2d(c: &CoupleArgs) -> Result<()> {
+    let (run_id, s) = participant_scenario(c)?;
+    let stop = stop_flag();
+    let options = cosim::link_options(run_id, Participant::Local2d);
+    let report = match s.transport.kind {
+        #[cfg(feature = "iceoryx2")]
+        TransportKind::Iceoryx2 => cosim::run_local2d(
+            hemocosim::transport::iceoryx2::Iceoryx2Link::open(options)?,
+            &s,
+            &stop,
+        ),
+        #[cfg(feature = "zenoh")]
+        TransportKind::Zenoh => {
+            let z = cosim::zenoh_options(&s, &run_id, Participant::Local2d);
+            cosim::run_local2d(
+                hemocosim::transport::zenoh::ZenohLink::open(options, &z)?,
+                &s,
+                &stop,
+            )
+        }
+        other => bail!(
+            "transport {} is not available to a participant process (in-process runs only \
+             inside `hemocosim run`; iceoryx2 and zenoh need their cargo features)",
+            other.as_str()
+        ),
+    }
+    .context("local2d")?;
+    tracing::info!(
+        "local2d: {} exchanges, {} 2D steps, {} restores, {} dofs",
+        report.exchanges,
+        report.solver_steps,
+        report.restores,
+        report.dofs
+    );
+    Ok(())
+}
+
+/// Run the coupled 1D network / 2D lesion co-simulation: start `hemocosim net1d --couple` and
+/// `hemocosim local2d --couple` as child processes (or two threads with
+/// `--transport in-process`), supervise them, and print the results.
+///
+/// Writes DIR/run.mcap (every message of the run), DIR/summary.json (ffr, ifr, dp_mean_pa,
+/// exchanges, rtt_median_us, rtt_p99_us, wall_time_s, transport, coupling, …) and
+/// DIR/scenario.toml (the resolved scenario both participants ran). The default scenario is
+/// arterial61 with a 70 % area lesion in the proximal LAD, Carreau–Yasuda blood, explicit
+/// coupling over iceoryx2. If a participant dies, the other is stopped and the run fails
+/// naming it.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Scenario file (TOML: [network] [lesion] [coupling] [run] [transport]; every key
+    /// optional, see the README).
+    scenario: Option<PathBuf>,
+    /// Transport between the participants.
+    #[arg(long, value_parser = ["iceoryx2", "zenoh", "in-process"])]
+    transport: Option<String>,
+    /// Coupling scheme.
+    #[arg(long, value_parser = ["explicit", "implicit"])]
+    coupling: Option<String>,
+    /// One-way coupling: the 1D network keeps its Young–Tsai lesion and only drives the 2D model.
+    #[arg(long)]
+    one_way: bool,
+    /// Coupled cardiac cycles (after the scenario's warm-up cycles).
+    #[arg(long)]
+    cycles: Option<u32>,
+    /// Output folder.
+    #[arg(long, value_name = "DIR", default_value = "out/run")]
+    out: PathBuf,
+    /// Run id (default: `run-<pid>-<time>`; two runs at once need different ids).
+    #[arg(long)]
+    run_id: Option<String>,
+}
+
+/// Runs `hemocosim run`.
+pub fn run(args: RunArgs) -> Result<()> {
+    let mut s = load_scenario(args.scenario.as_deref())?;
+    if let Some(t) = &args.transport {
+        s.transport.kind = TransportKind::parse(t).expect("clap checked the name");
+    }
+    if let Some(c) = &args.coupling {
+        s.coupling.scheme = if c == "implicit" {
+            SchemeName::Implicit
+        } else {
+            SchemeName::Explicit
+        };
+    }
+    if args.one_way {
+        s.coupling.one_way = true;
+    }
+    if let Some(n) = args.cycles {
+        s.run.cycles = n;
+    }
+    s.validate()?;
+    let id = args.run_id.clone().unwrap_or_else(|| {
+        let t = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_millis() % 100_000_000)
+            .unwrap_or(0);
+        format!("run-{}-{t}", std::process::id())
+    });
+    let run_id = RunId::new(&id).map_err(|e| anyhow::anyhow!("--run-id {id:?}: {e}"))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let scenario_path = args.out.join("scenario.toml");
+    std::fs::write(&scenario_path, s.to_toml())
+        .with_context(|| format!("cannot write {}", scenario_path.display()))?;
+    if s.transport.kind == TransportKind::InProcess {
+        let mut opts = Net1dOptions::new(&args.out);
+        opts.stop = stop_flag();
+        let summary = cosim::run_in_process(&s, run_id, &opts)?.0;
+        println!("{}", summary.table());
+    } else {
+        // The net1d child prints the table.
+        supervise(&id, &scenario_path, &args.out)?;
+    }
+    println!("-> {}", args.out.join("summary.json").display());
+    Ok(())
+}
+
+fn describe(status: ExitStatus) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    match (status.code(), status.signal()) {
+        (Some(c), _) => format!("exited with status {c}"),
+        (None, Some(9)) => "was killed (signal 9, SIGKILL)".into(),
+        (None, Some(sig)) => format!("was killed by signal {sig}"),
+        _ => "ended".into(),
+    }
+}
+
+struct Kid {
+    who: Participant,
+    child: Child,
+    status: Option<ExitStatus>,
+}
+
+fn spawn(who: Participant, id: &str, scenario: &Path, out: &Path) -> Result<Kid> {
+    let exe = std::env::current_exe().context("cannot find the hemocosim executable")?;
+    let mut cmd = Command::new(exe);
+    cmd.arg(who.name())
+        .arg("--couple")
+        .arg(id)
+        .arg("--scenario")
+        .arg(scenario);
+    if who == Participant::Net1d {
+        cmd.arg("--out").arg(out);
+    }
+    let child = cmd
+        .spawn()
+        .with_context(|| format!("cannot start {}", who.name()))?;
+    tracing::info!("started {} (pid {})", who.name(), child.id());
+    Ok(Kid {
+        who,
+        child,
+        status: None,
+    })
+}
+
+/// Starts both participants and waits for them. The first one that fails is reported at once
+/// (polled every 20 ms); the other gets a grace period to notice the loss itself (it then
+/// finalises its recording), after which it is killed.
+fn supervise(id: &str, scenario: &Path, out: &Path) -> Result<Summary> {
+    let stop = stop_flag();
+    let mut kids = [
+        spawn(Participant::Net1d, id, scenario, out)?,
+        spawn(Participant::Local2d, id, scenario, out)?,
+    ];
+    let grace = Duration::from_secs(3);
+    let mut failed: Option<(Participant, String, Instant)> = None;
+    let mut interrupted: Option<Instant> = None;
+    loop {
+        for k in kids.iter_mut().filter(|k| k.status.is_none()) {
+            if let Some(st) = k.child.try_wait()? {
+                k.status = Some(st);
+                if !st.success() && failed.is_none() {
+                    let what = describe(st);
+                    eprintln!(
+                        "error: the participant {} (pid {}) {what}; stopping the run",
+                        k.who,
+                        k.child.id()
+                    );
+                    failed = Some((k.who, what, Instant::now()));
+                }
+            }
+        }
+        if kids.iter().all(|k| k.status.is_some()) {
+            break;
+        }
+        if stop.load(Ordering::Relaxed) && interrupted.is_none() {
+            interrupted = Some(Instant::now());
+        }
+        let since = failed.as_ref().map(|f| f.2).or(interrupted);
+        if since.is_some_and(|t| t.elapsed() > grace) {
+            for k in kids.iter_mut().filter(|k| k.status.is_none()) {
+                let _ = k.child.kill();
+                k.status = k.child.wait().ok();
+                eprintln!("stopped {} (pid {})", k.who, k.child.id());
+            }
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    if let Some((who, what, _)) = failed {
+        bail!(
+            "the participant {who} {what}; the run failed (recording {} holds the steps up to \
+             the loss)",
+            out.join("run.mcap").display()
+        );
+    }
+    if interrupted.is_some() {
+        bail!("interrupted");
+    }
+    Summary::read(&out.join("summary.json")).map_err(Into::into)
+}
