@@ -1,0 +1,160 @@
+//! The coupled run over every transport: two real processes over iceoryx2 and over zenoh give
+//! the numbers of the in-process run (two threads, the same participant code) bit for bit, with
+//! 1001 exchanges each; the recording reads back with the Rust reader and the Python `mcap`
+//! reader.
+//!
+//! The reference is the in-process run (an independent execution of the same inputs: a
+//! different transport, a different process layout); equality is exact, so any message lost,
+//! duplicated, reordered or altered on the wire fails the test.
+
+mod cosim_util;
+
+use cosim_util::*;
+use hemocosim::cosim::{run_in_process, Net1dOptions, Summary};
+use hemocosim::msgs::{InterfaceState, LesionResponse, RunId, Topic};
+use hemocosim::record::RecordedRun;
+use std::path::PathBuf;
+use std::sync::OnceLock;
+use std::time::Duration;
+
+const LIMIT: Duration = Duration::from_secs(240);
+
+struct Reference {
+    dir: PathBuf,
+    summary: Summary,
+    states: Vec<InterfaceState>,
+    responses: Vec<LesionResponse>,
+}
+
+/// The in-process run of the fast scenario, computed once per test binary.
+fn reference() -> &'static Reference {
+    static R: OnceLock<Reference> = OnceLock::new();
+    R.get_or_init(|| {
+        let dir = tmp_dir("reference");
+        let id = RunId::new(&run_id("ref")).unwrap();
+        let (summary, report) =
+            run_in_process(&fast_scenario(), id, &Net1dOptions::new(&dir)).unwrap();
+        assert_eq!(report.exchanges, 1001);
+        let (states, responses) = exchanges(&dir.join("run.mcap"));
+        Reference {
+            dir,
+            summary,
+            states,
+            responses,
+        }
+    })
+}
+
+/// Runs the fast scenario as two processes over `transport` and compares with the reference.
+fn two_processes_match_in_process(transport: &str) {
+    let r = reference();
+    let dir = tmp_dir(transport);
+    let scenario = write_scenario(&dir, &fast_scenario());
+    let id = run_id(transport);
+    let out = run(
+        &[
+            "run",
+            scenario.to_str().unwrap(),
+            "--transport",
+            transport,
+            "--run-id",
+            &id,
+            "--out",
+            dir.to_str().unwrap(),
+        ],
+        LIMIT,
+    );
+    assert!(out.status.success(), "{}", text(&out));
+    let s = Summary::read(&dir.join("summary.json")).unwrap();
+    eprintln!(
+        "{transport}: {} exchanges, rtt median {:.1} µs, wall {:.2} s (in-process {:.2} s)",
+        s.exchanges, s.rtt_median_us, s.wall_time_s, r.summary.wall_time_s
+    );
+    assert_eq!(s.transport, transport);
+    assert!(s.exchanges >= 1000, "{}", s.exchanges);
+    assert_eq!(s.exchanges, r.summary.exchanges);
+    assert_eq!(s.ffr.to_bits(), r.summary.ffr.to_bits(), "ffr");
+    assert_eq!(
+        s.ifr.map(f64::to_bits),
+        r.summary.ifr.map(f64::to_bits),
+        "ifr"
+    );
+    assert_eq!(s.dp_mean_pa.to_bits(), r.summary.dp_mean_pa.to_bits());
+    let (states, responses) = exchanges(&dir.join("run.mcap"));
+    assert_eq!(states.len() as u64, s.exchanges);
+    assert_eq!(responses.len() as u64, s.exchanges);
+    assert!(states == r.states, "interface states differ from the in-process run");
+    // Everything but the wall-clock-free fields is equal; responses carry no clock at all.
+    assert!(
+        responses == r.responses,
+        "lesion responses differ from the in-process run"
+    );
+}
+
+/// iceoryx2: two processes, 1001 exchanges, bit-identical to the in-process run.
+#[cfg(feature = "iceoryx2")]
+#[test]
+fn iceoryx2_processes_match_in_process_bit_for_bit() {
+    two_processes_match_in_process("iceoryx2");
+}
+
+/// zenoh over loopback: two processes, 1001 exchanges, bit-identical to the in-process run.
+#[cfg(feature = "zenoh")]
+#[test]
+fn zenoh_processes_match_in_process_bit_for_bit() {
+    two_processes_match_in_process("zenoh");
+}
+
+/// The Rust reader: one channel per topic with a `jsonschema` schema that parses as JSON,
+/// interface and response counts equal to the exchanges, one timing per window from each
+/// side, the run configuration stored as metadata.
+#[test]
+fn recording_reads_back_with_the_rust_reader() {
+    let r = reference();
+    let run = RecordedRun::open(r.dir.join("run.mcap")).unwrap();
+    assert!(run.damage().is_none());
+    let info = run.info();
+    assert_eq!(info.channels.len(), 5);
+    for t in Topic::ALL {
+        let c = run.channel_of(t).unwrap_or_else(|| panic!("no channel {t:?}"));
+        assert!(c.topic.ends_with(t.name()), "{}", c.topic);
+        assert_eq!(c.encoding, "json");
+        assert_eq!(c.schema_encoding, "jsonschema");
+    }
+    let count = |t: Topic| {
+        info.channels
+            .iter()
+            .find(|c| c.topic.ends_with(t.name()))
+            .unwrap()
+            .count
+    };
+    let n = r.summary.exchanges;
+    assert_eq!(count(Topic::Interface), n);
+    assert_eq!(count(Topic::Response), n);
+    assert_eq!(count(Topic::Timing), 2 * r.summary.windows);
+    assert!(count(Topic::Header) >= 2, "run headers of both sides");
+    assert!(info.metadata.iter().any(|m| m == "run_config"));
+    let counts = &r.summary.mcap_counts;
+    assert_eq!(counts["interface"], n);
+    assert_eq!(counts["response"], n);
+}
+
+/// The Python `mcap` reader with `jsonschema` (tests/python/check_mcap.py): a channel per
+/// topic, every schema valid JSON Schema, every message valid against it, counts equal to the
+/// exchanges. Runs when `HEMOCOSIM_PYTHON` names a Python with those packages.
+#[test]
+fn recording_reads_back_with_the_python_reader() {
+    let Ok(python) = std::env::var("HEMOCOSIM_PYTHON") else {
+        eprintln!("HEMOCOSIM_PYTHON not set: skipping the Python mcap check");
+        return;
+    };
+    let r = reference();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/check_mcap.py");
+    let out = std::process::Command::new(python)
+        .arg(script)
+        .arg(r.dir.join("run.mcap"))
+        .args(["--exchanges", &r.summary.exchanges.to_string()])
+        .output()
+        .expect("run the Python check");
+    assert!(out.status.success(), "{}", text(&out));
+}

@@ -1,0 +1,126 @@
+//! Helpers shared by the co-simulation tests: a cheap scenario, unique run ids, running the
+//! `hemocosim` binary with a time-out, reading recordings back.
+#![allow(dead_code)]
+
+use hemocosim::cosim::Scenario;
+use hemocosim::msgs::{InterfaceState, LesionResponse, Message};
+use hemocosim::record::RecordedRun;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// The binary under test.
+pub const EXE: &str = env!("CARGO_BIN_EXE_hemocosim");
+
+/// A cheap coupled scenario: coarse 2D mesh (3 cells per diameter, 4 radial), 1 ms windows
+/// and 2D steps, one warm-up and one coupled cycle of `arterial61` — 1000 windows, 1001
+/// exchanges with the closing one.
+pub fn fast_scenario() -> Scenario {
+    let mut s = Scenario::default();
+    s.lesion.cells_per_d = Some(3);
+    s.lesion.radial_cells = Some(4);
+    s.lesion.dt_s = 1e-3;
+    s.coupling.window_s = 1e-3;
+    s.run.cycles = 1;
+    s.run.warmup_cycles = 1;
+    s
+}
+
+/// A run id unique to this process and call: `<tag>-<pid>-<counter><nanos>`.
+pub fn run_id(tag: &str) -> String {
+    use std::sync::atomic::{AtomicU32, Ordering};
+    static N: AtomicU32 = AtomicU32::new(0);
+    let n = N.fetch_add(1, Ordering::Relaxed);
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .subsec_nanos()
+        % 1_000_000;
+    format!("{tag}-{}-{n}{t}", std::process::id())
+}
+
+/// A fresh temporary folder.
+pub fn tmp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("hemocosim-cosim-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Writes scenario `s` into `dir/scenario-in.toml` and returns the path.
+pub fn write_scenario(dir: &Path, s: &Scenario) -> PathBuf {
+    let p = dir.join("scenario-in.toml");
+    std::fs::write(&p, s.to_toml()).unwrap();
+    p
+}
+
+/// Spawns the binary with `args`, stdout and stderr piped.
+pub fn spawn(args: &[&str]) -> Child {
+    Command::new(EXE)
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start hemocosim")
+}
+
+/// Waits for `child` at most `limit`, killing it (and failing) if it takes longer.
+pub fn wait_with_timeout(mut child: Child, limit: Duration) -> Output {
+    let start = Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return child.wait_with_output().unwrap();
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!(
+                "hemocosim did not finish within {limit:?}\nstdout:\n{}\nstderr:\n{}",
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Runs the binary with `args` to completion (at most `limit`).
+pub fn run(args: &[&str], limit: Duration) -> Output {
+    wait_with_timeout(spawn(args), limit)
+}
+
+/// Text of an output's stdout and stderr.
+pub fn text(out: &Output) -> String {
+    format!(
+        "stdout:\n{}\nstderr:\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    )
+}
+
+/// Every message of type `M` in a recording.
+pub fn messages<M: Message>(run: &RecordedRun) -> Vec<M> {
+    run.messages::<M>().map(|m| m.unwrap().message).collect()
+}
+
+/// The interface states and lesion responses of a recording.
+pub fn exchanges(path: &Path) -> (Vec<InterfaceState>, Vec<LesionResponse>) {
+    let run = RecordedRun::open(path).unwrap();
+    (messages(&run), messages(&run))
+}
+
+/// Children of process `pid` (Linux `/proc`).
+pub fn children(pid: u32) -> Vec<u32> {
+    std::fs::read_to_string(format!("/proc/{pid}/task/{pid}/children"))
+        .unwrap_or_default()
+        .split_whitespace()
+        .filter_map(|s| s.parse().ok())
+        .collect()
+}
+
+/// The command line of process `pid`, arguments joined by spaces.
+pub fn cmdline(pid: u32) -> String {
+    std::fs::read(format!("/proc/{pid}/cmdline"))
+        .map(|b| String::from_utf8_lossy(&b).replace('\0', " "))
+        .unwrap_or_default()
+}
