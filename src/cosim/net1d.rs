@@ -37,6 +37,10 @@ use std::time::{Duration, Instant};
 /// Interval between heartbeats and recorder flush checks of a running participant.
 pub const HEARTBEAT: Duration = Duration::from_secs(1);
 
+/// The warm-up advances the 1D network in slices of 1/`WARMUP_SLICES` of a period (the 1D
+/// steps land on each slice end), sending heartbeats in between.
+pub const WARMUP_SLICES: usize = 20;
+
 /// How the 1D side runs, beyond the scenario.
 #[derive(Debug, Clone)]
 pub struct Net1dOptions {
@@ -335,18 +339,18 @@ fn drive<L: Link>(
     // heartbeats keep flowing while the 2D side waits for its first state.
     let warm = Instant::now();
     let mut acc = StepStats::default();
-    let slices = 20 * s.run.warmup_cycles as usize;
+    let slices = WARMUP_SLICES * s.run.warmup_cycles as usize;
     let mut warmup_change = None;
     let mut prev_cycle: Option<[f64; 3]> = None;
     for k in 1..=slices {
         if stopped(&opts.stop) {
             return Err(CosimError::Interrupted);
         }
-        let t_end = period * k as f64 / 20.0;
+        let t_end = period * k as f64 / WARMUP_SLICES as f64;
         side.sim
             .advance_to(t_end, &mut acc)
             .map_err(|source| CosimError::Step1d { source })?;
-        if k % 20 == 0 {
+        if k % WARMUP_SLICES == 0 {
             let now = side.interface();
             if let Some(p) = prev_cycle {
                 warmup_change = Some((now[1] - p[1]).abs().max((now[2] - p[2]).abs()));

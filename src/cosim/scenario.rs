@@ -156,10 +156,13 @@ impl SchemeName {
 pub struct CouplingInput {
     /// `explicit` (default) or `implicit`.
     pub scheme: SchemeName,
-    /// Acceleration of implicit coupling (default Aitken, ω₀ = 0.5).
+    /// Acceleration of implicit coupling (default Aitken with ω₀ = 1: the interface map of
+    /// the linearised ΔP(Q) exchange is nearly nilpotent — a full first step is the right one —
+    /// and Aitken damps what the 2D model's nonlinearity adds).
     pub accelerator: AcceleratorKind,
-    /// Convergence of implicit coupling: relative residuals of flow and pressure (default
-    /// rel_tol 1e-6, at most 50 iterations).
+    /// Convergence of implicit coupling on the relative residuals of the pressure drop [Pa]
+    /// and the flow [mL/s], each against a floor of 1e-3 in those units so that diastolic
+    /// flows near zero are judged absolutely (default rel_tol 1e-5, at most 30 iterations).
     pub convergence: Convergence,
     /// Coupling window Δt [s], > 0; a cardiac period must be a whole number of windows
     /// (default 2 ms).
@@ -172,8 +175,15 @@ impl Default for CouplingInput {
     fn default() -> Self {
         Self {
             scheme: SchemeName::Explicit,
-            accelerator: AcceleratorKind::default(),
-            convergence: Convergence::default(),
+            accelerator: AcceleratorKind::Aitken {
+                omega0: 1.0,
+                omega_max: 2.0,
+            },
+            convergence: Convergence {
+                rel_tol: 1e-5,
+                abs_floor: 1e-3,
+                max_iterations: 30,
+            },
             window_s: 2e-3,
             one_way: false,
         }

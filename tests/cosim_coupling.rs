@@ -1,0 +1,120 @@
+//! Coupling behaviour of the co-simulation: implicit coupling converges with its residuals
+//! logged, subcycling, and one-way coupling reproducing the uncoupled 1D network.
+
+mod cosim_util;
+
+use cosim_util::*;
+use hemocosim::cosim::net1d::WARMUP_SLICES;
+use hemocosim::coupling::AcceleratorKind;
+use hemocosim::cosim::{run_in_process, setup, Net1dOptions, SchemeName};
+use hemocosim::msgs::{flags, CouplingIteration, InterfaceState, LesionResponse, RunId};
+use hemocosim::network1d::solver::StepStats;
+use hemocosim::network1d::Simulation;
+use hemocosim::record::RecordedRun;
+
+/// Implicit coupling (IQN-ILS) with 20 ms windows and a 10 ms 2D step (two subcycles per window)
+/// converges in every window: each window's last logged iteration is flagged converged with
+/// both residuals (pressure, flow) at or below the tolerance, the earlier ones are not; every
+/// exchange but the closing one logs one iteration; the 2D side restored its checkpoint once
+/// per repeated iteration and took two steps per solve. The accepted solution agrees with
+/// explicit coupling of the same windows (an independent second method, whose splitting error
+/// is first order in the window) to 5 % in the mean pressure drop and 1e-3 in FFR.
+#[test]
+fn implicit_coupling_converges_and_logs_its_residuals() {
+    let mut s = fast_scenario();
+    s.coupling.window_s = 20e-3;
+    s.lesion.dt_s = 10e-3;
+    s.coupling.scheme = SchemeName::Implicit;
+    s.coupling.accelerator = AcceleratorKind::IqnIls {
+        omega0: 1.0,
+        reuse: 2,
+        filter: 1e-10,
+    };
+    let tol = s.coupling.convergence.rel_tol;
+    let dir = tmp_dir("implicit");
+    let id = RunId::new(&run_id("impl")).unwrap();
+    let (sum, rep) = run_in_process(&s, id, &Net1dOptions::new(&dir)).unwrap();
+    eprintln!(
+        "implicit: {} windows, {} exchanges, {:.2} iterations per window (max {}), {} restores",
+        sum.windows, sum.exchanges, sum.iterations_mean, sum.iterations_max, rep.restores
+    );
+    assert_eq!(sum.windows, 50);
+    assert!(sum.iterations_max > 1, "implicit coupling iterates");
+    let run = RecordedRun::open(dir.join("run.mcap")).unwrap();
+    let its: Vec<CouplingIteration> = messages(&run);
+    assert_eq!(its.len() as u64, sum.exchanges - 1);
+    assert_eq!(rep.restores, sum.exchanges - 1 - sum.windows);
+    assert_eq!(rep.solver_steps, 2 * (sum.exchanges - 1));
+    for step in 0..sum.windows {
+        let w: Vec<&CouplingIteration> = its.iter().filter(|i| i.step == step).collect();
+        let (last, rest) = w.split_last().expect("every window logs iterations");
+        assert!(last.flags & flags::CONVERGED != 0, "step {step}");
+        assert!(last.residual_p <= tol && last.residual_q <= tol, "{last:?}");
+        for (k, i) in rest.iter().enumerate() {
+            assert_eq!(i.iteration as usize, k);
+            assert!(i.flags & flags::CONVERGED == 0);
+            assert!(i.residual_p > tol || i.residual_q > tol, "{i:?}");
+        }
+    }
+    let states: Vec<InterfaceState> = messages(&run);
+    let responses: Vec<LesionResponse> = messages(&run);
+    assert!(states
+        .iter()
+        .filter(|s| s.iteration > 0)
+        .all(|s| s.flags & flags::RESTORED != 0));
+    assert!(states
+        .iter()
+        .zip(&responses)
+        .all(|(s, r)| s.step == r.step && s.iteration == r.iteration));
+
+    s.coupling.scheme = SchemeName::Explicit;
+    let dir = tmp_dir("explicit10");
+    let id = RunId::new(&run_id("expl")).unwrap();
+    let (exp, _) = run_in_process(&s, id, &Net1dOptions::new(&dir)).unwrap();
+    eprintln!(
+        "ffr implicit {:.6} explicit {:.6}; mean dp {:.3} / {:.3} Pa",
+        sum.ffr, exp.ffr, sum.dp_mean_pa, exp.dp_mean_pa
+    );
+    assert!((sum.ffr - exp.ffr).abs() < 1e-3);
+    assert!((sum.dp_mean_pa - exp.dp_mean_pa).abs() < 0.05 * exp.dp_mean_pa.abs());
+}
+
+/// One-way coupling: the 1D side keeps its Young–Tsai link, so every interface state it sends
+/// equals, bit for bit, the uncoupled network (the same split network, simulated here without
+/// any transport, warm-up slices and window ends landed on the same times); the 2D side still
+/// answers every state and the states carry the ONE_WAY flag.
+#[test]
+fn one_way_reproduces_the_uncoupled_network() {
+    let mut s = fast_scenario();
+    s.coupling.one_way = true;
+    s.coupling.window_s = 5e-3;
+    s.lesion.dt_s = 5e-3;
+    let dir = tmp_dir("oneway");
+    let id = RunId::new(&run_id("oneway")).unwrap();
+    let (sum, rep) = run_in_process(&s, id, &Net1dOptions::new(&dir)).unwrap();
+    assert!(sum.one_way);
+    let run = RecordedRun::open(dir.join("run.mcap")).unwrap();
+    let states: Vec<InterfaceState> = messages(&run);
+    assert_eq!(states.len() as u64, rep.exchanges);
+    assert!(states.iter().all(|s| s.flags & flags::ONE_WAY != 0 || s.flags & flags::FINAL != 0));
+
+    let (net, site) = setup::coupled_network(&s).unwrap();
+    let mut sim = Simulation::new(net, &setup::solver_options(&s)).unwrap();
+    let period = sim.period();
+    let mut acc = StepStats::default();
+    for k in 1..=WARMUP_SLICES * s.run.warmup_cycles as usize {
+        sim.advance_to(period * k as f64 / WARMUP_SLICES as f64, &mut acc)
+            .unwrap();
+    }
+    let t0 = sim.state.t;
+    let w = s.coupling.window_s;
+    for (k, st) in states.iter().take(sum.windows as usize).enumerate() {
+        // Window ends exactly as the coupler forms them: (t0 + k·Δt) + Δt.
+        let t = t0 + k as f64 * w;
+        sim.advance_to(t + w, &mut acc).unwrap();
+        let u = sim.solver.interface_state(&sim.network, &sim.state, site.link);
+        assert_eq!(st.q_in_m3_s.to_bits(), u.q_in_m3_s.to_bits(), "window {k}");
+        assert_eq!(st.p_proximal_pa.to_bits(), u.p_proximal_pa.to_bits());
+        assert_eq!(st.p_distal_pa.to_bits(), u.p_distal_pa.to_bits());
+    }
+}
