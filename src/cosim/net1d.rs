@@ -50,6 +50,9 @@ pub struct Net1dOptions {
     pub stop: Arc<AtomicBool>,
     /// Recorder settings.
     pub recorder: RecorderOptions,
+    /// Record the run to `run.mcap` (default true; the recording-overhead benchmark turns it
+    /// off, and `summary.json` then has empty `mcap_counts`).
+    pub record: bool,
 }
 
 impl Net1dOptions {
@@ -59,6 +62,7 @@ impl Net1dOptions {
             out_dir: out_dir.into(),
             stop: Arc::new(AtomicBool::new(false)),
             recorder: RecorderOptions::default(),
+            record: true,
         }
     }
 }
@@ -276,6 +280,16 @@ pub fn run_net1d<L: Link>(
         path: opts.out_dir.clone(),
         source,
     })?;
+    if !opts.record {
+        let mut link = link;
+        let result = drive(&mut link, s, opts, wall, |_| Ok(()));
+        let closed = link.close();
+        let mut summary = result?;
+        closed?;
+        summary.wall_time_s = wall.elapsed().as_secs_f64();
+        summary.write(&opts.out_dir.join("summary.json"))?;
+        return Ok(summary);
+    }
     let backend = link.backend();
     let config = BTreeMap::from([
         ("scenario".to_string(), s.to_toml()),
@@ -287,7 +301,9 @@ pub fn run_net1d<L: Link>(
     let mcap = opts.out_dir.join("run.mcap");
     let recorder = Recorder::create(&mcap, &link.run_id(), &config, &opts.recorder)?;
     let mut link = RecordingLink::new(link, recorder);
-    let result = drive(&mut link, s, opts, wall);
+    let result = drive(&mut link, s, opts, wall, |l: &mut RecordingLink<L>| {
+        l.recorder().tick()
+    });
     let (inner, recorder) = link.into_parts();
     let finished = recorder.finish();
     let closed = inner.close();
@@ -300,11 +316,12 @@ pub fn run_net1d<L: Link>(
     Ok(summary)
 }
 
-fn drive<L: Link>(
-    link: &mut RecordingLink<L>,
+fn drive<K: Link>(
+    link: &mut K,
     s: &Scenario,
     opts: &Net1dOptions,
     wall: Instant,
+    tick: impl Fn(&mut K) -> Result<(), crate::record::RecordError>,
 ) -> Result<Summary, CosimError> {
     let (net, site) = setup::coupled_network(s)?;
     let sim = Simulation::new(net, &setup::solver_options(s)).map_err(|e| CosimError::Setup {
@@ -361,7 +378,7 @@ fn drive<L: Link>(
             link.heartbeat(beat)?;
             beat += 1;
             last_beat = Instant::now();
-            link.recorder().tick()?;
+            tick(link)?;
         }
     }
     let warmup_wall = warm.elapsed().as_secs_f64();
@@ -436,7 +453,7 @@ fn drive<L: Link>(
             proxy.link.heartbeat(beat)?;
             beat += 1;
             last_beat = Instant::now();
-            proxy.link.recorder().tick()?;
+            tick(proxy.link)?;
         }
     }
     // Closing exchange: the accepted end state, flagged FINAL; the 2D side answers and stops.

@@ -207,7 +207,8 @@ impl CouplingInput {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RunInput {
-    /// Coupled cardiac cycles, ≥ 1 (default 2); FFR and iFR come from the last one.
+    /// Coupled cardiac cycles, ≥ 1 (default 4: about a minute in a release build); FFR and
+    /// iFR come from the last one.
     pub cycles: u32,
     /// Uncoupled 1D cycles (Young–Tsai lesion) before coupling starts, ≥ 0 (default 3).
     pub warmup_cycles: u32,
@@ -216,7 +217,7 @@ pub struct RunInput {
 impl Default for RunInput {
     fn default() -> Self {
         Self {
-            cycles: 2,
+            cycles: 4,
             warmup_cycles: 3,
         }
     }
