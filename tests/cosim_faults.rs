@@ -33,13 +33,19 @@ fn start_long_run(transport: &str, id: &str, dir: &Path) -> std::process::Child 
     ]);
     let start = Instant::now();
     while children(sup.id()).len() < 2 {
-        assert!(start.elapsed() < Duration::from_secs(30), "children did not start");
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "children did not start"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     // Until the recording (flushed every second) holds a few hundred coupled windows.
     let mcap = dir.join("run.mcap");
     loop {
-        assert!(start.elapsed() < Duration::from_secs(120), "coupling did not start");
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "coupling did not start"
+        );
         std::thread::sleep(Duration::from_millis(250));
         let Ok(rec) = RecordedRun::open(&mcap) else {
             continue;
@@ -268,7 +274,10 @@ fn partner_with_another_schema_version_is_refused() {
     let mut header = RunHeader::now(RunId::new(&id).unwrap(), Participant::Net1d, 0);
     header.schema_version = 99;
     while child.try_wait().unwrap().is_none() {
-        assert!(start.elapsed() < Duration::from_secs(60), "local2d did not refuse");
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "local2d did not refuse"
+        );
         link.send(&header).unwrap();
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -280,4 +289,29 @@ fn partner_with_another_schema_version_is_refused() {
         "{}",
         text(&out)
     );
+}
+
+/// Ctrl-C (SIGINT) to the 1D process: it stops at the next window and finalises the
+/// recording (no damage), the 2D process sees it leave, the run fails saying so.
+#[cfg(feature = "iceoryx2")]
+#[test]
+fn ctrl_c_finalises_the_recording() {
+    let dir = tmp_dir("sigint");
+    let sup = start_long_run("iceoryx2", &run_id("int"), &dir);
+    let pid = child_named(sup.id(), "net1d");
+    let st = Command::new("kill")
+        .args(["-INT", &pid.to_string()])
+        .status();
+    assert!(st.unwrap().success());
+    let out = wait_with_timeout(sup, Duration::from_secs(60));
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("interrupted; the recording was finalised"),
+        "{}",
+        text(&out)
+    );
+    let rec = RecordedRun::open(dir.join("run.mcap")).unwrap();
+    assert!(rec.damage().is_none(), "{:?}", rec.damage());
+    assert!(messages::<InterfaceState>(&rec).len() >= 300);
 }

@@ -47,7 +47,13 @@ pub fn run_local2d<L: Link>(
     s.validate()?;
     let result = serve(&mut link, s, stop);
     let closed = link.close();
-    let report = result?;
+    let report = result.map_err(|e| {
+        if stop.load(Ordering::Relaxed) {
+            CosimError::Interrupted
+        } else {
+            e
+        }
+    })?;
     closed?;
     Ok(report)
 }

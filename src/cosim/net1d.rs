@@ -284,7 +284,14 @@ pub fn run_net1d<L: Link>(
         let mut link = link;
         let result = drive(&mut link, s, opts, wall, |_| Ok(()));
         let closed = link.close();
-        let mut summary = result?;
+        // A signal interrupts blocking waits too (iceoryx2 reports it as its own error).
+        let mut summary = result.map_err(|e| {
+            if stopped(&opts.stop) {
+                CosimError::Interrupted
+            } else {
+                e
+            }
+        })?;
         closed?;
         summary.wall_time_s = wall.elapsed().as_secs_f64();
         summary.write(&opts.out_dir.join("summary.json"))?;
@@ -294,9 +301,15 @@ pub fn run_net1d<L: Link>(
     let config = BTreeMap::from([
         ("scenario".to_string(), s.to_toml()),
         ("transport".to_string(), backend.to_string()),
-        ("coupling".to_string(), s.coupling.scheme.as_str().to_string()),
+        (
+            "coupling".to_string(),
+            s.coupling.scheme.as_str().to_string(),
+        ),
         ("one_way".to_string(), s.coupling.one_way.to_string()),
-        ("recorded_by".to_string(), Participant::Net1d.name().to_string()),
+        (
+            "recorded_by".to_string(),
+            Participant::Net1d.name().to_string(),
+        ),
     ]);
     let mcap = opts.out_dir.join("run.mcap");
     let recorder = Recorder::create(&mcap, &link.run_id(), &config, &opts.recorder)?;
@@ -307,7 +320,14 @@ pub fn run_net1d<L: Link>(
     let (inner, recorder) = link.into_parts();
     let finished = recorder.finish();
     let closed = inner.close();
-    let mut summary = result?;
+    // A signal interrupts blocking waits too (iceoryx2 reports it as its own error).
+    let mut summary = result.map_err(|e| {
+        if stopped(&opts.stop) {
+            CosimError::Interrupted
+        } else {
+            e
+        }
+    })?;
     let rec = finished?;
     closed?;
     summary.mcap_counts = summary::counts_map(&rec.counts);
@@ -417,17 +437,23 @@ fn drive<K: Link>(
         iterations.clear();
         let t1 = t + window;
         let stats = coupler
-            .step_observed(&mut side, &mut proxy, t, window, |r: &IterationReport<'_>| {
-                iterations.push(CouplingIteration {
-                    step: k as u64,
-                    time_s: t1,
-                    residual_p: r.residuals[0],
-                    residual_q: r.residuals[1],
-                    omega: r.omega,
-                    iteration: r.iteration - 1,
-                    flags: if r.converged { flags::CONVERGED } else { 0 },
-                })
-            })
+            .step_observed(
+                &mut side,
+                &mut proxy,
+                t,
+                window,
+                |r: &IterationReport<'_>| {
+                    iterations.push(CouplingIteration {
+                        step: k as u64,
+                        time_s: t1,
+                        residual_p: r.residuals[0],
+                        residual_q: r.residuals[1],
+                        omega: r.omega,
+                        iteration: r.iteration - 1,
+                        flags: if r.converged { flags::CONVERGED } else { 0 },
+                    })
+                },
+            )
             .map_err(|e| CosimError::from_coupling(e, k as u64))?;
         for it in &iterations {
             proxy.link.send(it)?;

@@ -138,7 +138,11 @@ pub fn solver_options(s: &Scenario) -> SolverOptions {
 
 /// The 2D case of a scenario: radius and lesion length from the 1D vessel ([`LesionSite`]),
 /// severity, rheology, outline and mesh from `[lesion]`, density from the network's blood.
-pub fn lesion_case(s: &Scenario, site: &LesionSite, density: f64) -> Result<case::Case, CosimError> {
+pub fn lesion_case(
+    s: &Scenario,
+    site: &LesionSite,
+    density: f64,
+) -> Result<case::Case, CosimError> {
     let l = &s.lesion;
     let d = 2.0 * site.radius;
     let file = CaseFile {

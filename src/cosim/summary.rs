@@ -219,9 +219,7 @@ impl Summary {
 
     /// The short table printed at the end of a run.
     pub fn table(&self) -> String {
-        let ifr = self
-            .ifr
-            .map_or("n/a".to_string(), |v| format!("{v:.3}"));
+        let ifr = self.ifr.map_or("n/a".to_string(), |v| format!("{v:.3}"));
         format!(
             "{:<22} {}\n{:<22} {:.3}\n{:<22} {}\n{:<22} {:.2} mmHg ({:.1} Pa)\n{:<22} {:.1} / {:.1} mmHg\n\
              {:<22} {} ({} windows, {:.2} iterations per window)\n{:<22} {:.1} µs median, {:.1} µs p99\n\
