@@ -5,8 +5,8 @@ mod cosim_util;
 
 use cosim_util::*;
 use hemocosim::cosim::net1d::WARMUP_SLICES;
-use hemocosim::coupling::AcceleratorKind;
 use hemocosim::cosim::{run_in_process, setup, Net1dOptions, SchemeName};
+use hemocosim::coupling::AcceleratorKind;
 use hemocosim::msgs::{flags, CouplingIteration, InterfaceState, LesionResponse, RunId};
 use hemocosim::network1d::solver::StepStats;
 use hemocosim::network1d::Simulation;
@@ -96,7 +96,9 @@ fn one_way_reproduces_the_uncoupled_network() {
     let run = RecordedRun::open(dir.join("run.mcap")).unwrap();
     let states: Vec<InterfaceState> = messages(&run);
     assert_eq!(states.len() as u64, rep.exchanges);
-    assert!(states.iter().all(|s| s.flags & flags::ONE_WAY != 0 || s.flags & flags::FINAL != 0));
+    assert!(states
+        .iter()
+        .all(|s| s.flags & flags::ONE_WAY != 0 || s.flags & flags::FINAL != 0));
 
     let (net, site) = setup::coupled_network(&s).unwrap();
     let mut sim = Simulation::new(net, &setup::solver_options(&s)).unwrap();
@@ -112,7 +114,9 @@ fn one_way_reproduces_the_uncoupled_network() {
         // Window ends exactly as the coupler forms them: (t0 + k·Δt) + Δt.
         let t = t0 + k as f64 * w;
         sim.advance_to(t + w, &mut acc).unwrap();
-        let u = sim.solver.interface_state(&sim.network, &sim.state, site.link);
+        let u = sim
+            .solver
+            .interface_state(&sim.network, &sim.state, site.link);
         assert_eq!(st.q_in_m3_s.to_bits(), u.q_in_m3_s.to_bits(), "window {k}");
         assert_eq!(st.p_proximal_pa.to_bits(), u.p_proximal_pa.to_bits());
         assert_eq!(st.p_distal_pa.to_bits(), u.p_distal_pa.to_bits());

@@ -31,26 +31,22 @@ fn start_long_run(transport: &str, id: &str, dir: &Path) -> std::process::Child 
         "--out",
         dir.to_str().unwrap(),
     ]);
+    let mut sup = sup;
     let start = Instant::now();
-    while children(sup.id()).len() < 2 {
-        assert!(
-            start.elapsed() < Duration::from_secs(30),
-            "children did not start"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    // Until the recording (flushed every second) holds a few hundred coupled windows.
     let mcap = dir.join("run.mcap");
+    // Until both participants run and the recording (flushed every second) holds a few
+    // hundred coupled windows.
     loop {
-        assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "coupling did not start"
-        );
+        if start.elapsed() > Duration::from_secs(120) || sup.try_wait().unwrap().is_some() {
+            let _ = sup.kill();
+            let out = sup.wait_with_output().unwrap();
+            panic!("coupling did not get going:\n{}", text(&out));
+        }
         std::thread::sleep(Duration::from_millis(250));
-        let Ok(rec) = RecordedRun::open(&mcap) else {
+        if children(sup.id()).len() < 2 {
             continue;
-        };
-        if messages::<InterfaceState>(&rec).len() >= 300 {
+        }
+        if RecordedRun::open(&mcap).is_ok_and(|r| messages::<InterfaceState>(&r).len() >= 300) {
             return sup;
         }
     }

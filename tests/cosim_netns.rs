@@ -50,8 +50,24 @@ impl Namespaces {
             ])
             && ip(&["link", "set", &n.veth_a, "netns", &n.a])
             && ip(&["link", "set", &veth_b, "netns", &n.b])
-            && ip(&["-n", &n.a, "addr", "add", &format!("{}/24", n.ip_a), "dev", &n.veth_a])
-            && ip(&["-n", &n.b, "addr", "add", &format!("{ip_b}/24"), "dev", &veth_b])
+            && ip(&[
+                "-n",
+                &n.a,
+                "addr",
+                "add",
+                &format!("{}/24", n.ip_a),
+                "dev",
+                &n.veth_a,
+            ])
+            && ip(&[
+                "-n",
+                &n.b,
+                "addr",
+                "add",
+                &format!("{ip_b}/24"),
+                "dev",
+                &veth_b,
+            ])
             && ip(&["-n", &n.a, "link", "set", &n.veth_a, "up"])
             && ip(&["-n", &n.b, "link", "set", &veth_b, "up"])
             && ip(&["-n", &n.a, "link", "set", "lo", "up"])
@@ -80,26 +96,36 @@ impl Drop for Namespaces {
     }
 }
 
-fn participants(
-    ns: &Namespaces,
-    id: &str,
-    scenario: &str,
-    out: &str,
-    port: u16,
-) -> (Child, Child) {
+fn participants(ns: &Namespaces, id: &str, scenario: &str, out: &str, port: u16) -> (Child, Child) {
     let listen = format!("tcp/{}:{port}", ns.ip_a);
     let net = ns.spawn(
         &ns.a,
         &[
-            "net1d", "--couple", id, "--scenario", scenario, "--transport", "zenoh",
-            "--zenoh-listen", &listen, "--out", out,
+            "net1d",
+            "--couple",
+            id,
+            "--scenario",
+            scenario,
+            "--transport",
+            "zenoh",
+            "--zenoh-listen",
+            &listen,
+            "--out",
+            out,
         ],
     );
     let local = ns.spawn(
         &ns.b,
         &[
-            "local2d", "--couple", id, "--scenario", scenario, "--transport", "zenoh",
-            "--zenoh-connect", &listen,
+            "local2d",
+            "--couple",
+            id,
+            "--scenario",
+            scenario,
+            "--transport",
+            "zenoh",
+            "--zenoh-connect",
+            &listen,
         ],
     );
     (net, local)
@@ -133,7 +159,10 @@ fn zenoh_across_namespaces_works_and_a_cut_link_is_detected() {
     let (net, local) = participants(&ns, &run_id("cut"), sc, out, 17448);
     let start = Instant::now();
     loop {
-        assert!(start.elapsed() < Duration::from_secs(120), "coupling did not start");
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "coupling did not start"
+        );
         std::thread::sleep(Duration::from_millis(250));
         if RecordedRun::open(dir.join("run.mcap"))
             .is_ok_and(|r| messages::<InterfaceState>(&r).len() >= 200)
@@ -149,8 +178,16 @@ fn zenoh_across_namespaces_works_and_a_cut_link_is_detected() {
     assert!(!net.status.success() && !local.status.success());
     let e1 = String::from_utf8_lossy(&net.stderr);
     let e2 = String::from_utf8_lossy(&local.stderr);
-    assert!(e1.contains("the partner local2d was lost"), "{}", text(&net));
-    assert!(e2.contains("the partner net1d was lost"), "{}", text(&local));
+    assert!(
+        e1.contains("the partner local2d was lost"),
+        "{}",
+        text(&net)
+    );
+    assert!(
+        e2.contains("the partner net1d was lost"),
+        "{}",
+        text(&local)
+    );
     // The 1D side finalised its recording on the loss.
     let rec = RecordedRun::open(dir.join("run.mcap")).unwrap();
     assert!(rec.damage().is_none());

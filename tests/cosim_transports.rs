@@ -83,7 +83,10 @@ fn two_processes_match_in_process(transport: &str) {
     let (states, responses) = exchanges(&dir.join("run.mcap"));
     assert_eq!(states.len() as u64, s.exchanges);
     assert_eq!(responses.len() as u64, s.exchanges);
-    assert!(states == r.states, "interface states differ from the in-process run");
+    assert!(
+        states == r.states,
+        "interface states differ from the in-process run"
+    );
     // Everything but the wall-clock-free fields is equal; responses carry no clock at all.
     assert!(
         responses == r.responses,
@@ -116,7 +119,9 @@ fn recording_reads_back_with_the_rust_reader() {
     let info = run.info();
     assert_eq!(info.channels.len(), 5);
     for t in Topic::ALL {
-        let c = run.channel_of(t).unwrap_or_else(|| panic!("no channel {t:?}"));
+        let c = run
+            .channel_of(t)
+            .unwrap_or_else(|| panic!("no channel {t:?}"));
         assert!(c.topic.ends_with(t.name()), "{}", c.topic);
         assert_eq!(c.encoding, "json");
         assert_eq!(c.schema_encoding, "jsonschema");

@@ -26,5 +26,6 @@ mod driver;
 
 pub use accel::{Accelerator, AcceleratorKind, Convergence};
 pub use driver::{
-    Coupler, CouplingError, CouplingScheme, IterationReport, Participant, WindowInterpolant, WindowStats,
+    Coupler, CouplingError, CouplingScheme, IterationReport, Participant, WindowInterpolant,
+    WindowStats,
 };

@@ -14,7 +14,9 @@ use std::time::{Duration, Instant};
 #[derive(Debug, Clone, clap::Args)]
 pub struct CoupleArgs {
     /// Join coupled run RUN_ID (1–32 of [A-Za-z0-9_-]) as this participant; start the other
-    /// participant with the same RUN_ID, scenario and transport (see `hemocosim run`).
+    /// participant with the same RUN_ID, scenario and transport (see `hemocosim run`). The
+    /// scenario then sets the network, lesion and solver options; of the other options only
+    /// --out is used (net1d: where run.mcap and summary.json go).
     #[arg(long, value_name = "RUN_ID")]
     pub couple: Option<String>,
     /// Scenario of the coupled run (TOML; default: the built-in default scenario).

@@ -12,7 +12,7 @@ use std::path::PathBuf;
 pub struct Args {
     /// The case file (TOML; sections [vessel] [lesion] [blood] [flow] [mesh] [solver] [output],
     /// every key optional with documented defaults).
-    #[arg(required_unless_present = "couple")]
+    #[arg(required_unless_present = "couple", conflicts_with = "couple")]
     case: Option<PathBuf>,
     /// Output folder (created if missing).
     #[arg(long, value_name = "DIR", default_value = "local2d-out")]
