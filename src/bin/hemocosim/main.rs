@@ -4,6 +4,7 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod cosim;
 mod heart;
 mod local2d;
 mod net1d;
@@ -41,6 +42,8 @@ enum Command {
     Net1d(net1d::Args),
     /// Replay an MCAP recording on the bus, print its summary (--info) or export it as CSV.
     Replay(replay::Args),
+    /// Run the coupled 1D network / 2D lesion co-simulation (two supervised processes).
+    Run(cosim::RunArgs),
 }
 
 fn init_logging(verbose: u8, quiet: bool) {
@@ -66,6 +69,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Local2d(args) => local2d::run(args),
         Command::Net1d(args) => net1d::run(args),
         Command::Replay(args) => replay::run(args),
+        Command::Run(args) => cosim::run(args),
     }
 }
 
