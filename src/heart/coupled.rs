@@ -42,13 +42,13 @@
 //! pressure change by less than a tolerance between beats.
 
 use super::params::{HeartParams, ParamError};
-use super::run::{BeatIndices, HeartSummary};
+use super::run::{BeatIndices, HeartSummary, RunFacts};
 use super::solver::{HeartSolver, HeartState, HeartStep, LinearLoad, StepError};
 use crate::network1d::boundary::{area_for_flow, InletValue};
 use crate::network1d::scheme::VesselGrid;
 use crate::network1d::solver::{Probe, StepError as NetStepError, StepStats};
 use crate::network1d::{tube, Network, Simulation, Solver, State};
-use crate::units::{pa_to_mmhg, ML_M3};
+use crate::units::ML_M3;
 use serde::{Deserialize, Serialize};
 
 /// Settings of the heart–1D inlet coupling (TOML: the `[inlet]` table of a heart file).
@@ -448,26 +448,17 @@ pub fn run_heart_driven(
         n if n >= 2 => b.change(&beats[n - 2].indices),
         _ => f64::INFINITY,
     };
-    let hr = 60.0 / period;
-    let summary = HeartSummary {
-        aortic_systolic_mmhg: pa_to_mmhg(b.p_sys),
-        aortic_diastolic_mmhg: pa_to_mmhg(b.p_dia),
-        aortic_mean_mmhg: pa_to_mmhg(b.p_mean),
-        cardiac_output_l_min: b.aortic_volume * 1e3 * hr,
-        stroke_volume_ml: b.aortic_volume / ML_M3,
-        mitral_volume_ml: b.mitral_volume / ML_M3,
-        ejection_fraction: (b.v_lv.1 - b.v_lv.0) / b.v_lv.1,
-        lv_pressure_min_mmhg: pa_to_mmhg(b.p_lv.0),
-        lv_pressure_max_mmhg: pa_to_mmhg(b.p_lv.1),
-        lv_volume_min_ml: b.v_lv.0 / ML_M3,
-        lv_volume_max_ml: b.v_lv.1 / ML_M3,
-        heart_rate_bpm: hr,
-        dt_s: period / last.steps as f64,
-        beats: beats.len() as u32,
-        converged,
-        periodicity_change,
-        max_newton_iterations: max_newton,
-    };
+    let summary = HeartSummary::new(
+        &b,
+        RunFacts {
+            period,
+            dt: period / last.steps as f64,
+            beats: beats.len() as u32,
+            converged,
+            periodicity_change,
+            max_newton_iterations: max_newton,
+        },
+    );
     Ok(HeartDrivenReport {
         beats,
         converged,

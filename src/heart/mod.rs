@@ -88,8 +88,8 @@ pub use coupled::{
 };
 pub use params::{Atrium, HeartParams, ParamError, Valve, Ventricle, Windkessel3, DEFAULT_PERIOD};
 pub use run::{
-    run_to_periodic, BeatIndices, HeartRun, HeartScenario, HeartSummary, RunError, RunParams,
-    Sample,
+    run_to_periodic, BeatIndices, HeartRun, HeartScenario, HeartSummary, RunError, RunFacts,
+    RunParams, Sample,
 };
 pub use solver::{Bdf2, HeartSolver, HeartState, HeartStep, LinearLoad, StepError};
 pub use windkessel::WindkesselState;

@@ -220,6 +220,49 @@ pub struct HeartSummary {
     pub max_newton_iterations: u32,
 }
 
+/// How a run of beats ended, for [`HeartSummary::new`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunFacts {
+    /// Cardiac period [s].
+    pub period: f64,
+    /// Time step [s].
+    pub dt: f64,
+    /// Beats simulated.
+    pub beats: u32,
+    /// Whether the periodicity tolerance was met.
+    pub converged: bool,
+    /// Relative change of the indices over the last beat.
+    pub periodicity_change: f64,
+    /// Most Newton iterations in one step.
+    pub max_newton_iterations: u32,
+}
+
+impl HeartSummary {
+    /// The summary of a run whose last beat has indices `b`.
+    pub fn new(b: &BeatIndices, run: RunFacts) -> Self {
+        let hr = 60.0 / run.period;
+        HeartSummary {
+            aortic_systolic_mmhg: pa_to_mmhg(b.p_sys),
+            aortic_diastolic_mmhg: pa_to_mmhg(b.p_dia),
+            aortic_mean_mmhg: pa_to_mmhg(b.p_mean),
+            cardiac_output_l_min: b.aortic_volume * 1e3 * hr,
+            stroke_volume_ml: b.aortic_volume / ML_M3,
+            mitral_volume_ml: b.mitral_volume / ML_M3,
+            ejection_fraction: (b.v_lv.1 - b.v_lv.0) / b.v_lv.1,
+            lv_pressure_min_mmhg: pa_to_mmhg(b.p_lv.0),
+            lv_pressure_max_mmhg: pa_to_mmhg(b.p_lv.1),
+            lv_volume_min_ml: b.v_lv.0 / ML_M3,
+            lv_volume_max_ml: b.v_lv.1 / ML_M3,
+            heart_rate_bpm: hr,
+            dt_s: run.dt,
+            beats: run.beats,
+            converged: run.converged,
+            periodicity_change: run.periodicity_change,
+            max_newton_iterations: run.max_newton_iterations,
+        }
+    }
+}
+
 /// The result of [`run_to_periodic`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeartRun {
@@ -277,26 +320,17 @@ pub fn run_to_periodic(sc: &HeartScenario) -> Result<HeartRun, RunError> {
         }
     }
     let b = last.expect("max_beats >= 2");
-    let hr = 60.0 / period;
-    let summary = HeartSummary {
-        aortic_systolic_mmhg: pa_to_mmhg(b.p_sys),
-        aortic_diastolic_mmhg: pa_to_mmhg(b.p_dia),
-        aortic_mean_mmhg: pa_to_mmhg(b.p_mean),
-        cardiac_output_l_min: b.aortic_volume * 1e3 * hr,
-        stroke_volume_ml: b.aortic_volume / ML_M3,
-        mitral_volume_ml: b.mitral_volume / ML_M3,
-        ejection_fraction: (b.v_lv.1 - b.v_lv.0) / b.v_lv.1,
-        lv_pressure_min_mmhg: pa_to_mmhg(b.p_lv.0),
-        lv_pressure_max_mmhg: pa_to_mmhg(b.p_lv.1),
-        lv_volume_min_ml: b.v_lv.0 / ML_M3,
-        lv_volume_max_ml: b.v_lv.1 / ML_M3,
-        heart_rate_bpm: hr,
-        dt_s: dt,
-        beats,
-        converged: change < sc.run.tolerance,
-        periodicity_change: change,
-        max_newton_iterations: max_iter,
-    };
+    let summary = HeartSummary::new(
+        &b,
+        RunFacts {
+            period,
+            dt,
+            beats,
+            converged: change < sc.run.tolerance,
+            periodicity_change: change,
+            max_newton_iterations: max_iter,
+        },
+    );
     Ok(HeartRun {
         summary,
         last: b,

@@ -258,23 +258,12 @@ pub fn run(args: Args) -> Result<()> {
     let path = args.out.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
         .with_context(|| format!("writing `{}`", path.display()))?;
-    let path = args.out.join("probes.csv");
-    let mut w = std::io::BufWriter::new(
-        std::fs::File::create(&path).with_context(|| format!("creating `{}`", path.display()))?,
-    );
-    write!(w, "time_s")?;
-    for n in &names {
-        write!(w, ",{n}")?;
-    }
-    writeln!(w)?;
-    for (k, t) in report.times.iter().enumerate() {
-        write!(w, "{t:.9e}")?;
-        for col in &report.samples {
-            write!(w, ",{:.9e}", col[k])?;
-        }
-        writeln!(w)?;
-    }
-    w.flush()?;
+    write_probes(
+        &args.out.join("probes.csv"),
+        &names,
+        &report.times,
+        &report.samples,
+    )?;
     tracing::info!(
         "{network}: {} cycles ({}), {:.2} s simulated in {wall:.2} s, converged: {}",
         report.cycles_run,
@@ -363,23 +352,12 @@ fn heart_inlet(
     let path = args.out.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
         .with_context(|| format!("writing `{}`", path.display()))?;
-    let path = args.out.join("probes.csv");
-    let mut w = std::io::BufWriter::new(
-        std::fs::File::create(&path).with_context(|| format!("creating `{}`", path.display()))?,
-    );
-    write!(w, "time_s")?;
-    for n in names {
-        write!(w, ",{n}")?;
-    }
-    writeln!(w)?;
-    for (k, t) in report.times.iter().enumerate() {
-        write!(w, "{t:.9e}")?;
-        for col in &report.samples {
-            write!(w, ",{:.9e}", col[k])?;
-        }
-        writeln!(w)?;
-    }
-    w.flush()?;
+    write_probes(
+        &args.out.join("probes.csv"),
+        names,
+        &report.times,
+        &report.samples,
+    )?;
     tracing::info!(
         "{network} driven by the heart: {} beats, aortic {:.1}/{:.1} mmHg, stroke volume {:.1} mL",
         report.beats.len(),
@@ -442,5 +420,26 @@ fn grid_study(net: Network, scheme: SchemeKind, args: &Args, list: &[usize]) -> 
     for (n, u) in peaks {
         println!("{n:>8} {u:>14.5} {:>14.3}", 100.0 * (u - finest) / finest);
     }
+    Ok(())
+}
+
+/// Writes `probes.csv`: a `time_s` column, then one column per probe (SI).
+fn write_probes(path: &Path, names: &[String], times: &[f64], samples: &[Vec<f64>]) -> Result<()> {
+    let mut w = std::io::BufWriter::new(
+        std::fs::File::create(path).with_context(|| format!("creating `{}`", path.display()))?,
+    );
+    write!(w, "time_s")?;
+    for n in names {
+        write!(w, ",{n}")?;
+    }
+    writeln!(w)?;
+    for (k, t) in times.iter().enumerate() {
+        write!(w, "{t:.9e}")?;
+        for col in samples {
+            write!(w, ",{:.9e}", col[k])?;
+        }
+        writeln!(w)?;
+    }
+    w.flush()?;
     Ok(())
 }
