@@ -74,6 +74,11 @@ fn lcg_and_muscl_agree_on_boileau_cases() {
 /// A smooth case: a 2 m tapered (r 4 → 3 mm) viscous vessel driven by a Gaussian inflow pulse,
 /// non-reflecting outlet.
 fn smooth_network() -> Network {
+    smooth_network_with(2.0, Outlet::Reflection { rt: 0.0 })
+}
+
+/// The smooth case with another length [m] and outlet.
+fn smooth_network_with(length: f64, outlet: Outlet) -> Network {
     Network::new(NetworkSpec {
         name: "smooth".into(),
         blood: Blood::default(),
@@ -88,7 +93,7 @@ fn smooth_network() -> Network {
             name: "v".into(),
             from: 1,
             to: 2,
-            length: 2.0,
+            length,
             radius_in: 4e-3,
             radius_out: Some(3e-3),
             wall_thickness: Some(4e-4),
@@ -97,7 +102,7 @@ fn smooth_network() -> Network {
             profile: 2.0,
             points: None,
             stenosis: None,
-            outlet: Some(Outlet::Reflection { rt: 0.0 }),
+            outlet: Some(outlet),
         }],
         links: vec![],
     })
@@ -146,4 +151,55 @@ fn both_schemes_converge_at_second_order() {
         eprintln!("{scheme:?}: differences {e:?}, observed orders {p1:.2}, {p2:.2}");
         assert!(p2 > 1.7 && p2 < 2.5, "{scheme:?}: order {p2}");
     }
+}
+
+/// Regression (issue #3: order ≈ 1 with a Windkessel outlet): the outgoing characteristic of a
+/// tapered vessel missed the taper term of its source, which made every outlet of a tapered
+/// vessel first order. A 0.5 m tapered (r 4 → 3 mm) viscous vessel with an RCR outlet
+/// (R1 2e8, R2 1e9 Pa·s/m³, C 1e-10 m³/Pa), a Gaussian inflow pulse, compared at t = 0.16 s
+/// while the pulse crosses the outlet, on 41, 81, 161, 321 points with Δt ∝ Δx (self-convergence):
+/// LCG order ≈ 2 (measured 2.03, 1.99; before the fix 1.42, 1.21). MUSCL stays ≈ 1 there
+/// (measured 1.31, 1.04: its second Runge–Kutta stage sees the end points at the old time), so
+/// only LCG is asserted.
+#[test]
+fn tapered_windkessel_outlet_is_second_order_lcg() {
+    let net = smooth_network_with(
+        0.5,
+        Outlet::Windkessel3 {
+            r1: 2e8,
+            r2: 1e9,
+            c: 1e-10,
+            p_v: 0.0,
+        },
+    );
+    let mut sols = Vec::new();
+    for (level, n) in [41usize, 81, 161, 321].into_iter().enumerate() {
+        let mut solver = Solver::new(
+            &net,
+            &SolverOptions {
+                scheme: SchemeKind::Lcg,
+                points: Some(n),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let mut st = solver.initial_state(&net);
+        let dt = 4e-4 / (1 << level) as f64;
+        for _ in 0..(0.16 / dt).round() as usize {
+            solver.step(&net, &mut st, dt).unwrap();
+        }
+        let stride = (n - 1) / 40;
+        sols.push((0..41).map(|i| st.q[i * stride]).collect::<Vec<f64>>());
+    }
+    let err = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let e: Vec<f64> = (0..3).map(|k| err(&sols[k], &sols[k + 1])).collect();
+    let (p1, p2) = ((e[0] / e[1]).log2(), (e[1] / e[2]).log2());
+    eprintln!("tapered RCR outlet, LCG: differences {e:?}, orders {p1:.2}, {p2:.2}");
+    assert!(p1 > 1.7 && p2 > 1.7, "orders {p1} {p2}");
 }
