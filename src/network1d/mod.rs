@@ -25,15 +25,32 @@
 //! Single pulse arrival within 0.3 % of L/c0 and < 0.01 % reflection at R_t = 0; R_t = 0.5 gives
 //! 0.498 × the amplitude; observed order 1.9–2.0 for both schemes; LCG vs MUSCL < 0.25 % relative
 //! L2 on Boileau cases 2–4; junction mass to round-off on ADAN56; Young–Tsai ΔP = 130.576 dyn/cm²
-//! (svOneDSolver); resistance, Windkessel and coronary outlets reach their analytic steady states.
+//! (svOneDSolver); resistance, Windkessel and coronary outlets reach their analytic steady states;
+//! local time stepping within 0.5 % of the global step on `arterial61` (LCG, 41 points) and 10⁻⁴
+//! on the aortic bifurcation.
 //!
 //! ## Performance and limits
-//! One global CFL time step: the shortest, stiffest segment sets Δt for the whole network. With
-//! 100 points per segment the 5 mm left main of `arterial61` forces Δt ≈ 4 µs, so a cycle costs
-//! minutes; a target spacing (`SolverOptions::dx`, e.g. 2 mm) is the practical setting. LCG has no
-//! numerical dissipation; on very coarse grids of `arterial61` (≤ 31 points per segment) the steep
-//! waves of strongly tapered arm and head vessels can drive an area negative (a reported
-//! [`solver::StepError::NegativeArea`]); MUSCL is robust there.
+//! Each vessel runs at its own stable time step (local time stepping, see [`solver`]): for
+//! `arterial61` at 100 points per segment the point updates per simulated second fall from
+//! 1.37e9 (one global step of 4.45 µs set by the 5 mm left main) to 2.0e8 (the ideal without
+//! power-of-two rounding: 1.5e8). Per point update, all included (junction solves at the left
+//! main's ticks, stable steps, copies): LCG 23 ns, of which the kernel ≈ 9 ns (cached flux
+//! constants, no bounds checks, two square roots and two divisions per point); MUSCL 61 ns.
+//! Measured on one core (CPU time per 1 s cycle, `cargo bench --bench net1d`): LCG 4.5 s (0.22×
+//! real time; global step 31.6 s), MUSCL 12.2 s (0.08×; global 75.9 s), ADAN56 LCG 1.4 s
+//! (0.71×), MUSCL 3.9 s (0.26×); peak memory 5.3 MiB.
+//! The bound: the left main alone needs 2.2e7 point updates per simulated second, so 5× real
+//! time would need < 9 ns per update for it alone and 1.3 ns for the whole network with ideal
+//! local steps — out of reach for an explicit scheme at 100 points in a 5 mm vessel; a target
+//! spacing (`SolverOptions::dx`, e.g. 2 mm) is the practical setting. LCG has no numerical
+//! dissipation; on very coarse grids of `arterial61` (≤ 31 points per segment) the steep waves of
+//! strongly tapered arm and head vessels can drive an area negative (a reported
+//! [`solver::StepError::NegativeArea`]); MUSCL is robust there. Both schemes' errors depend on the
+//! Courant number at fixed Δx (LCG like Lax–Wendroff; MUSCL also at first order in Δt where
+//! waves cross vessel ends, its second Runge–Kutta stage seeing the end points at the old time):
+//! on `boileau-cca` at 21 points, CFL 0.9 against 0.01 differ by LCG 0.77 %, MUSCL 1.5 %
+//! relative L2 of mid flow, which is what separates local from global stepping
+//! (`tests/network1d_local_time_stepping.rs`).
 //!
 //! ```
 //! use hemocosim::network1d::{builtin, solver::{RunConfig, Simulation, SolverOptions}};
@@ -56,4 +73,4 @@ pub mod vessel;
 
 pub use network::{Network, NodeId, VesselId};
 pub use scheme::SchemeKind;
-pub use solver::{Simulation, Solver, SolverOptions, State};
+pub use solver::{Simulation, Solver, SolverOptions, State, TimeStepping};

@@ -2,18 +2,33 @@
 //! ([`Solver`]), and the simple path for callers ([`Simulation`]) that runs cardiac cycles to
 //! periodic convergence and samples probes.
 //!
-//! Stages of one step `t → t + Δt`:
-//! 1. copy the state to the scratch "old" arrays;
-//! 2. the scheme advances every vessel's interior points;
-//! 3. every vessel end gets its outgoing characteristic at t + Δt by tracing it back to its foot
-//!    (linear interpolation of W at t, friction integrated along it);
-//! 4. inlet, outlets, junctions and links set the end points from those characteristics.
+//! Local time stepping ([`TimeStepping::Local`], the default): one call of [`Solver::step`] over
+//! Δt gives every vessel v its own m_v = 2^k equal sub-steps, the smallest power of two with
+//! Δt/m_v within its stable (CFL) step, so the 5 mm left main of `arterial61` sub-steps 64 times
+//! while the long segments take one step. The step is cut into ticks of the finest sub-step.
+//! Stages of one tick:
+//! 1. every vessel whose sub-step starts at this tick keeps its state ("old") and the scheme
+//!    advances its interior points by its own sub-step;
+//! 2. every node with a vessel whose sub-step ends at the next tick is solved there: each vessel
+//!    end gets its outgoing characteristic at that time by tracing it back from the start of its
+//!    own sub-step (linear interpolation of W at the foot, friction integrated along it), so a
+//!    coarser neighbour enters a finer vessel's junction with its characteristic interpolated in
+//!    time; the junction enforces mass conservation and total-pressure continuity at every solve
+//!    (junction mass to round-off at every tick); a coarser vessel's end values written at
+//!    intermediate ticks are replaced by the solve at the end of its own sub-step;
+//! 3. inlet, outlets, junctions and links set the end points from those characteristics. The
+//!    two vessels of a lumped link always share one sub-step (the link's inertance integrates
+//!    over it).
+//!
+//! [`Solver::stable_dt`] then returns the step that minimises the point updates per simulated
+//! second (within 4.4 %), in (½, 1] × the largest vessel's stable step. [`TimeStepping::Global`]
+//! is the plain scheme: every vessel takes the one step Δt ≤ the smallest vessel's stable step.
 
 use super::boundary::{area_for_flow, outlet_resistance, Inlet, InletValue, Outlet};
 use super::junction::{solve_junction, solve_link, End, JunctionError, JunctionStats};
 use super::lumped::{ExternalLesion, PressureDrop};
 use super::network::{Network, NodeId, NodeKind, VesselId, MAX_JUNCTION_VESSELS};
-use super::scheme::{self, Scheme, SchemeKind, VesselGrid};
+use super::scheme::{self, FluxCoefficients, Scheme, SchemeKind, VesselGrid};
 use super::tube;
 use super::vessel::VesselProfile;
 
@@ -226,6 +241,18 @@ impl Probe {
     }
 }
 
+/// How [`Solver::step`] advances the vessels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TimeStepping {
+    /// Every vessel at its own stable step: 2^k sub-steps of the step, per vessel, with the
+    /// junctions between vessels of different steps solved at the finer side's times.
+    #[default]
+    Local,
+    /// One step for the whole network (the smallest vessel's stable step bounds it).
+    Global,
+}
+
 /// Grids and scratch; borrows the network and the state on every call.
 #[derive(Debug)]
 pub struct Solver {
@@ -240,6 +267,14 @@ pub struct Solver {
     /// Inlet value set by a coupled partner (heart model), replacing the network's inlet.
     inlet_override: Option<InletValue>,
     junction_out: [(f64, f64); MAX_JUNCTION_VESSELS],
+    /// Global or local time stepping.
+    stepping: TimeStepping,
+    /// Per vessel: the length of its sub-step in ticks of the current step (see `plan`).
+    stride: Vec<usize>,
+    /// Per vessel: its stable step at the start of the current step [s].
+    vessel_dt: Vec<f64>,
+    /// Per node: the smallest stride of its vessels (the node is solved every that many ticks).
+    node_stride: Vec<usize>,
     /// Reference area at each vessel's outlet for the reflection condition: the initial state [m²].
     a_ref_out: Vec<f64>,
 }
@@ -316,8 +351,24 @@ impl Solver {
                     tube::wave_speed(tube::area_at_pressure(p0, a0, b).unwrap_or(a0), b, rho)
                 })
                 .collect();
+            let coef = FluxCoefficients::new(
+                &profile.beta,
+                &profile.dbeta,
+                &profile.sqrt_a0,
+                &profile.dsqrt_a0,
+                rho,
+            );
+            let coef_mid = FluxCoefficients::new(
+                &profile.beta_mid,
+                &profile.dbeta_mid,
+                &profile.sqrt_a0_mid,
+                &profile.dsqrt_a0_mid,
+                rho,
+            );
             grids.push(VesselGrid {
                 c_ref,
+                coef,
+                coef_mid,
                 offset,
                 n,
                 profile,
@@ -344,6 +395,10 @@ impl Solver {
             external: vec![None; net.links.len()],
             inlet_override: None,
             junction_out: [(0.0, 0.0); MAX_JUNCTION_VESSELS],
+            stepping: TimeStepping::default(),
+            stride: vec![1; net.vessels.len()],
+            vessel_dt: vec![0.0; net.vessels.len()],
+            node_stride: vec![1; net.nodes.len()],
             a_ref_out,
             grids,
         })
@@ -388,21 +443,50 @@ impl Solver {
         }
     }
 
-    /// The largest stable step at the configured CFL [s].
-    pub fn stable_dt(&self, net: &Network, st: &State) -> f64 {
-        let rho = net.blood.density;
-        let mut dt = f64::INFINITY;
-        for g in &self.grids {
-            let mut smax: f64 = 0.0;
-            for i in 0..g.n {
-                let a = st.a[g.offset + i];
-                let s =
-                    (st.q[g.offset + i] / a).abs() + tube::wave_speed(a, g.profile.beta[i], rho);
-                smax = smax.max(s);
-            }
-            dt = dt.min(g.profile.dx / smax);
+    /// Stable step of vessel `v` alone at the configured CFL [s]: CFL · Δx / max(|u| + c).
+    pub fn vessel_stable_dt(&self, net: &Network, st: &State, v: VesselId) -> f64 {
+        let g = &self.grids[v.index()];
+        let inv_2rho = 0.5 / net.blood.density;
+        let a = &st.a[g.offset..g.offset + g.n];
+        let q = &st.q[g.offset..g.offset + g.n];
+        let beta = &g.profile.beta[..g.n];
+        let mut smax: f64 = 0.0;
+        for ((&a, &q), &b) in a.iter().zip(q).zip(beta) {
+            let s = (q / a).abs() + (b * a.sqrt() * inv_2rho).sqrt();
+            // not f64::max: NaN (a broken state) propagates as a zero step, caught by the step
+            smax = if s > smax || s.is_nan() { s } else { smax };
         }
-        self.cfl * dt
+        self.cfl * g.profile.dx / smax
+    }
+
+    /// The step for [`Solver::step`] at the configured CFL [s]. [`TimeStepping::Global`]: the
+    /// smallest vessel's stable step (the largest stable global step).
+    /// [`TimeStepping::Local`]: the largest vessel's stable step, so that the coarsest vessel
+    /// takes one step per call and the others 2^k sub-steps.
+    pub fn stable_dt(&self, net: &Network, st: &State) -> f64 {
+        let per_vessel =
+            || (0..self.grids.len()).map(|v| self.vessel_stable_dt(net, st, VesselId(v as u32)));
+        match self.stepping {
+            TimeStepping::Global => per_vessel().fold(f64::INFINITY, f64::min),
+            TimeStepping::Local => best_local_step(&self.grids, per_vessel),
+        }
+    }
+
+    /// Selects global or local time stepping for the following steps (default: local).
+    pub fn set_time_stepping(&mut self, stepping: TimeStepping) {
+        self.stepping = stepping;
+    }
+
+    /// The time stepping in use.
+    pub fn time_stepping(&self) -> TimeStepping {
+        self.stepping
+    }
+
+    /// Sub-steps each vessel takes in a step of `dt` [s] from state `st` (1 for every vessel with
+    /// [`TimeStepping::Global`]); index = vessel.
+    pub fn substeps(&mut self, net: &Network, st: &State, dt: f64) -> Vec<usize> {
+        let ticks = self.plan(net, st, dt);
+        self.stride.iter().map(|s| ticks / s).collect()
     }
 
     /// Replaces the Young–Tsai model of link `link` by an external lesion (the coupled
@@ -445,105 +529,246 @@ impl Solver {
     }
 
     /// Advances `st` by `dt` [s].
+    ///
+    /// With [`TimeStepping::Local`] (the default) every vessel takes 2^k equal sub-steps of at
+    /// most its own stable step (see the module header); with [`TimeStepping::Global`] every
+    /// vessel takes the one step `dt`, which must then be at most [`Solver::stable_dt`]. Either
+    /// way the whole network ends at `st.t + dt`.
     pub fn step(&mut self, net: &Network, st: &mut State, dt: f64) -> Result<StepStats, StepError> {
-        let rho = net.blood.density;
-        self.a_old.copy_from_slice(&st.a);
-        self.q_old.copy_from_slice(&st.q);
-        for (k, g) in self.grids.iter().enumerate() {
-            let r = g.offset..g.offset + g.n;
-            self.scheme.advance_interior(
-                g,
-                rho,
-                &self.a_old[r.clone()],
-                &self.q_old[r.clone()],
-                &mut st.a[r.clone()],
-                &mut st.q[r],
-                dt,
-            );
-            for i in 1..g.n - 1 {
-                let a = st.a[g.offset + i];
-                if a.is_nan() || a <= 0.0 {
-                    return Err(StepError::NegativeArea {
-                        vessel: net.vessels[k].name.clone(),
-                        point: i,
-                        t: st.t + dt,
-                        value: a,
-                    });
-                }
-            }
+        let ticks = self.plan(net, st, dt);
+        self.run_ticks(net, st, dt, ticks)
+    }
+
+    /// One step of [`Solver::stable_dt`], or of `max_dt` [s] if smaller; returns the statistics
+    /// (the step taken in `dt`). The same as `step(net, st, stable_dt(net, st).min(max_dt))`
+    /// with the vessels' stable steps computed once instead of twice.
+    pub fn step_stable(
+        &mut self,
+        net: &Network,
+        st: &mut State,
+        max_dt: f64,
+    ) -> Result<StepStats, StepError> {
+        if self.stepping == TimeStepping::Global {
+            let dt = self.stable_dt(net, st).min(max_dt);
+            return self.step(net, st, dt);
         }
-        let t1 = st.t + dt;
+        for v in 0..self.grids.len() {
+            self.vessel_dt[v] = self.vessel_stable_dt(net, st, VesselId(v as u32));
+        }
+        let dt = best_local_step(&self.grids, || self.vessel_dt.iter().copied()).min(max_dt);
+        let ticks = self.plan_from_vessel_dt(net, dt);
+        self.run_ticks(net, st, dt, ticks)
+    }
+
+    /// Runs the `ticks` ticks of a planned step of `dt` [s].
+    fn run_ticks(
+        &mut self,
+        net: &Network,
+        st: &mut State,
+        dt: f64,
+        ticks: usize,
+    ) -> Result<StepStats, StepError> {
+        let rho = net.blood.density;
+        let h = dt / ticks as f64;
+        let t0 = st.t;
         let mut stats = StepStats {
             dt,
             ..Default::default()
         };
-        for (n, node) in net.nodes.iter().enumerate() {
-            match node.kind {
-                NodeKind::Inlet => self.apply_inlet(net, st, dt, t1)?,
-                NodeKind::Terminal => self.apply_outlet(net, st, node.incoming[0], dt, t1)?,
-                NodeKind::Junction => {
-                    let mut ends = [End {
-                        w: 0.0,
-                        sign: 1.0,
-                        a0: 1.0,
-                        beta: 1.0,
-                        p_ext: 0.0,
-                        a_guess: 1.0,
-                    }; MAX_JUNCTION_VESSELS];
-                    let mut m = 0;
-                    for &v in &node.incoming {
-                        ends[m] = self.end_of(net, st, v, true, dt);
-                        m += 1;
-                    }
-                    for &v in &node.outgoing {
-                        ends[m] = self.end_of(net, st, v, false, dt);
-                        m += 1;
-                    }
-                    let mut out = self.junction_out;
-                    let js = solve_junction(&ends[..m], rho, NodeId(n as u32), t1, &mut out[..m])?;
-                    // relative imbalance |Σ s Q| / max(max |Q|, 10⁻³ Σ A0 c0)
-                    let mut qmax: f64 = ends[..m]
-                        .iter()
-                        .map(|e| 1e-3 * e.a0 * tube::wave_speed(e.a0, e.beta, rho))
-                        .sum();
-                    let mut qsum = 0.0;
-                    for (k, &v) in node.incoming.iter().chain(&node.outgoing).enumerate() {
-                        let outlet_end = k < node.incoming.len();
-                        self.set_end(st, v, outlet_end, out[k].0, out[k].1);
-                        let qk = out[k].0 * out[k].1;
-                        qmax = qmax.max(qk.abs());
-                        qsum += ends[k].sign * qk;
-                    }
-                    stats.max_junction_mass_error =
-                        stats.max_junction_mass_error.max(qsum.abs() / qmax);
-                    merge(&mut stats, &js);
+        for k in 0..ticks {
+            // vessels whose step starts at tick k: keep the old state, advance the interior
+            for (v, g) in self.grids.iter().enumerate() {
+                let stride = self.stride[v];
+                if k % stride != 0 {
+                    continue;
                 }
-                NodeKind::Link(li) => {
-                    let up = self.end_of(net, st, node.incoming[0], true, dt);
-                    let down = self.end_of(net, st, node.outgoing[0], false, dt);
-                    let model: &dyn PressureDrop = match &self.external[li] {
-                        Some(ext) => ext,
-                        None => &net.links[li].model,
-                    };
-                    let (out, js) = solve_link(
-                        &up,
-                        &down,
-                        model,
-                        &net.blood,
-                        st.link_q[li],
-                        dt,
-                        NodeId(n as u32),
-                        t1,
-                    )?;
-                    self.set_end(st, node.incoming[0], true, out[0].0, out[0].1);
-                    self.set_end(st, node.outgoing[0], false, out[1].0, out[1].1);
-                    st.link_q[li] = out[0].0 * out[0].1;
-                    merge(&mut stats, &js);
+                let r = g.offset..g.offset + g.n;
+                self.a_old[r.clone()].copy_from_slice(&st.a[r.clone()]);
+                self.q_old[r.clone()].copy_from_slice(&st.q[r.clone()]);
+                let dtv = stride as f64 * h;
+                self.scheme.advance_interior(
+                    g,
+                    rho,
+                    &self.a_old[r.clone()],
+                    &self.q_old[r.clone()],
+                    &mut st.a[r.clone()],
+                    &mut st.q[r],
+                    dtv,
+                );
+                let interior = &st.a[g.offset + 1..g.offset + g.n - 1];
+                if let Some(i) = interior.iter().position(|&a| a.is_nan() || a <= 0.0) {
+                    return Err(StepError::NegativeArea {
+                        vessel: net.vessels[v].name.clone(),
+                        point: i + 1,
+                        t: t0 + (k + stride) as f64 * h,
+                        value: interior[i],
+                    });
+                }
+            }
+            // nodes with a vessel whose step ends at tick k + 1
+            let k1 = k + 1;
+            let t1 = if k1 == ticks {
+                t0 + dt
+            } else {
+                t0 + k1 as f64 * h
+            };
+            for n in 0..net.nodes.len() {
+                if k1 % self.node_stride[n] == 0 {
+                    self.solve_node(net, st, n, k1, h, t1, &mut stats)?;
                 }
             }
         }
-        st.t = t1;
+        st.t = t0 + dt;
         Ok(stats)
+    }
+
+    /// Sub-steps of the coming step of `dt` [s]: fills each vessel's stride (its step in ticks)
+    /// and each node's (the smallest stride of its vessels); returns the number of ticks.
+    fn plan(&mut self, net: &Network, st: &State, dt: f64) -> usize {
+        if self.stepping == TimeStepping::Global {
+            self.stride.fill(1);
+            self.node_stride.fill(1);
+            return 1;
+        }
+        for v in 0..self.grids.len() {
+            self.vessel_dt[v] = self.vessel_stable_dt(net, st, VesselId(v as u32));
+        }
+        self.plan_from_vessel_dt(net, dt)
+    }
+
+    /// [`Solver::plan`] from the stable steps already in `vessel_dt` (local stepping).
+    fn plan_from_vessel_dt(&mut self, net: &Network, dt: f64) -> usize {
+        // sub-steps per vessel: the smallest power of two with dt / m ≤ its stable step
+        for v in 0..self.grids.len() {
+            self.stride[v] = substeps_for(dt, self.vessel_dt[v]);
+        }
+        let ticks = self.stride.iter().copied().max().unwrap_or(1);
+        for s in self.stride.iter_mut() {
+            *s = ticks / *s;
+        }
+        // the two vessels of a lumped link step together (its inertance integrates over one
+        // common step); repeat for chains of links
+        loop {
+            let mut changed = false;
+            for node in &net.nodes {
+                if let NodeKind::Link(_) = node.kind {
+                    let (u, d) = (node.incoming[0].index(), node.outgoing[0].index());
+                    let s = self.stride[u].min(self.stride[d]);
+                    changed |= self.stride[u] != s || self.stride[d] != s;
+                    self.stride[u] = s;
+                    self.stride[d] = s;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        for (n, node) in net.nodes.iter().enumerate() {
+            self.node_stride[n] = node
+                .incoming
+                .iter()
+                .chain(&node.outgoing)
+                .map(|v| self.stride[v.index()])
+                .min()
+                .unwrap_or(1);
+        }
+        ticks
+    }
+
+    /// Time [s] from the start of vessel `v`'s current step to tick `k1` (≥ 1) of ticks `h` [s]:
+    /// how far its outgoing characteristics are traced back at a node solved at tick `k1`.
+    fn trace_dt(&self, v: VesselId, k1: usize, h: f64) -> f64 {
+        ((k1 - 1) % self.stride[v.index()] + 1) as f64 * h
+    }
+
+    /// Solves node `n` at tick `k1` (time `t1`): inlet, outlet, junction or link. A vessel whose
+    /// step ends later contributes its characteristic traced from the start of its step; the
+    /// end values written for it are overwritten by the solve at the end of its step.
+    #[allow(clippy::too_many_arguments)]
+    fn solve_node(
+        &self,
+        net: &Network,
+        st: &mut State,
+        n: usize,
+        k1: usize,
+        h: f64,
+        t1: f64,
+        stats: &mut StepStats,
+    ) -> Result<(), StepError> {
+        let rho = net.blood.density;
+        let node = &net.nodes[n];
+        match node.kind {
+            NodeKind::Inlet => {
+                let v = net.inlet_vessel;
+                self.apply_inlet(net, st, self.trace_dt(v, k1, h), t1)?
+            }
+            NodeKind::Terminal => {
+                let v = node.incoming[0];
+                self.apply_outlet(net, st, v, self.trace_dt(v, k1, h), t1)?
+            }
+            NodeKind::Junction => {
+                let mut ends = [End {
+                    w: 0.0,
+                    sign: 1.0,
+                    a0: 1.0,
+                    beta: 1.0,
+                    p_ext: 0.0,
+                    a_guess: 1.0,
+                }; MAX_JUNCTION_VESSELS];
+                let mut m = 0;
+                for &v in &node.incoming {
+                    ends[m] = self.end_of(net, st, v, true, self.trace_dt(v, k1, h));
+                    m += 1;
+                }
+                for &v in &node.outgoing {
+                    ends[m] = self.end_of(net, st, v, false, self.trace_dt(v, k1, h));
+                    m += 1;
+                }
+                let mut out = self.junction_out;
+                let js = solve_junction(&ends[..m], rho, NodeId(n as u32), t1, &mut out[..m])?;
+                // relative imbalance |Σ s Q| / max(max |Q|, 10⁻³ Σ A0 c0)
+                let mut qmax: f64 = ends[..m]
+                    .iter()
+                    .map(|e| 1e-3 * e.a0 * tube::wave_speed(e.a0, e.beta, rho))
+                    .sum();
+                let mut qsum = 0.0;
+                for (k, &v) in node.incoming.iter().chain(&node.outgoing).enumerate() {
+                    let outlet_end = k < node.incoming.len();
+                    self.set_end(st, v, outlet_end, out[k].0, out[k].1);
+                    let qk = out[k].0 * out[k].1;
+                    qmax = qmax.max(qk.abs());
+                    qsum += ends[k].sign * qk;
+                }
+                stats.max_junction_mass_error =
+                    stats.max_junction_mass_error.max(qsum.abs() / qmax);
+                merge(stats, &js);
+            }
+            NodeKind::Link(li) => {
+                // both vessels share one stride (see `plan`)
+                let dt = self.trace_dt(node.incoming[0], k1, h);
+                let up = self.end_of(net, st, node.incoming[0], true, dt);
+                let down = self.end_of(net, st, node.outgoing[0], false, dt);
+                let model: &dyn PressureDrop = match &self.external[li] {
+                    Some(ext) => ext,
+                    None => &net.links[li].model,
+                };
+                let (out, js) = solve_link(
+                    &up,
+                    &down,
+                    model,
+                    &net.blood,
+                    st.link_q[li],
+                    dt,
+                    NodeId(n as u32),
+                    t1,
+                )?;
+                self.set_end(st, node.incoming[0], true, out[0].0, out[0].1);
+                self.set_end(st, node.outgoing[0], false, out[1].0, out[1].1);
+                st.link_q[li] = out[0].0 * out[0].1;
+                merge(stats, &js);
+            }
+        }
+        Ok(())
     }
 
     fn apply_inlet(
@@ -724,6 +949,41 @@ impl Solver {
     }
 }
 
+/// The step for local time stepping from the vessels' stable steps (`per_vessel` yields them in
+/// vessel order, and can be called twice). The cost of a step dt is Σ n_v m_v(dt) / dt point
+/// updates per simulated second, m_v the power-of-two sub-steps of vessel v; it is smallest for
+/// some dt in (dt_max/2, dt_max] (halving dt never lowers it). The cheapest of `CANDIDATES`
+/// steps geometrically spaced there is within 2^(1/CANDIDATES) of the optimum.
+fn best_local_step<I: Iterator<Item = f64>>(
+    grids: &[VesselGrid],
+    per_vessel: impl Fn() -> I,
+) -> f64 {
+    const CANDIDATES: usize = 16;
+    let dt_max = per_vessel().fold(0.0, f64::max);
+    let cand = |j: usize| dt_max * (-(j as f64) / CANDIDATES as f64).exp2();
+    let mut cost = [0.0; CANDIDATES];
+    for (g, dtv) in grids.iter().zip(per_vessel()) {
+        for (j, c) in cost.iter_mut().enumerate() {
+            *c += (g.n * substeps_for(cand(j), dtv)) as f64;
+        }
+    }
+    let best = (0..CANDIDATES)
+        .min_by(|&i, &j| (cost[i] / cand(i)).total_cmp(&(cost[j] / cand(j))))
+        .unwrap_or(0);
+    cand(best)
+}
+
+/// The smallest power of two m with `dt / m ≤ dt_stable`.
+#[inline]
+fn substeps_for(dt: f64, dt_stable: f64) -> usize {
+    let ratio = dt / dt_stable;
+    if ratio <= 1.0 {
+        1
+    } else {
+        (ratio.ceil() as usize).next_power_of_two()
+    }
+}
+
 fn merge(stats: &mut StepStats, js: &JunctionStats) {
     stats.max_junction_iterations = stats.max_junction_iterations.max(js.iterations);
     stats.max_junction_residual = stats.max_junction_residual.max(js.residual);
@@ -799,11 +1059,10 @@ impl Simulation {
     pub fn advance_to(&mut self, t_end: f64, acc: &mut StepStats) -> Result<u64, StepError> {
         let mut steps = 0;
         while self.state.t < t_end - 1e-12 {
-            let dt = self
+            let max_dt = t_end - self.state.t;
+            let s = self
                 .solver
-                .stable_dt(&self.network, &self.state)
-                .min(t_end - self.state.t);
-            let s = self.solver.step(&self.network, &mut self.state, dt)?;
+                .step_stable(&self.network, &mut self.state, max_dt)?;
             acc.max_junction_iterations =
                 acc.max_junction_iterations.max(s.max_junction_iterations);
             acc.max_junction_mass_error =

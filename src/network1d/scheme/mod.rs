@@ -30,6 +30,45 @@ pub struct VesselGrid {
     /// Wave speed of the initial state at rest at each point [m/s] (reference of the
     /// characteristic extrapolation).
     pub c_ref: Vec<f64>,
+    /// Flux and source coefficients at the points (cached once; see [`FluxCoefficients`]).
+    pub coef: FluxCoefficients,
+    /// Flux and source coefficients at the element midpoints (n − 1 values).
+    pub coef_mid: FluxCoefficients,
+}
+
+/// Constants of the momentum flux and source at a set of points, cached so that the step loops
+/// do no more than two square roots and one division per evaluation:
+/// `F = Q²/A + b3·A√A`, `S = −K_R Q/A + A(c1·√A + c2)`, `c = √(bc·√A)`.
+#[derive(Debug, Clone, Default)]
+pub struct FluxCoefficients {
+    /// b3 = β/(3ρ) [m/s²].
+    pub b3: Vec<f64>,
+    /// c1 = −⅔β′/ρ, the tapering source term in A√A [1/s²].
+    pub c1: Vec<f64>,
+    /// c2 = (β′√A0 + β(√A0)′)/ρ, the tapering source term in A [m/s²].
+    pub c2: Vec<f64>,
+    /// bc = β/(2ρ), the wave speed c² = bc·√A [m/s²].
+    pub bc: Vec<f64>,
+}
+
+impl FluxCoefficients {
+    /// From β, β′, √A0 and (√A0)′ sampled at the same points, for blood density `rho` [kg/m³].
+    pub fn new(beta: &[f64], dbeta: &[f64], sqrt_a0: &[f64], dsqrt_a0: &[f64], rho: f64) -> Self {
+        let k = beta.len();
+        let mut c = FluxCoefficients {
+            b3: Vec::with_capacity(k),
+            c1: Vec::with_capacity(k),
+            c2: Vec::with_capacity(k),
+            bc: Vec::with_capacity(k),
+        };
+        for i in 0..k {
+            c.b3.push(beta[i] / (3.0 * rho));
+            c.c1.push(-2.0 / 3.0 * dbeta[i] / rho);
+            c.c2.push((dbeta[i] * sqrt_a0[i] + beta[i] * dsqrt_a0[i]) / rho);
+            c.bc.push(beta[i] / (2.0 * rho));
+        }
+        c
+    }
 }
 
 /// Which interior scheme.
@@ -90,48 +129,13 @@ pub fn build(kind: SchemeKind, max_points: usize) -> Box<dyn Scheme> {
     }
 }
 
-/// Momentum flux Q²/A + βA^{3/2}/(3ρ) [m⁴/s²].
-#[inline]
-pub(crate) fn momentum_flux(a: f64, q: f64, beta: f64, rho: f64) -> f64 {
-    q * q / a + beta * a * a.sqrt() / (3.0 * rho)
-}
-
-/// Momentum source (friction + tapering) [m³/s²].
-#[inline]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn momentum_source(
-    a: f64,
-    q: f64,
-    a0: f64,
-    beta: f64,
-    dbeta: f64,
-    dsqrt_a0: f64,
-    kr: f64,
-    rho: f64,
-) -> f64 {
-    let sa = a.sqrt();
-    -kr * q / a - (dbeta * (2.0 / 3.0 * a * sa - a * a0.sqrt()) - a * beta * dsqrt_a0) / rho
-}
-
-/// Momentum flux and source together, sharing √A and 1/A (the LCG inner loop);
-/// `sqrt_a0` = √A0 [m], `inv_rho` = 1/ρ.
-#[inline]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn flux_and_source(
-    a: f64,
-    q: f64,
-    sqrt_a0: f64,
-    beta: f64,
-    dbeta: f64,
-    dsqrt_a0: f64,
-    kr: f64,
-    inv_rho: f64,
-) -> (f64, f64) {
+/// Momentum flux F = Q²/A + b3·A√A [m⁴/s²] and source S = −K_R Q/A + A(c1·√A + c2) [m³/s²]
+/// at one point with coefficients `b3`, `c1`, `c2` ([`FluxCoefficients`]).
+#[inline(always)]
+pub(crate) fn flux_and_source(a: f64, q: f64, b3: f64, c1: f64, c2: f64, kr: f64) -> (f64, f64) {
     let sa = a.sqrt();
     let inv_a = 1.0 / a;
-    let a_sa = a * sa;
-    let f = q * q * inv_a + beta * a_sa * (inv_rho / 3.0);
-    let s = -kr * q * inv_a
-        - (dbeta * (2.0 / 3.0 * a_sa - a * sqrt_a0) - a * beta * dsqrt_a0) * inv_rho;
+    let f = q * q * inv_a + b3 * a * sa;
+    let s = -kr * q * inv_a + a * (c1 * sa + c2);
     (f, s)
 }
