@@ -167,11 +167,18 @@ impl Default for SigmoidPressure {
 }
 
 impl SigmoidPressure {
+    /// The systolic gate σ((τ − t_on)/k_on)·σ((t_off − τ)/k_off) in [0, 1] at time `t` [s]: the
+    /// ejection phase (≈ 1 from t_on to t_off, ≈ 0 in diastole).
+    pub fn systolic_gate(&self, t: f64) -> f64 {
+        let tau = t.rem_euclid(self.period);
+        let sig = |z: f64| 1.0 / (1.0 + (-z).exp());
+        sig((tau - self.t_on) / self.k_on) * sig((self.t_off - tau) / self.k_off)
+    }
+
     /// Pressure [Pa] at time `t` [s].
     pub fn eval(&self, t: f64) -> f64 {
         let tau = t.rem_euclid(self.period);
-        let sig = |z: f64| 1.0 / (1.0 + (-z).exp());
-        let gate = sig((tau - self.t_on) / self.k_on) * sig((self.t_off - tau) / self.k_off);
+        let gate = self.systolic_gate(t);
         let notch =
             self.notch_amplitude * (-((tau - self.notch_time) / self.notch_width).powi(2)).exp();
         self.diastolic + (self.systolic - self.diastolic) * gate + notch
@@ -319,6 +326,18 @@ impl Coronary {
     /// `t + dt` with inflow `q_old` at t and an unknown inflow Q at t + dt: returns (α, γ) with
     /// x(t + dt) = α + γ Q, both linear in Q because the circuit is linear.
     pub fn step_affine(&self, x: [f64; 2], q_old: f64, t: f64, dt: f64) -> ([f64; 2], [f64; 2]) {
+        self.step_affine_dpim(x, q_old, dt, self.p_im(t + dt) - self.p_im(t))
+    }
+
+    /// [`Coronary::step_affine`] with the change of P_im over the step, `dpim` [Pa], given
+    /// (P_im driven from outside, e.g. by a heart model's ventricular pressure).
+    pub fn step_affine_dpim(
+        &self,
+        x: [f64; 2],
+        q_old: f64,
+        dt: f64,
+        dpim: f64,
+    ) -> ([f64; 2], [f64; 2]) {
         use nalgebra::{Matrix2, Vector2};
         let (gam, gv) = (1.0 / self.ram, 1.0 / self.rv);
         let j = Matrix2::new(
@@ -329,7 +348,6 @@ impl Coronary {
         );
         let src = Vector2::new(0.0, gv * self.p_v / self.cim);
         let x = Vector2::new(x[0], x[1]);
-        let dpim = self.p_im(t + dt) - self.p_im(t);
         let lhs = Matrix2::identity() - j * (0.5 * dt);
         let rhs = x
             + (j * x + Vector2::new(q_old / self.ca, 0.0) + src * 2.0) * (0.5 * dt)

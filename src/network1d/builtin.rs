@@ -17,12 +17,15 @@
 //! h = Ø/10 as in Reymond 2009. Inlet: the default [`SigmoidPressure`] (120/80 mmHg, 60 bpm);
 //! every outlet R_t = 0 (the seed's zero reflection), relative to the initial state at the
 //! diastolic pressure of 80 mmHg. Blood ρ = 1060 kg/m³, μ = 3.5 mPa·s. `arterial61-coronary-wk` is
-//! the same network with Reymond's coronary Windkessels ([`CoronaryOutlets::Windkessel`]).
+//! the same network with Reymond's coronary Windkessels ([`CoronaryOutlets::Windkessel`]),
+//! `arterial61-coronary-kim` with Kim et al. 2010 open-loop coronary beds at rest
+//! ([`CoronaryOutlets::Kim`]).
 
-use super::boundary::{Inlet, Outlet, SigmoidPressure};
+use super::boundary::{Coronary, Inlet, Outlet, SigmoidPressure, Waveform};
 use super::io::{parse_openbf_yaml, parse_toml, LoadError};
 use super::network::{Blood, Network, NetworkSpec};
 use super::vessel::{CosineStenosis, SeverityKind, VesselSpec};
+use crate::units::MMHG_PA;
 
 /// Names of the built-in networks.
 pub const NAMES: &[&str] = &[
@@ -154,6 +157,54 @@ pub enum CoronaryOutlets {
     /// RCA R1 1.48e9, R2 5.93e9 Pa·s/m³, C 1.99e-12 m³/Pa; LAD and LCx R1 1.20e9, R2 4.81e9,
     /// C 1.99e-12.
     Windkessel,
+    /// Open-loop coronary beds of Kim et al. 2010 ([`Outlet::Coronary`]), at rest. Each bed's
+    /// total resistance is that of the Reymond Windkessel above (LAD, LCx: 6.01e9 Pa·s/m³; RCA
+    /// 7.41e9), split as in Kim et al. 2010 (the proportions of svOneDSolver's coronary case
+    /// `RCR_lc1_TABLE`): R_a 32 %, R_am 52 %, R_v 16 %. The compliances keep that case's time
+    /// constants (C_a = 8.288e-12, C_im = 6.706e-11 m³/Pa at its total resistance 3.189e10
+    /// Pa·s/m³, scaled by 3.189e10 / R; R_v·C_im ≈ 0.34 s): Reymond's 1.99e-12 m³/Pa would give
+    /// the intramyocardial capacitor a 2 ms time constant and no diastolic dominance. p_v = 0.
+    /// P_im(t) (Kim et al.: the left-ventricular pressure for the left coronary arteries, the
+    /// right-ventricular for the right) is tabulated from the inlet's systolic gate
+    /// ([`SigmoidPressure::systolic_gate`], its upstroke [`ISOVOLUMIC_CONTRACTION`] = 50 ms
+    /// before the aortic one) times 120 mmHg (LV systolic = the inlet's aortic
+    /// systolic pressure) for `lad_distal` and `lcx`, times 25 mmHg (a normal RV systolic
+    /// pressure) for `rca_distal`; a coupled heart model replaces it through
+    /// [`crate::network1d::Solver::set_intramyocardial_pressure`].
+    Kim,
+}
+
+/// Isovolumic contraction time [s]: ventricular pressure rises this long before ejection (the
+/// aortic upstroke t_on); 50 ms, a resting value (40–60 ms).
+pub const ISOVOLUMIC_CONTRACTION: f64 = 0.05;
+
+/// The Kim et al. 2010 coronary bed for total resistance `r` [Pa·s/m³] with the time constants of
+/// svOneDSolver's `RCR_lc1_TABLE` (see [`CoronaryOutlets::Kim`]), P_im(t) = `p_im_peak` [Pa] ×
+/// the systolic gate of `inlet` started [`ISOVOLUMIC_CONTRACTION`] earlier (201 samples a period).
+pub fn kim_coronary(r: f64, p_im_peak: f64, inlet: &SigmoidPressure) -> Coronary {
+    // svOneDSolver RCR_lc1_TABLE (CGS): Ra1 102060.056, Ra2 165847.591, Rv 51030.028 dyn·s/cm⁵
+    // (0.32 : 0.52 : 0.16 of 318937.675 dyn·s/cm⁵ = 3.189e10 Pa·s/m³), Ca 8.28802e-7,
+    // Cc 6.705759e-6 cm⁵/dyn (× 1e-5 m³/Pa)
+    let scale = 3.18937675e10 / r;
+    let n = 201;
+    let t: Vec<f64> = (0..n)
+        .map(|k| inlet.period * k as f64 / (n - 1) as f64)
+        .collect();
+    // the ventricle contracts isovolumically before ejection (≈ 50 ms at rest)
+    let lv = SigmoidPressure {
+        t_on: inlet.t_on - ISOVOLUMIC_CONTRACTION,
+        ..*inlet
+    };
+    let v = t.iter().map(|&t| p_im_peak * lv.systolic_gate(t)).collect();
+    Coronary {
+        ra: 0.32 * r,
+        ram: 0.52 * r,
+        rv: 0.16 * r,
+        ca: 8.28802e-12 * scale,
+        cim: 6.705759e-11 * scale,
+        p_v: 0.0,
+        p_im: Some(Waveform { t, v }),
+    }
 }
 
 /// Builds `arterial61` with a proximal-LAD stenosis of `severity` (fraction) of kind `kind`.
@@ -218,6 +269,16 @@ pub fn arterial61(severity: f64, kind: SeverityKind, coronary: CoronaryOutlets) 
     vessels.push(cor("lcx", 101, 104, 26.0, 3.5, 3.1, 8.6e5, true));
     vessels.push(cor("rca_proximal", 1, 105, 26.85, 3.6, 3.1, 8.6e5, false));
     vessels.push(cor("rca_distal", 105, 106, 26.85, 3.1, 2.6, 8.6e5, true));
+    if coronary == CoronaryOutlets::Kim {
+        for v in vessels.iter_mut() {
+            let (r, p_im_peak) = match v.name.as_str() {
+                "rca_distal" => (1.48e9 + 5.93e9, 25.0 * MMHG_PA),
+                "lad_distal" | "lcx" => (1.20e9 + 4.81e9, inlet.systolic),
+                _ => continue,
+            };
+            v.outlet = Some(Outlet::Coronary(kim_coronary(r, p_im_peak, &inlet)));
+        }
+    }
     if coronary == CoronaryOutlets::Windkessel {
         for v in vessels.iter_mut() {
             let (r1, r2) = match v.name.as_str() {
@@ -260,6 +321,7 @@ pub fn by_name(name: &str) -> Option<Network> {
             SeverityKind::Area,
             CoronaryOutlets::Windkessel,
         )),
+        "arterial61-coronary-kim" => Ok(arterial61(0.5, SeverityKind::Area, CoronaryOutlets::Kim)),
         "boileau-single-pulse" => parse_toml(SINGLE_PULSE, |_| unreachable!("no files")),
         "boileau-cca" => openbf(
             include_str!("builtin/cca.yaml"),
@@ -304,6 +366,14 @@ mod tests {
         }
         let a = by_name("arterial61").unwrap();
         let w = by_name("arterial61-coronary-wk").unwrap();
+        let k = by_name("arterial61-coronary-kim").unwrap();
+        for name in ["lad_distal", "lcx", "rca_distal"] {
+            let v = k.vessel_id(name).unwrap();
+            assert!(matches!(
+                k.vessels[v.index()].outlet,
+                Some(Outlet::Coronary(_))
+            ));
+        }
         let lad = w.vessel_id("lad_distal").unwrap();
         assert!(matches!(
             w.vessels[lad.index()].outlet,

@@ -27,7 +27,7 @@
 //! L2 on Boileau cases 2–4; junction mass to round-off on ADAN56; Young–Tsai ΔP = 130.576 dyn/cm²
 //! (svOneDSolver); resistance, Windkessel and coronary outlets reach their analytic steady states;
 //! local time stepping within 0.5 % of the global step on `arterial61` (LCG, 41 points) and 10⁻⁴
-//! on the aortic bifurcation.
+//! on the aortic bifurcation; Kim coronary outlets give a diastolic-dominant LAD flow.
 //!
 //! ## Performance and limits
 //! Each vessel runs at its own stable time step (local time stepping, see [`solver`]): for

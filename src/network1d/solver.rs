@@ -142,6 +142,9 @@ pub struct State {
     pub pc2: Vec<f64>,
     /// Flow through each link at the last step [m³/s].
     pub link_q: Vec<f64>,
+    /// Intramyocardial pressure P_im applied at each coronary outlet's last step [Pa] per vessel
+    /// (unused entries 0); its change over a step drives the intramyocardial capacitor.
+    pub p_im: Vec<f64>,
 }
 
 /// Statistics of one step.
@@ -269,6 +272,8 @@ pub struct Solver {
     junction_out: [(f64, f64); MAX_JUNCTION_VESSELS],
     /// Global or local time stepping.
     stepping: TimeStepping,
+    /// Intramyocardial pressure set by a coupled partner, per vessel (coronary outlets only).
+    p_im_override: Vec<Option<f64>>,
     /// Per vessel: the length of its sub-step in ticks of the current step (see `plan`).
     stride: Vec<usize>,
     /// Per vessel: its stable step at the start of the current step [s].
@@ -396,6 +401,7 @@ impl Solver {
             inlet_override: None,
             junction_out: [(0.0, 0.0); MAX_JUNCTION_VESSELS],
             stepping: TimeStepping::default(),
+            p_im_override: vec![None; net.vessels.len()],
             stride: vec![1; net.vessels.len()],
             vessel_dt: vec![0.0; net.vessels.len()],
             node_stride: vec![1; net.nodes.len()],
@@ -433,7 +439,18 @@ impl Solver {
             }
             pc[k] = p0;
         }
+        let p_im = net
+            .vessels
+            .iter()
+            .enumerate()
+            .map(|(k, v)| match (&v.outlet, self.p_im_override[k]) {
+                (Some(Outlet::Coronary(_)), Some(p)) => p,
+                (Some(Outlet::Coronary(c)), None) => c.p_im(0.0),
+                _ => 0.0,
+            })
+            .collect();
         State {
+            p_im,
             t: 0.0,
             q: vec![0.0; a.len()],
             a,
@@ -499,6 +516,24 @@ impl Solver {
     /// `value` (held until changed) instead of the network's inlet waveform; `None` restores it.
     pub fn set_inlet_override(&mut self, value: Option<InletValue>) {
         self.inlet_override = value;
+    }
+
+    /// The coupled intramyocardial pressure (for a heart model): from the next step on, every
+    /// coronary outlet ([`Outlet::Coronary`]) of the network uses P_im = `p_im` [Pa] (held until
+    /// changed) instead of its own P_im(t) table; `None` restores the tables. Call it before each
+    /// step with the left-ventricular pressure at the end of that step (Kim et al. 2010 take P_im
+    /// = LV pressure for the left coronary arteries). P_im enters through its change over the
+    /// step, so a jump in the value set acts as a step change of the intramyocardial pressure. For
+    /// different pressures per outlet (e.g. the right ventricle's for the RCA) use
+    /// [`Solver::set_intramyocardial_pressure_of`].
+    pub fn set_intramyocardial_pressure(&mut self, p_im: Option<f64>) {
+        self.p_im_override.fill(p_im);
+    }
+
+    /// [`Solver::set_intramyocardial_pressure`] for the coronary outlet of vessel `v` only (no
+    /// effect on other outlet kinds).
+    pub fn set_intramyocardial_pressure_of(&mut self, v: VesselId, p_im: Option<f64>) {
+        self.p_im_override[v.index()] = p_im;
     }
 
     fn end_of(&self, net: &Network, st: &State, v: VesselId, outlet_end: bool, dt: f64) -> End {
@@ -823,7 +858,9 @@ impl Solver {
                 let g = &self.grids[v.index()];
                 let q_old = self.q_old[g.offset + g.n - 1];
                 let x = [st.pc[v.index()], st.pc2[v.index()]];
-                let (alpha, gamma) = k.step_affine(x, q_old, t1 - dt, dt);
+                let p_im = self.p_im_override[v.index()].unwrap_or_else(|| k.p_im(t1));
+                let (alpha, gamma) = k.step_affine_dpim(x, q_old, dt, p_im - st.p_im[v.index()]);
+                st.p_im[v.index()] = p_im;
                 let (a, u) = outlet_resistance(
                     e.w,
                     e.a0,
