@@ -52,11 +52,13 @@ fn adan56_openbf_resolution_runs() {
     assert!(r.max_junction_mass_error < 1e-11);
 }
 
-/// Right carotid pressure of `arterial61` (MUSCL, 11 points per segment, periodic): a systolic
+/// Right carotid pressure of `arterial61` (MUSCL, 21 points per segment, periodic): a systolic
 /// peak of 110–150 mmHg 0.1–0.35 s into the cycle, diastolic minimum 65–90 mmHg, and a dicrotic
 /// notch — a local minimum 0.3–0.5 s into the cycle followed within 0.1 s by a rise of > 1 mmHg.
-/// Measured: systolic 137.9 mmHg at 0.145 s, diastolic 74.3 mmHg, notch 79.0 mmHg at 0.42 s with an
-/// 8.1 mmHg rebound. (A reflected wave also gives a
+/// Measured: systolic 137.9 mmHg at 0.145 s, diastolic 74.0 mmHg, notch 78.6 mmHg at 0.425 s with
+/// an 8.4 mmHg rebound. (21 points, not 11: at 11 the stenosed proximal LAD, running at its own
+/// Courant number 0.45–0.9 under local time stepping, keeps a ±5 mmHg oscillation and the run
+/// never becomes periodic; it is stable at CFL 0.45 or from 21 points on.) (A reflected wave also gives a
 /// secondary systolic peak near 0.25 s, which these ranges do not judge.)
 /// Ranges: normal adult carotid pressure (Low et al., the seed's Fig. 4 shape).
 /// Slow (≈ 15 s): `cargo test --release -- --ignored carotid`.
@@ -73,7 +75,7 @@ fn right_carotid_waveform_is_physiological() {
         net,
         &SolverOptions {
             scheme: SchemeKind::Muscl,
-            points: Some(11),
+            points: Some(21),
             ..Default::default()
         },
     )
