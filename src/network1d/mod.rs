@@ -45,7 +45,9 @@
 //! spacing (`SolverOptions::dx`, e.g. 2 mm) is the practical setting. LCG has no numerical
 //! dissipation; on very coarse grids of `arterial61` (≤ 31 points per segment) the steep waves of
 //! strongly tapered arm and head vessels can drive an area negative (a reported
-//! [`solver::StepError::NegativeArea`]); MUSCL is robust there. Both schemes' errors depend on the
+//! [`solver::StepError::NegativeArea`]); MUSCL is robust there, but at 11 points per segment
+//! the stenosed proximal LAD of `arterial61`, at its own Courant number 0.45–0.9, keeps a ±5 mmHg
+//! oscillation (stable at CFL 0.45 or from 21 points on). Both schemes' errors depend on the
 //! Courant number at fixed Δx (LCG like Lax–Wendroff; MUSCL also at first order in Δt where
 //! waves cross vessel ends, its second Runge–Kutta stage seeing the end points at the old time):
 //! on `boileau-cca` at 21 points, CFL 0.9 against 0.01 differ by LCG 0.77 %, MUSCL 1.5 %
