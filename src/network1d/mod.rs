@@ -34,11 +34,11 @@
 //! `arterial61` at 100 points per segment the point updates per simulated second fall from
 //! 1.37e9 (one global step of 4.45 µs set by the 5 mm left main) to 2.0e8 (the ideal without
 //! power-of-two rounding: 1.5e8). Per point update, all included (junction solves at the left
-//! main's ticks, stable steps, copies): LCG 23 ns, of which the kernel ≈ 9 ns (cached flux
-//! constants, no bounds checks, two square roots and two divisions per point); MUSCL 61 ns.
-//! Measured on one core (CPU time per 1 s cycle, `cargo bench --bench net1d`): LCG 4.5 s (0.22×
-//! real time; global step 31.6 s), MUSCL 12.2 s (0.08×; global 75.9 s), ADAN56 LCG 1.4 s
-//! (0.71×), MUSCL 3.9 s (0.26×); peak memory 5.3 MiB.
+//! main's ticks, stable steps, copies): LCG 19 ns, of which the kernel ≈ 9 ns (cached flux
+//! constants, no bounds checks, two square roots and two divisions per point); MUSCL 54 ns.
+//! Measured on one core (CPU time per 1 s cycle, `cargo bench --bench net1d`): LCG 3.9 s (0.26×
+//! real time; global step 31.6 s), MUSCL 10.8 s (0.09×; global 75.9 s), ADAN56 LCG 1.3 s
+//! (0.79×), MUSCL 3.7 s (0.27×); peak memory 5.3 MiB.
 //! The bound: the left main alone needs 2.2e7 point updates per simulated second, so 5× real
 //! time would need < 9 ns per update for it alone and 1.3 ns for the whole network with ideal
 //! local steps — out of reach for an explicit scheme at 100 points in a 5 mm vessel; a target

@@ -631,7 +631,13 @@ impl Solver {
                     dtv,
                 );
                 let interior = &st.a[g.offset + 1..g.offset + g.n - 1];
-                if let Some(i) = interior.iter().position(|&a| a.is_nan() || a <= 0.0) {
+                // one branch-free pass (NaN fails `a > 0`), the position only on failure
+                let positive = interior.iter().fold(true, |ok, &a| ok & (a > 0.0));
+                if !positive {
+                    let i = interior
+                        .iter()
+                        .position(|&a| a.is_nan() || a <= 0.0)
+                        .unwrap_or(0);
                     return Err(StepError::NegativeArea {
                         vessel: net.vessels[v].name.clone(),
                         point: i + 1,
@@ -997,17 +1003,20 @@ fn best_local_step<I: Iterator<Item = f64>>(
 ) -> f64 {
     const CANDIDATES: usize = 16;
     let dt_max = per_vessel().fold(0.0, f64::max);
-    let cand = |j: usize| dt_max * (-(j as f64) / CANDIDATES as f64).exp2();
+    let mut cand = [0.0; CANDIDATES];
+    for (j, c) in cand.iter_mut().enumerate() {
+        *c = dt_max * (-(j as f64) / CANDIDATES as f64).exp2();
+    }
     let mut cost = [0.0; CANDIDATES];
     for (g, dtv) in grids.iter().zip(per_vessel()) {
-        for (j, c) in cost.iter_mut().enumerate() {
-            *c += (g.n * substeps_for(cand(j), dtv)) as f64;
+        for (c, &dt) in cost.iter_mut().zip(&cand) {
+            *c += (g.n * substeps_for(dt, dtv)) as f64;
         }
     }
     let best = (0..CANDIDATES)
-        .min_by(|&i, &j| (cost[i] / cand(i)).total_cmp(&(cost[j] / cand(j))))
+        .min_by(|&i, &j| (cost[i] / cand[i]).total_cmp(&(cost[j] / cand[j])))
         .unwrap_or(0);
-    cand(best)
+    cand[best]
 }
 
 /// The smallest power of two m with `dt / m ≤ dt_stable`.
