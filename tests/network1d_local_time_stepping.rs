@@ -158,3 +158,52 @@ fn substeps_follow_each_vessels_stable_step() {
     sim.solver.set_time_stepping(TimeStepping::Global);
     assert!(sim.solver.substeps(&net, &st, dt).iter().all(|&k| k == 1));
 }
+
+/// A failing step is reported with its vessel, point and time: the single-pulse tube
+/// (`boileau-single-pulse`) with the pulse inside, then one global step of 40× the stable step
+/// (Courant number 36, far beyond the explicit schemes' limit of 1) drives an interior area
+/// non-positive or not finite; the error names an interior point of the tube and the step's end
+/// time. With local stepping the same call sub-steps and succeeds.
+#[test]
+fn unstable_step_reports_negative_area() {
+    use hemocosim::network1d::solver::StepError;
+    let net = builtin::by_name("boileau-single-pulse").unwrap();
+    let mut sim = Simulation::new(net, &SolverOptions::default()).unwrap();
+    let mut acc = StepStats::default();
+    sim.advance_to(0.1, &mut acc).unwrap();
+    let saved = sim.state.clone();
+    sim.solver.set_time_stepping(TimeStepping::Global);
+    let dt = 40.0 * sim.solver.stable_dt(&sim.network, &sim.state);
+    let mut failure = None;
+    for _ in 0..20 {
+        if let Err(e) = sim.solver.step(&sim.network, &mut sim.state, dt) {
+            failure = Some(e);
+            break;
+        }
+    }
+    let err = failure.expect("a step at Courant number 36 fails");
+    eprintln!("{err}");
+    let StepError::NegativeArea {
+        vessel,
+        point,
+        t,
+        value,
+    } = err
+    else {
+        panic!("expected a negative area, got {err:?}");
+    };
+    assert_eq!(vessel, "tube");
+    assert!((1..1000).contains(&point), "point {point}");
+    assert!(t > 0.1 && t <= 0.1 + 20.0 * dt + 1e-12, "t {t}");
+    assert!(value.is_nan() || value <= 0.0);
+    // local stepping: the same step is sub-stepped and succeeds
+    let mut sim2 = Simulation::new(
+        builtin::by_name("boileau-single-pulse").unwrap(),
+        &SolverOptions::default(),
+    )
+    .unwrap();
+    sim2.state = saved;
+    sim2.solver
+        .step(&sim2.network, &mut sim2.state, dt)
+        .unwrap();
+}

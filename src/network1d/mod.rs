@@ -43,10 +43,9 @@
 //! time would need < 9 ns per update for it alone and 1.3 ns for the whole network with ideal
 //! local steps — out of reach for an explicit scheme at 100 points in a 5 mm vessel; a target
 //! spacing (`SolverOptions::dx`, e.g. 2 mm) is the practical setting. LCG has no numerical
-//! dissipation; on very coarse grids of `arterial61` (≤ 31 points per segment) the steep waves of
-//! strongly tapered arm and head vessels can drive an area negative (a reported
-//! [`solver::StepError::NegativeArea`]); MUSCL is robust there, but at 11 points per segment
-//! the stenosed proximal LAD of `arterial61`, at its own Courant number 0.45–0.9, keeps a ±5 mmHg
+//! dissipation but runs three cycles of `arterial61` without a negative area at 5–31 points per
+//! segment (it failed there before the outlet characteristic carried the taper term). With MUSCL
+//! at 11 points per segment the stenosed proximal LAD of `arterial61`, at its own Courant number 0.45–0.9, keeps a ±5 mmHg
 //! oscillation (stable at CFL 0.45 or from 21 points on). Both schemes' errors depend on the
 //! Courant number at fixed Δx (LCG like Lax–Wendroff; MUSCL also at first order in Δt where
 //! waves cross vessel ends, its second Runge–Kutta stage seeing the end points at the old time):
