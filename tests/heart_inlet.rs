@@ -75,22 +75,30 @@ fn heart_driven_arterial61_is_physiological() {
 /// equals the 1D inlet volume ∫Q dt (the 1D inlet takes the heart's flow as its boundary
 /// value; both sums use the same steps; measured equal to the printed 6 digits, asserted to
 /// 1e-12 relative). Over the periodic
-/// last beat the ventricle's own balance closes too: ∫Q_mv dt = ∫Q_av dt (the BDF2 volume
-/// balance summed over a near-periodic beat, as in `tests/heart_model.rs`; measured 6e-6
-/// relative at beat 5, asserted < 1e-4 at beat 3), and
+/// last beat the ventricle's own balance closes too: its volume returns to where the beat
+/// started (measured 3e-9 relative, asserted < 1e-7), and ∫Q_mv dt = ∫Q_av dt up to
+/// the rectangle-rule sums against the BDF2 volume balance at the steps the heart takes (the
+/// inlet vessel's own stable step, which varies from one sample interval to the next; measured
+/// 1.5e-4 relative at beat 4, asserted < 5e-4), and
 /// EDV − ESV exceeds the stroke volume only by the regurgitation through the closed valves
 /// (R_max = 1e10 Pa·s/m³: ~1 mL per beat; measured 70.18 mL against 69.26 mL).
 #[test]
 fn heart_outflow_equals_the_1d_inlet_volume_each_beat() {
-    let r = arterial61(CouplingParams::default(), 3);
+    let r = arterial61(CouplingParams::default(), 4);
     print_beats(&r);
     for b in &r.beats {
         let rel = (b.indices.aortic_volume - b.inlet_volume).abs() / b.inlet_volume;
         assert!(rel < 1e-12, "{b:?}: {rel:e}");
     }
-    let b = r.beats.last().unwrap().indices;
+    let last = r.beats.last().unwrap();
+    let b = last.indices;
+    let (v0, v1) = last.lv_volume_start_end;
+    assert!(
+        (v1 - v0).abs() < 1e-7 * v0,
+        "LV volume not periodic: {v0:e} -> {v1:e}"
+    );
     let rel = (b.mitral_volume - b.aortic_volume).abs() / b.aortic_volume;
-    assert!(rel < 1e-4, "{rel:e}");
+    assert!(rel < 5e-4, "{rel:e}");
     let swing = b.v_lv.1 - b.v_lv.0;
     assert!(
         swing > b.aortic_volume && swing < 1.03 * b.aortic_volume,

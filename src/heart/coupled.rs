@@ -6,7 +6,7 @@
 //! At the inlet (x = 0) the 1D solver knows one characteristic at the new time level: the
 //! outgoing W₂ = u − 4c, traced back to its foot from the state at tⁿ (the solver's stage 3:
 //! linear interpolation between points 0 and 1 of W relative to the reference wave speed, plus
-//! the friction term −Δt·K_R·u/A). [`inlet_characteristic`] repeats that trace from the same
+//! the friction term −Δt·K_R·u/A). [`Solver::end_characteristic`] repeats that trace from the same
 //! state, so the relation between inlet flow and inlet pressure that the 1D step will realise
 //! is known before the step: for a flow Q the area A solves A·(W₂ + 4c(A)) = Q (the solver's
 //! `area_for_flow`), and p(Q) = p_ext + β(√A − √A₀) (the tube law). Along W₂ = const,
@@ -18,7 +18,7 @@
 //! ([`LinearLoad`]).
 //!
 //! # One coupled step (t → t + Δt)
-//! 1. W₂ at t + Δt from the 1D state at t ([`inlet_characteristic`]);
+//! 1. W₂ at t + Δt from the 1D state at t ([`Solver::end_characteristic`]);
 //! 2. linearise p(Q) about Q* = the current aortic flow; the heart steps against that load
 //!    (from a copy of its state) and returns Q_av and P_ao = p0 + z·Q_av;
 //! 3. evaluate the exact p(Q_av); the interface gap is P_ao − p(Q_av). Above
@@ -45,7 +45,6 @@ use super::params::{HeartParams, ParamError};
 use super::run::{BeatIndices, HeartSummary, RunFacts};
 use super::solver::{HeartSolver, HeartState, HeartStep, LinearLoad, StepError};
 use crate::network1d::boundary::{area_for_flow, InletValue};
-use crate::network1d::scheme::VesselGrid;
 use crate::network1d::solver::{Probe, StepError as NetStepError, StepStats};
 use crate::network1d::{tube, Network, Simulation, Solver, State};
 use crate::units::ML_M3;
@@ -148,24 +147,6 @@ pub enum CoupledError {
     },
 }
 
-/// The outgoing characteristic W₂ = u − 4c [m/s] at the inlet (x = 0) of grid `g` at t + `dt`,
-/// traced back from the state `st` at t exactly as the 1D solver's boundary stage does (see the
-/// module docs).
-pub fn inlet_characteristic(g: &VesselGrid, st: &State, dt: f64, rho: f64) -> f64 {
-    let p = &g.profile;
-    let w_rel = |i: usize| {
-        let a = st.a[g.offset + i];
-        let u = st.q[g.offset + i] / a;
-        u - 4.0 * (tube::wave_speed(a, p.beta[i], rho) - g.c_ref[i])
-    };
-    let a_end = st.a[g.offset];
-    let u_end = st.q[g.offset] / a_end;
-    let c_end = tube::wave_speed(a_end, p.beta[0], rho);
-    let theta = ((c_end - u_end) * dt / p.dx).clamp(0.0, 1.0);
-    let wf = (1.0 - theta) * w_rel(0) + theta * w_rel(1);
-    wf - 4.0 * g.c_ref[0] - dt * g.kr * u_end / a_end
-}
-
 /// The 1D inlet's pressure–flow relation at the new level for a known W₂.
 #[derive(Debug, Clone, Copy)]
 struct InletRelation {
@@ -249,7 +230,7 @@ impl HeartInlet {
         let g = solver.grid(v);
         let rho = net.blood.density;
         let rel = InletRelation {
-            w2: inlet_characteristic(g, st, dt, rho),
+            w2: solver.end_characteristic(net, st, v, false, dt),
             a0: g.profile.a0[0],
             beta: g.profile.beta[0],
             p_ext: g.p_ext,
@@ -391,7 +372,16 @@ pub fn run_heart_driven(
         for k in 0..s {
             let tk = t0 + period * (k + 1) as f64 / s as f64;
             let span = tk - sim.state.t;
-            let dt_cfl = sim.solver.stable_dt(&sim.network, &sim.state);
+            // the inlet vessel takes one sub-step per heart step, so that the characteristic
+            // the heart is linearised on is the one the 1D step uses
+            let dt_cfl =
+                sim.solver
+                    .stable_dt(&sim.network, &sim.state)
+                    .min(sim.solver.vessel_stable_dt(
+                        &sim.network,
+                        &sim.state,
+                        sim.network.inlet_vessel,
+                    ));
             let n = (span / dt_cfl).ceil().max(1.0);
             let dt = span / n;
             for _ in 0..n as u64 {

@@ -83,8 +83,8 @@ mod windkessel;
 
 pub use activation::Activation;
 pub use coupled::{
-    inlet_characteristic, run_heart_driven, CoupledError, CouplingParams, HeartBeat,
-    HeartDrivenConfig, HeartDrivenReport, HeartInlet, HeartInletFile, InletStep,
+    run_heart_driven, CoupledError, CouplingParams, HeartBeat, HeartDrivenConfig,
+    HeartDrivenReport, HeartInlet, HeartInletFile, InletStep,
 };
 pub use params::{Atrium, HeartParams, ParamError, Valve, Ventricle, Windkessel3, DEFAULT_PERIOD};
 pub use run::{

@@ -512,6 +512,30 @@ impl Solver {
         self.external[link] = model;
     }
 
+    /// The outgoing characteristic at one end of vessel `v` at `st.t + dt` [m/s], traced back
+    /// from `st` exactly as the boundary stage of [`Solver::step`] does (foot interpolation,
+    /// friction and taper source terms): W₂ = u − 4c at the inlet end (`outlet_end = false`),
+    /// W₁ = u + 4c at the outlet end. What a model coupled at that end (a heart at the inlet)
+    /// needs to know the 1D side's pressure–flow relation before the step. `dt` must be the
+    /// step the vessel itself takes (at most its [`Solver::vessel_stable_dt`]).
+    pub fn end_characteristic(
+        &self,
+        net: &Network,
+        st: &State,
+        v: VesselId,
+        outlet_end: bool,
+        dt: f64,
+    ) -> f64 {
+        outgoing_characteristic(
+            &self.grids[v.index()],
+            &st.a,
+            &st.q,
+            outlet_end,
+            dt,
+            net.blood.density,
+        )
+    }
+
     /// The coupled inlet (for a heart model, issue #8): from the next step on the inlet prescribes
     /// `value` (held until changed) instead of the network's inlet waveform; `None` restores it.
     pub fn set_inlet_override(&mut self, value: Option<InletValue>) {
