@@ -1,0 +1,298 @@
+//! The study runner end to end (`clinical::study`): a coarse study through the 1D network and
+//! the pulsatile 2D lesion model, asserting the seed's findings as physical outcomes, resuming,
+//! the output files, and an independent magnitude check against the Young–Tsai lumped law.
+//!
+//! Coarse settings so that the default suite stays fast (debug, opt-level 2): 1D Δx 8 mm
+//! (1 mm in the stenosed LAD), 3 cycles at a 0.5 mmHg periodicity tolerance; 2D mesh level 0,
+//! 32 BDF2 steps per cycle, 2 cycles, a shorter vessel. The accuracy of these settings is not
+//! what is tested; the orderings below are physical consequences that hold at any resolution
+//! (a narrower or rougher lumen has more resistance), and the full-resolution study is the
+//! benchmark (`cargo run -p tools --release -- bench-study`).
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use hemocosim::clinical::study::{run_study, CaseRecord, Study, StudyReport};
+use hemocosim::clinical::study_output::{
+    read_study_csv, Geometry, Rheology, StudyCase, STUDY_COLUMNS, TABLE1_COLUMNS,
+};
+use hemocosim::network1d::lumped::{PressureDrop, YoungTsai};
+use hemocosim::network1d::network::Blood;
+use hemocosim::units::{pa_to_mmhg, ML_M3, MM_M};
+
+fn out_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "hemocosim-clinical-study-{name}-{}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn coarse(severities: &[f64], rheologies: &[&str]) -> Study {
+    let text = format!(
+        r#"
+severities = {severities:?}
+severity_kind = "area"
+rheologies = {rheologies:?}
+geometries = ["smooth", "irregular"]
+hyperaemia_factor = 4.0
+[network1d]
+dx_mm = 8.0
+lesion_dx_mm = 1.0
+max_cycles = 3
+tolerance_mmhg = 0.5
+samples_per_cycle = 64
+[lesion2d]
+upstream_d = 3.0
+downstream_d = 12.0
+probe_d = 10.0
+mesh_level = 0
+steps_per_cycle = 32
+cycles = 2
+"#
+    );
+    let s = Study::parse(&text).expect("coarse study parses");
+    s.validate().expect("coarse study is valid");
+    s
+}
+
+fn run(study: &Study, dir: &Path) -> StudyReport {
+    run_study(study, dir, 2, |_| {}).expect("study runs")
+}
+
+/// The seed's findings (Figs. 8–10): FFR and iFR fall with severity for every rheology and
+/// geometry; at equal severity and rheology the irregular lesion gives lower FFR and iFR and a
+/// higher mean ΔP than the smooth one. Physical orderings: the lumen of the more severe lesion
+/// is narrower everywhere, the irregular lesion's ripples narrow the smooth profile further,
+/// and the 1D flows at equal severity are the same for both geometries.
+fn assert_seed_findings(cases: &[StudyCase]) {
+    let key = |c: &StudyCase| (c.rheology, c.geometry);
+    let mut by: HashMap<(Rheology, Geometry), Vec<&StudyCase>> = HashMap::new();
+    for c in cases {
+        by.entry(key(c)).or_default().push(c);
+    }
+    for (k, v) in &mut by {
+        v.sort_by(|a, b| a.severity.total_cmp(&b.severity));
+        for w in v.windows(2) {
+            assert!(
+                w[1].ffr < w[0].ffr,
+                "{k:?}: FFR {} at {} is not below {} at {}",
+                w[1].ffr,
+                w[1].severity,
+                w[0].ffr,
+                w[0].severity
+            );
+            assert!(
+                w[1].ifr < w[0].ifr,
+                "{k:?}: iFR {} at {} is not below {} at {}",
+                w[1].ifr,
+                w[1].severity,
+                w[0].ifr,
+                w[0].severity
+            );
+            assert!(w[1].dp_mean_mmhg > w[0].dp_mean_mmhg, "{k:?}: ΔP");
+        }
+    }
+    for c in cases.iter().filter(|c| c.geometry == Geometry::Smooth) {
+        let irr = cases
+            .iter()
+            .find(|d| {
+                d.geometry == Geometry::Irregular
+                    && d.rheology == c.rheology
+                    && d.severity == c.severity
+            })
+            .expect("every smooth case has an irregular twin");
+        let what = format!("{} {}", c.severity, c.rheology);
+        assert!(
+            irr.ffr < c.ffr,
+            "{what}: FFR irregular {} ≥ smooth {}",
+            irr.ffr,
+            c.ffr
+        );
+        assert!(
+            irr.ifr < c.ifr,
+            "{what}: iFR irregular {} ≥ smooth {}",
+            irr.ifr,
+            c.ifr
+        );
+        assert!(
+            irr.dp_mean_mmhg > c.dp_mean_mmhg,
+            "{what}: ΔP irregular {} ≤ smooth {}",
+            irr.dp_mean_mmhg,
+            c.dp_mean_mmhg
+        );
+    }
+    for c in cases {
+        assert!(
+            c.ffr > 0.0 && c.ffr < 1.0 && c.ifr > 0.0 && c.ifr < 1.0,
+            "{c:?}"
+        );
+        assert!(c.dp_peak_mmhg > c.dp_mean_mmhg, "{c:?}");
+    }
+}
+
+/// Independent magnitude check: the Young–Tsai lumped law (`network1d::lumped::YoungTsai`,
+/// itself checked against svOneDSolver's closed form) at the hyperaemic mean flow of the 2D run,
+/// the same reference area, throat area and lesion length, μ = 3.45 mPa·s, gives a ΔP within a
+/// factor 2 of the 2D mean ΔP of the smooth Newtonian lesion. They differ because Young–Tsai is
+/// a steady-flow fit (K_v, K_t = 1.52) to experiments on other lesion shapes, the 2D ΔP is a
+/// cycle mean of a pulsatile flow (the quadratic loss of the mean flow is not the mean of the
+/// quadratic loss), and the 2D P_d is taken 10 D past the lesion after partial pressure recovery.
+fn assert_young_tsai_magnitude(study: &Study, records: &[CaseRecord]) {
+    let l = &study.lesion2d;
+    let mut checked = 0;
+    for r in records
+        .iter()
+        .filter(|r| r.row.rheology == Rheology::Newtonian && r.row.geometry == Geometry::Smooth)
+    {
+        let r0 = l.radius_mm * MM_M;
+        let a0 = std::f64::consts::PI * r0 * r0;
+        let delta = 1.0 - (1.0 - r.row.severity).sqrt();
+        let yt = YoungTsai {
+            reference_area: a0,
+            throat_area: a0 * (1.0 - delta).powi(2),
+            length: l.lesion_length_mm * MM_M,
+            kt: 1.52,
+            ku: 1.2,
+        };
+        let blood = Blood {
+            density: 1060.0,
+            viscosity: 3.45e-3,
+        };
+        let q = r.hyperaemia.q_mean_ml_s * ML_M3;
+        let dp_yt = pa_to_mmhg(yt.pressure_drop(q, 0.0, &blood).0);
+        let ratio = r.hyperaemia.dp_mean_mmhg / dp_yt;
+        assert!(
+            (0.5..2.0).contains(&ratio),
+            "severity {}: 2D ΔP {} mmHg vs Young–Tsai {} mmHg",
+            r.row.severity,
+            r.hyperaemia.dp_mean_mmhg,
+            dp_yt
+        );
+        checked += 1;
+    }
+    assert!(checked > 0);
+}
+
+/// A coarse study (2 severities × Newtonian, Casson × smooth, irregular = 8 cases): the seed's
+/// findings, the Young–Tsai magnitude, the output files with the issue's columns, then resume:
+/// a rerun skips every job and gives the same rows bit for bit; a case whose saved inputs no
+/// longer match is rerun alone and reproduces its row (the solvers are deterministic).
+#[test]
+fn coarse_study_shows_the_seeds_findings_and_resumes() {
+    let study = coarse(&[0.4, 0.7], &["newtonian", "casson"]);
+    let dir = out_dir("coarse");
+    let first = run(&study, &dir);
+    assert_eq!(first.cases.len(), 8);
+    assert_eq!(first.network1d_ran.len(), 4);
+    assert_eq!(first.cases_ran.len(), 8);
+    assert_seed_findings(&first.cases);
+    assert_young_tsai_magnitude(&study, &first.records);
+    // Hyperaemia raises the lesion flow (the coronary resistances are 4× lower).
+    for r in &first.records {
+        assert!(
+            r.hyperaemia.q_mean_ml_s > 1.5 * r.rest.q_mean_ml_s,
+            "{:?}",
+            r.row
+        );
+        assert_eq!(r.wave_free_windows.len(), 1);
+        let w = &r.wave_free_windows[0];
+        assert!(w.notch_s > w.peak_s && w.start_s > w.notch_s && w.end_s > w.start_s);
+    }
+
+    // Outputs: the issue's columns and files.
+    let header = |f: &str| {
+        std::fs::read_to_string(dir.join(f))
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap()
+            .to_owned()
+    };
+    assert_eq!(
+        header("study.csv"),
+        "severity,severity_kind,rheology,geometry,ffr,ifr,dp_mean_mmhg,dp_peak_mmhg,pa_mean_mmhg,pd_mean_mmhg,wall_s"
+    );
+    assert_eq!(header("study.csv"), STUDY_COLUMNS.join(","));
+    assert_eq!(header("table1.csv"), TABLE1_COLUMNS.join(","));
+    for f in ["fig5_waveforms", "fig8_ffr", "fig9_ifr", "fig10_dp"] {
+        let png = std::fs::read(dir.join(format!("{f}.png"))).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{f}.png");
+        let svg = std::fs::read_to_string(dir.join(format!("{f}.svg"))).unwrap();
+        assert!(
+            svg.starts_with("<svg") || svg.starts_with("<?xml"),
+            "{f}.svg"
+        );
+    }
+    let csv = read_study_csv(&dir.join("study.csv")).unwrap();
+    assert_eq!(csv, first.cases);
+    assert_eq!(first.table1.len(), 2);
+    assert!(first.table1.iter().all(|t| t.outlet_pressure_mmhg > 60.0));
+
+    // Resume: nothing to do, same bits.
+    let second = run(&study, &dir);
+    assert!(second.network1d_ran.is_empty() && second.cases_ran.is_empty());
+    assert_eq!(second.cases_resumed.len(), 8);
+    assert_eq!(second.cases, first.cases);
+
+    // A saved case whose inputs differ from the study's is redone, and only it.
+    let id = "area70-casson-irregular";
+    let path = dir.join("cases").join(format!("{id}.json"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut saved: serde_json::Value = serde_json::from_str(&text).unwrap();
+    saved["inputs"]["hyperaemia_factor"] = serde_json::json!(3.0);
+    std::fs::write(&path, serde_json::to_string(&saved).unwrap()).unwrap();
+    let third = run(&study, &dir);
+    assert!(third.network1d_ran.is_empty());
+    assert_eq!(third.cases_ran, vec![id.to_owned()]);
+    let k = first
+        .records
+        .iter()
+        .position(|r| r.inputs.case.id() == id)
+        .unwrap();
+    let mut a = first.cases[k];
+    let mut b = third.cases[k];
+    (a.wall_s, b.wall_s) = (0.0, 0.0);
+    assert_eq!(a, b, "the rerun reproduces the case");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The coarse study over the seed's three severities and all four rheologies (24 cases):
+/// the seed's findings for every rheology. Slow in debug (≈ 2–3 min on 2 cores).
+#[test]
+#[ignore]
+fn coarse_study_all_rheologies() {
+    let study = coarse(
+        &[0.4, 0.5, 0.7],
+        &["newtonian", "power-law", "carreau-yasuda", "casson"],
+    );
+    let dir = out_dir("all");
+    let rep = run(&study, &dir);
+    assert_eq!(rep.cases.len(), 24);
+    assert_seed_findings(&rep.cases);
+    assert_young_tsai_magnitude(&study, &rep.records);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Bad study input: one clear error naming the field (unknown rheology, severity ≥ 1, missing
+/// kind) before anything runs.
+#[test]
+fn bad_study_input_names_the_field() {
+    for (text, field) in [
+        ("rheologies = [\"bingham\"]", "`rheologies`"),
+        (
+            "severities = [0.4, 1.0]\nseverity_kind = \"area\"",
+            "`severities`",
+        ),
+        ("severities = [0.4]", "`severity_kind`"),
+    ] {
+        let dir = out_dir("bad");
+        let e = Study::parse(text)
+            .and_then(|s| run_study(&s, &dir, 1, |_| {}))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(field), "{text}: {e}");
+        assert!(!dir.join("cases").exists(), "nothing ran");
+    }
+}
