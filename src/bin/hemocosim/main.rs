@@ -8,6 +8,7 @@ mod heart;
 mod local2d;
 mod net1d;
 mod schema;
+mod study;
 
 /// Coupled 1D arterial network / 2D lesion model for FFR and iFR of stenosed coronary arteries.
 ///
@@ -38,6 +39,8 @@ enum Command {
     Local2d(local2d::Args),
     /// Run the 1D arterial network solver (built-in network or TOML/openBF file).
     Net1d(net1d::Args),
+    /// Run the FFR / iFR / pressure-drop study (severities × rheologies × smooth/irregular).
+    Study(study::Args),
 }
 
 fn init_logging(verbose: u8, quiet: bool) {
@@ -62,6 +65,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Heart(args) => heart::run(args),
         Command::Local2d(args) => local2d::run(args),
         Command::Net1d(args) => net1d::run(args),
+        Command::Study(args) => study::run(args),
     }
 }
 

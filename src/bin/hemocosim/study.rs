@@ -1,0 +1,136 @@
+//! `hemocosim study`: the seed's FFR / iFR / pressure-drop study, one-way 1D → 2D.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use hemocosim::clinical::study::{run_study, Study, StudyEvent};
+use hemocosim::clinical::study_output::{summary_table, table1_text};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+/// Run the FFR / iFR / pressure-drop study: per severity the 1D network `arterial61` at rest and
+/// in hyperaemia gives the lesion's inlet flow and outlet pressure, then the pulsatile 2D lesion
+/// model runs every rheology and geometry on them (one-way, as in the seed).
+///
+/// Without STUDY.toml: the seed's 24 cases (40/50/70 % area × Newtonian, power-law,
+/// Carreau–Yasuda, Casson × smooth, irregular). Hyperaemia divides the coronary Windkessel
+/// resistances by `hyperaemia_factor` (default 4). Each finished run is saved under DIR
+/// (`network1d/`, `cases/`); rerunning into the same DIR skips runs whose inputs are unchanged.
+/// Writes study.csv, table1.csv and fig5/fig8/fig9/fig10 (.svg, .png) into DIR.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Study file (TOML): severities, severity_kind, rheologies, geometries,
+    /// hyperaemia_factor, [network1d], [lesion2d]; every key optional.
+    study: Option<PathBuf>,
+
+    /// Output folder (created if missing; holds the saves a rerun resumes from).
+    #[arg(long, value_name = "DIR", default_value = "study-out")]
+    out: PathBuf,
+
+    /// Cases run at the same time, one per thread (default: the available cores).
+    #[arg(long, value_name = "N")]
+    jobs: Option<usize>,
+}
+
+/// Runs the subcommand.
+pub fn run(args: Args) -> Result<()> {
+    let study = match &args.study {
+        Some(p) => Study::load(p).with_context(|| format!("study {}", p.display()))?,
+        None => Study::default(),
+    };
+    let jobs = match args.jobs {
+        Some(0) => anyhow::bail!("--jobs must be at least 1"),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let bar = ProgressBar::new(0);
+    if !std::io::stderr().is_terminal() {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    bar.set_style(
+        ProgressStyle::with_template("{prefix:>9} [{bar:30}] {pos}/{len} {msg} ({elapsed})")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    let t0 = Instant::now();
+    let report = run_study(&study, &args.out, jobs, |ev| match ev {
+        StudyEvent::Planned {
+            network1d_runs,
+            network1d_resumed,
+            cases,
+            cases_resumed,
+        } => {
+            tracing::info!(
+                "{network1d_runs} 1D runs and {cases} cases to run, {network1d_resumed} 1D runs \
+                 and {cases_resumed} cases resumed from {}",
+                args.out.display()
+            );
+            bar.set_length((network1d_runs + cases) as u64);
+            bar.set_prefix("study");
+        }
+        StudyEvent::Network1dDone { id, wall_s } => {
+            bar.inc(1);
+            bar.set_message(format!("1D {id} {wall_s:.1} s"));
+        }
+        StudyEvent::CaseDone { id, wall_s } => {
+            bar.inc(1);
+            bar.set_message(format!("{id} {wall_s:.1} s"));
+        }
+    })
+    .context("study")?;
+    bar.finish_and_clear();
+    println!("{}", table1_text(&report.table1));
+    print!("{}", summary_table(&report.cases));
+    let walls: Vec<f64> = report
+        .records
+        .iter()
+        .filter(|r| report.cases_ran.contains(&r.inputs.case.id()))
+        .map(|r| r.wall_s)
+        .collect();
+    let walls_1d: Vec<f64> = report
+        .network1d
+        .iter()
+        .filter(|r| report.network1d_ran.contains(&r.inputs.id()))
+        .map(|r| r.wall_s)
+        .collect();
+    println!(
+        "hyperaemia: coronary Windkessel resistances / {}; severity kind: {}; P_d {} D past the lesion centre",
+        study.hyperaemia_factor,
+        report.cases[0].severity_kind.name(),
+        study.lesion2d.probe_d
+    );
+    println!(
+        "time: total {:.1} s on {jobs} threads = 1D stage {:.1} s + 2D stage {:.1} s + outputs {:.1} s",
+        t0.elapsed().as_secs_f64(),
+        report.wall_1d_s,
+        report.wall_2d_s,
+        report.wall_output_s,
+    );
+    println!(
+        "      1D runs: {} done ({}), {} resumed; 2D cases: {} done ({}), {} resumed",
+        walls_1d.len(),
+        spread(&walls_1d),
+        report.network1d.len() - walls_1d.len(),
+        walls.len(),
+        spread(&walls),
+        report.cases_resumed.len(),
+    );
+    println!(
+        "wrote {} files to {}",
+        report.outputs.len(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// `min / mean / max s each` of job wall times.
+fn spread(w: &[f64]) -> String {
+    if w.is_empty() {
+        return "-".into();
+    }
+    let min = w.iter().copied().fold(f64::INFINITY, f64::min);
+    let max = w.iter().copied().fold(0.0, f64::max);
+    let mean = w.iter().sum::<f64>() / w.len() as f64;
+    format!("{min:.1} / {mean:.1} / {max:.1} s each")
+}
