@@ -132,13 +132,15 @@ fn assert_seed_findings(cases: &[StudyCase]) {
     }
 }
 
-/// Independent magnitude check: the Young–Tsai lumped law (`network1d::lumped::YoungTsai`,
-/// itself checked against svOneDSolver's closed form) at the hyperaemic mean flow of the 2D run,
-/// the same reference area, throat area and lesion length, μ = 3.45 mPa·s, gives a ΔP within a
-/// factor 2 of the 2D mean ΔP of the smooth Newtonian lesion. They differ because Young–Tsai is
-/// a steady-flow fit (K_v, K_t = 1.52) to experiments on other lesion shapes, the 2D ΔP is a
-/// cycle mean of a pulsatile flow (the quadratic loss of the mean flow is not the mean of the
-/// quadratic loss), and the 2D P_d is taken 10 D past the lesion after partial pressure recovery.
+/// Independent magnitude check: a lumped estimate — the Young–Tsai law
+/// (`network1d::lumped::YoungTsai`, itself checked against svOneDSolver's closed form) for the
+/// lesion (same reference area, throat area and length) plus Poiseuille's 8μLQ/(πR⁴) for the
+/// straight vessel between the P_a section (2D inlet) and the P_d section, μ = 3.45 mPa·s, at the
+/// hyperaemic mean flow of the 2D run — is within a factor 2 of the 2D mean ΔP of the smooth
+/// Newtonian lesion. They differ because Young–Tsai is a steady-flow fit (K_v, K_t = 1.52) to
+/// experiments on other lesion shapes, the 2D ΔP is a cycle mean of a pulsatile flow (the
+/// quadratic loss of the mean flow is not the mean of the quadratic loss), and the jet past the
+/// lesion is not Poiseuille flow until it has reattached.
 fn assert_young_tsai_magnitude(study: &Study, records: &[CaseRecord]) {
     let l = &study.lesion2d;
     let mut checked = 0;
@@ -146,29 +148,33 @@ fn assert_young_tsai_magnitude(study: &Study, records: &[CaseRecord]) {
         .iter()
         .filter(|r| r.row.rheology == Rheology::Newtonian && r.row.geometry == Geometry::Smooth)
     {
+        let mu = 3.45e-3;
         let r0 = l.radius_mm * MM_M;
         let a0 = std::f64::consts::PI * r0 * r0;
         let delta = 1.0 - (1.0 - r.row.severity).sqrt();
+        let ls = l.lesion_length_mm * MM_M;
         let yt = YoungTsai {
             reference_area: a0,
             throat_area: a0 * (1.0 - delta).powi(2),
-            length: l.lesion_length_mm * MM_M,
+            length: ls,
             kt: 1.52,
             ku: 1.2,
         };
         let blood = Blood {
             density: 1060.0,
-            viscosity: 3.45e-3,
+            viscosity: mu,
         };
         let q = r.hyperaemia.q_mean_ml_s * ML_M3;
-        let dp_yt = pa_to_mmhg(yt.pressure_drop(q, 0.0, &blood).0);
-        let ratio = r.hyperaemia.dp_mean_mmhg / dp_yt;
+        let straight = (l.upstream_d + l.probe_d) * 2.0 * r0 - 0.5 * ls;
+        let poiseuille = 8.0 * mu * straight * q / (std::f64::consts::PI * r0.powi(4));
+        let dp_lumped = pa_to_mmhg(yt.pressure_drop(q, 0.0, &blood).0 + poiseuille);
+        let ratio = r.hyperaemia.dp_mean_mmhg / dp_lumped;
         assert!(
             (0.5..2.0).contains(&ratio),
-            "severity {}: 2D ΔP {} mmHg vs Young–Tsai {} mmHg",
+            "severity {}: 2D ΔP {} mmHg vs lumped {} mmHg",
             r.row.severity,
             r.hyperaemia.dp_mean_mmhg,
-            dp_yt
+            dp_lumped
         );
         checked += 1;
     }

@@ -29,9 +29,10 @@
 //!
 //! ## Pressures
 //! P_a is the area-averaged pressure of the 2D inlet section, P_d the area-averaged pressure of
-//! the section [`Lesion2dSettings::probe_d`] diameters past the lesion centre (default 10 D, past
-//! the recirculation: the reattachment at the last cycle's peak hyperaemic inflow is saved per
-//! case, `reattachment_z_over_d`, and is ≤ 4 D in the default study). The 2D vessel is straight
+//! the section [`Lesion2dSettings::probe_d`] diameters past the lesion centre (default 15 D, past
+//! the recirculation: the reattachment at the last cycle's peak inflow is saved per case and
+//! state, `reattachment_z_over_d`, and is at most ≈ 11 D, at the 70 % irregular lesion in
+//! hyperaemia). The 2D vessel is straight
 //! with the radius of the 1D proximal LAD at the lesion centre and the 1D lesion length.
 //!
 //! In `study.csv`, `dp_mean_mmhg`, `dp_peak_mmhg`, `pa_mean_mmhg` and `pd_mean_mmhg` are those of
@@ -114,10 +115,11 @@ pub struct Lesion2dSettings {
     pub lesion_length_mm: f64,
     /// Straight length before the lesion in diameters, ≥ 0 (default 5).
     pub upstream_d: f64,
-    /// Straight length after the lesion in diameters, ≥ 0 (default 15).
+    /// Straight length after the lesion in diameters, ≥ 0 (default 20).
     pub downstream_d: f64,
     /// Distal probe (P_d) position past the lesion centre in diameters, > 0 and inside the
-    /// vessel (default 10).
+    /// vessel (default 15: past the recirculation, whose reattachment at the peak hyperaemic
+    /// inflow of the 70 % irregular lesion is ≈ 11 D).
     pub probe_d: f64,
     /// Ripple amplitude of irregular lesions ε / R0, in (0, 0.5) (default 0.05).
     pub irregularity_amplitude: f64,
@@ -138,8 +140,8 @@ impl Default for Lesion2dSettings {
             radius_mm: LAD_RADIUS_MM,
             lesion_length_mm: LAD_LESION_LENGTH_MM,
             upstream_d: 5.0,
-            downstream_d: 15.0,
-            probe_d: 10.0,
+            downstream_d: 20.0,
+            probe_d: 15.0,
             irregularity_amplitude: 0.05,
             irregularity_ripples: 6,
             mesh_level: 0,
@@ -683,8 +685,8 @@ pub struct StateResult {
     pub cycle_change_dp_mean_rel: f64,
     /// Reattachment past the lesion centre / D at the last cycle's peak inflow (None: none).
     pub reattachment_z_over_d: Option<f64>,
-    /// Young–Tsai ΔP at the mean flow, same geometry (smooth throat), the rheology's
-    /// high-shear viscosity [mmHg] (magnitude check).
+    /// Lumped estimate of ΔP at the mean flow, the rheology's high-shear viscosity
+    /// ([`young_tsai_dp`]: Young–Tsai lesion + Poiseuille straight vessel) [mmHg].
     pub young_tsai_dp_mmhg: f64,
     /// Newton iterations of the run.
     pub newton_iterations: u64,
@@ -1212,8 +1214,10 @@ pub fn run_network1d(inp: &Network1dInputs) -> Result<Network1dRecord, StudyErro
     })
 }
 
-/// Young–Tsai ΔP [Pa] of the study's lesion (smooth throat of the given severity) at steady
-/// flow `q` [m³/s] with viscosity `mu` [Pa·s].
+/// Lumped estimate of the 2D ΔP = P_a − P_d [Pa] at steady flow `q` [m³/s] with viscosity `mu`
+/// [Pa·s]: the Young–Tsai law of the lesion (smooth throat of the given severity, the lesion
+/// length) plus Poiseuille's 8μLQ/(πR0⁴) for the straight vessel between the P_a section (the
+/// inlet) and the P_d section ([`Lesion2dSettings::probe_d`] past the lesion centre).
 pub fn young_tsai_dp(
     lesion: &Lesion2dSettings,
     severity: f64,
@@ -1224,10 +1228,11 @@ pub fn young_tsai_dp(
     let r0 = lesion.radius_mm * MM_M;
     let a0 = std::f64::consts::PI * r0 * r0;
     let delta = kind.radius_reduction(severity);
+    let ls = lesion.lesion_length_mm * MM_M;
     let yt = YoungTsai {
         reference_area: a0,
         throat_area: a0 * (1.0 - delta) * (1.0 - delta),
-        length: lesion.lesion_length_mm * MM_M,
+        length: ls,
         kt: 1.52,
         ku: 1.2,
     };
@@ -1235,7 +1240,10 @@ pub fn young_tsai_dp(
         density: BLOOD_DENSITY,
         viscosity: mu,
     };
-    yt.pressure_drop(q, 0.0, &blood).0
+    let d = 2.0 * r0;
+    let straight = lesion.upstream_d * d + (lesion.probe_d * d - 0.5 * ls).max(0.0);
+    let poiseuille = 8.0 * mu * straight * q / (std::f64::consts::PI * r0.powi(4));
+    yt.pressure_drop(q, 0.0, &blood).0 + poiseuille
 }
 
 /// The last cycle of a pulsatile run: times, P_a, P_d, Q (steps + 1 samples).
