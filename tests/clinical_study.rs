@@ -265,7 +265,8 @@ fn coarse_study_shows_the_seeds_findings_and_resumes() {
 }
 
 /// The coarse study over the seed's three severities and all four rheologies (24 cases):
-/// the seed's findings for every rheology. Slow in debug (≈ 2–3 min on 2 cores).
+/// the seed's findings for every rheology. Slow in debug: 116 s of CPU (159 s wall on the shared
+/// 2-core machine under load).
 #[test]
 #[ignore]
 fn coarse_study_all_rheologies() {

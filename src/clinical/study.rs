@@ -78,7 +78,8 @@ pub const LAD_LESION_LENGTH_MM: f64 = 10.0;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Network1dSettings {
-    /// Target grid spacing Δx of every vessel but the stenosed one [mm], > 0 (default 2).
+    /// Target grid spacing Δx of every vessel but the stenosed one [mm], > 0 (default 2: the
+    /// lesion's mean inflow within 2.2 % of a 1 mm grid, see the README).
     pub dx_mm: f64,
     /// Target grid spacing Δx of the stenosed proximal LAD [mm], > 0 (default 0.5: the cosine
     /// lesion needs a fine grid; at 2 mm the mean flow entering the 70 % lesion differs from the
@@ -125,12 +126,13 @@ pub struct Lesion2dSettings {
     pub irregularity_amplitude: f64,
     /// Ripples over an irregular lesion, ≥ 1 (default 6).
     pub irregularity_ripples: u32,
-    /// Mesh level 0–6 (default 0: within ≈ 1 % of level 1 in ΔP).
+    /// Mesh level 0–6 (default 0: with 100 steps per cycle, the 70 % lesions' mean ΔP is within
+    /// 5 % and FFR within 0.005 of level 1 with 200 steps, see the README).
     pub mesh_level: u32,
     /// BDF2 steps per cardiac cycle, ≥ 8 (default 100).
     pub steps_per_cycle: u32,
     /// Cardiac cycles per run, ≥ 2 (default 3); the last is analysed and its change from the
-    /// one before is saved.
+    /// one before is saved (≤ 4e-10 mmHg in ΔP in the default study).
     pub cycles: u32,
 }
 
