@@ -10,6 +10,7 @@ mod local2d;
 mod net1d;
 mod replay;
 mod schema;
+mod study;
 
 /// Coupled 1D arterial network / 2D lesion model for FFR and iFR of stenosed coronary arteries.
 ///
@@ -44,6 +45,8 @@ enum Command {
     Replay(replay::Args),
     /// Run the coupled 1D network / 2D lesion co-simulation (two supervised processes).
     Run(cosim::RunArgs),
+    /// Run the FFR / iFR / pressure-drop study (severities × rheologies × smooth/irregular).
+    Study(study::Args),
 }
 
 fn init_logging(verbose: u8, quiet: bool) {
@@ -70,6 +73,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Net1d(args) => net1d::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Run(args) => cosim::run(args),
+        Command::Study(args) => study::run(args),
     }
 }
 
