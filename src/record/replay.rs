@@ -16,7 +16,9 @@
 //!    [`ReplayOptions::looping`] it starts over until the stop flag is raised; at the end it keeps
 //!    the link open for [`ReplayOptions::linger`] (or until the partner leaves) so that
 //!    subscribers can take the last messages;
-//! 4. **export** — [`export_csv`] writes one CSV per selected channel instead.
+//! 4. **export** — [`export_csv`] writes one CSV per selected channel instead;
+//! 5. **drive** — [`drive::drive`] runs one participant live against the other's recorded
+//!    messages instead of publishing them, and compares its outputs with the recorded ones.
 //!
 //! # Who receives a replay
 //! The replayer is a [`Link`] user like any participant: it opens its link as
@@ -33,6 +35,8 @@
 //! `Link` user only accepts run headers from its own partner, so it sees them only when its
 //! partner is the recorded participant. Every other message is sent exactly as recorded: the
 //! JSON in the file decodes bit for bit into the `msgs` type.
+
+pub mod drive;
 
 use super::{Damage, ReadError, RecordedRun};
 use crate::msgs::{Participant, RunHeader, Topic};

@@ -3,6 +3,7 @@
 
 use anyhow::{bail, Context, Result};
 use hemocosim::msgs::{Participant, RunId, Topic};
+use hemocosim::record::replay::drive::{DriveOptions, Driven};
 use hemocosim::record::replay::{self, Rate, ReplayOptions, ReplayPlan};
 use hemocosim::record::RecordedRun;
 use hemocosim::transport::LinkOptions;
@@ -20,6 +21,15 @@ enum Transport {
     /// Peer-to-peer TCP (loopback by default; see --listen / --connect).
     #[cfg(feature = "zenoh")]
     Zenoh,
+}
+
+/// The participant `--drive` runs live.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum DriveSide {
+    /// The 2D lesion model.
+    Local2d,
+    /// The 1D network.
+    Net1d,
 }
 
 /// Arguments of `hemocosim replay`.
@@ -46,6 +56,23 @@ pub struct Args {
     /// columns log_time_ns, publish_time_ns, then the message fields with their units).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["transport", "looping", "rate"])]
     export_csv: Option<PathBuf>,
+
+    /// Run this participant live from the partner's recorded messages instead of publishing:
+    /// `local2d` is fed the recorded interface states, `net1d` the recorded lesion responses as
+    /// the 2D side's answers. Writes DIR/run.mcap and DIR/summary.json with `max_abs_diff`
+    /// between the new outputs and the recorded ones (0 for an unchanged solver). Needs --out.
+    #[arg(long, value_name = "SIDE", value_enum, requires = "out",
+          conflicts_with_all = ["info", "export_csv", "transport", "looping", "rate", "start", "end", "topics", "exclude"])]
+    drive: Option<DriveSide>,
+
+    /// Output folder of --drive.
+    #[arg(long, value_name = "DIR", requires = "drive")]
+    out: Option<PathBuf>,
+
+    /// With --drive: run the live participant with this scenario instead of the recorded one
+    /// (a changed model; keep the recorded coupling windows and scheme).
+    #[arg(long, value_name = "SCENARIO.toml", requires = "drive")]
+    scenario: Option<PathBuf>,
 
     /// The bus to republish on [default: iceoryx2].
     #[arg(long, value_enum)]
@@ -187,6 +214,53 @@ fn damaged(plan: &ReplayPlan, did: &str) -> Result<()> {
     }
 }
 
+/// `--drive`: prints the comparison; exits non-zero when the drive stopped early.
+fn drive(args: &Args, side: DriveSide, out: &std::path::Path) -> Result<()> {
+    let scenario = args
+        .scenario
+        .as_deref()
+        .map(hemocosim::cosim::Scenario::load)
+        .transpose()?;
+    let opts = DriveOptions {
+        driven: match side {
+            DriveSide::Local2d => Driven::Local2d,
+            DriveSide::Net1d => Driven::Net1d,
+        },
+        out_dir: out.to_path_buf(),
+        scenario,
+    };
+    let r = replay::drive::drive(&args.file, &opts)?;
+    println!(
+        "drove {} live: {} messages compared, max_abs_diff {:e}{}",
+        r.driven.name(),
+        r.compared,
+        r.max_abs_diff,
+        if r.sequence_mismatches > 0 || r.unmatched > 0 {
+            format!(
+                " ({} out of sequence, {} beyond the recording)",
+                r.sequence_mismatches, r.unmatched
+            )
+        } else {
+            String::new()
+        }
+    );
+    for (field, d) in &r.max_abs_diff_by_field {
+        println!("  {field:<36} {:e}", d.max_abs_diff);
+    }
+    println!(
+        "wrote {} and {}",
+        r.new_recording.display(),
+        out.join("summary.json").display()
+    );
+    match &r.stopped {
+        None => Ok(()),
+        Some(why) => bail!(
+            "the drive stopped early, after {} compared messages: {why}",
+            r.compared
+        ),
+    }
+}
+
 /// Runs the subcommand.
 #[cfg_attr(
     not(any(feature = "iceoryx2", feature = "zenoh")),
@@ -197,6 +271,9 @@ pub fn run(args: Args) -> Result<()> {
         let run = RecordedRun::open_any_version(&args.file)?;
         print_info(&run);
         return Ok(());
+    }
+    if let (Some(side), Some(out)) = (args.drive, &args.out) {
+        return drive(&args, side, out);
     }
     let opts = options(&args)?;
     let run = RecordedRun::open(&args.file)?;

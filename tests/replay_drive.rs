@@ -1,0 +1,248 @@
+//! `hemocosim replay RUN.mcap --drive local2d|net1d`: one participant runs live against the
+//! other's recorded messages and its outputs are compared with the recorded ones.
+//!
+//! The reference of every comparison is the recording itself: a drive of the unchanged solver
+//! must reproduce the recorded messages bit for bit (the co-simulation's determinism, which
+//! `cosim_transports` checks across transports), and a changed model must not.
+
+mod cosim_util;
+
+use cosim_util::*;
+use hemocosim::cosim::{run_in_process, Net1dOptions, Scenario, SchemeName};
+use hemocosim::coupling::AcceleratorKind;
+use hemocosim::msgs::{flags, InterfaceState, RunId, SCHEMA_VERSION};
+use hemocosim::record::replay::drive::{drive, DriveError, DriveOptions, DriveReport, Driven};
+use hemocosim::record::{ReadError, RecordedRun, RecorderOptions, META_RUN};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+use std::time::Duration;
+
+/// A cheap implicit coupled scenario: the coarse mesh of `fast_scenario`, 20 ms windows with
+/// two 10 ms 2D steps each, IQN-ILS — 50 windows with implicit iterations and restores.
+fn implicit_scenario() -> Scenario {
+    let mut s = fast_scenario();
+    s.coupling.window_s = 20e-3;
+    s.lesion.dt_s = 10e-3;
+    s.coupling.scheme = SchemeName::Implicit;
+    s.coupling.accelerator = AcceleratorKind::IqnIls {
+        omega0: 1.0,
+        reuse: 2,
+        filter: 1e-10,
+    };
+    s
+}
+
+/// The recording every test drives from, made once per test process (small chunks, so that a
+/// truncated copy keeps most of it).
+fn recording() -> &'static PathBuf {
+    static REC: OnceLock<PathBuf> = OnceLock::new();
+    REC.get_or_init(|| {
+        let dir = tmp_dir("drive-recorded");
+        let mut opts = Net1dOptions::new(&dir);
+        opts.recorder = RecorderOptions {
+            chunk_size: 4096,
+            ..Default::default()
+        };
+        let id = RunId::new(&run_id("drive")).unwrap();
+        run_in_process(&implicit_scenario(), id, &opts).unwrap();
+        dir.join("run.mcap")
+    })
+}
+
+fn drive_to(path: &Path, driven: Driven, name: &str, scenario: Option<Scenario>) -> DriveReport {
+    let out = tmp_dir(name);
+    drive(
+        path,
+        &DriveOptions {
+            driven,
+            out_dir: out,
+            scenario,
+        },
+    )
+    .unwrap()
+}
+
+fn read_summary(r: &DriveReport) -> serde_json::Value {
+    let dir = r.new_recording.parent().unwrap();
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// Driving the 2D side from the recorded interface states (implicit iterations with
+/// `RESTORED` included) reproduces every recorded lesion response bit for bit:
+/// `max_abs_diff` is exactly 0 in every field, in `summary.json` too, and the new recording
+/// holds the same interface states.
+#[test]
+fn drive_local2d_is_bit_exact() {
+    let rec = RecordedRun::open(recording()).unwrap();
+    let states: Vec<InterfaceState> = messages(&rec);
+    assert!(
+        states.iter().any(|s| s.flags & flags::RESTORED != 0),
+        "the recording has restored iterations"
+    );
+    let r = drive_to(recording(), Driven::Local2d, "drive-2d", None);
+    eprintln!("{r:#?}");
+    assert!(r.complete, "{:?}", r.stopped);
+    assert_eq!(r.compared, states.len() as u64, "one response per state");
+    assert_eq!(r.max_abs_diff, 0.0);
+    assert_eq!(r.sequence_mismatches, 0);
+    assert_eq!(r.unmatched, 0);
+    assert!(r.max_abs_diff_by_field.contains_key("LesionResponse.dp_pa"));
+    assert!(r
+        .max_abs_diff_by_field
+        .values()
+        .all(|f| f.max_abs_diff == 0.0));
+    let json = read_summary(&r);
+    assert_eq!(json["max_abs_diff"].as_f64(), Some(0.0));
+    assert_eq!(json["driven"], "local2d");
+    let new = RecordedRun::open(&r.new_recording).unwrap();
+    let new_states: Vec<InterfaceState> = messages(&new);
+    assert_eq!(new_states, states);
+}
+
+/// Driving the 1D side with the recorded lesion responses as the 2D answers reproduces every
+/// recorded interface state and coupling-iteration residual bit for bit.
+#[test]
+fn drive_net1d_is_bit_exact() {
+    let rec = RecordedRun::open(recording()).unwrap();
+    let states: Vec<InterfaceState> = messages(&rec);
+    let r = drive_to(recording(), Driven::Net1d, "drive-1d", None);
+    eprintln!("{r:#?}");
+    assert!(r.complete, "{:?}", r.stopped);
+    assert_eq!(r.max_abs_diff, 0.0);
+    assert_eq!(r.sequence_mismatches, 0);
+    assert_eq!(r.unmatched, 0);
+    assert!(r.compared > states.len() as u64, "states and iterations");
+    for f in ["InterfaceState.p_distal_pa", "CouplingIteration.residual_p"] {
+        assert_eq!(r.max_abs_diff_by_field[f].max_abs_diff, 0.0, "{f}");
+    }
+    let dir = r.new_recording.parent().unwrap();
+    assert!(dir.join("net1d_summary.json").exists());
+    assert_eq!(read_summary(&r)["max_abs_diff"].as_f64(), Some(0.0));
+}
+
+/// A changed 2D model (Newtonian blood instead of Carreau–Yasuda) driven by the same states
+/// answers differently, and the report says by how much: the pressure drop differs (the
+/// shear-thinning viscosity is lower than the Newtonian 3.5 mPa·s at the lesion's shear
+/// rates, so the drops cannot agree).
+#[test]
+fn changed_2d_model_is_reported() {
+    let mut s = implicit_scenario();
+    s.lesion.rheology = "newtonian".into();
+    let r = drive_to(recording(), Driven::Local2d, "drive-2d-newtonian", Some(s));
+    eprintln!("{r:#?}");
+    assert!(!r.recorded_scenario);
+    assert!(r.complete);
+    assert!(r.max_abs_diff > 0.0);
+    assert!(r.max_abs_diff_by_field["LesionResponse.dp_pa"].max_abs_diff > 1e-3);
+    assert!(read_summary(&r)["max_abs_diff"].as_f64().unwrap() > 0.0);
+}
+
+/// A changed 1D model (Courant number 0.5 instead of 0.9: other 1D time steps) gives other
+/// interface states; where its implicit iterations part from the recorded ones the drive
+/// stops and says so.
+#[test]
+fn changed_1d_model_is_reported() {
+    let mut s = implicit_scenario();
+    s.network.cfl = 0.5;
+    let r = drive_to(recording(), Driven::Net1d, "drive-1d-cfl", Some(s));
+    eprintln!("{r:#?}");
+    assert!(r.compared > 0);
+    assert!(r.max_abs_diff_by_field["InterfaceState.p_proximal_pa"].max_abs_diff > 0.0);
+    if let Some(why) = &r.stopped {
+        assert!(why.contains("left the recorded exchanges"), "{why}");
+    }
+}
+
+/// A truncated recording drives the 2D side up to the damage: every response before it is
+/// still bit-exact, the report and the command say where it stopped, and the command exits
+/// non-zero.
+#[test]
+fn damaged_recording_drives_up_to_the_damage() {
+    let bytes = std::fs::read(recording()).unwrap();
+    let dir = tmp_dir("drive-damaged");
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let whole: Vec<InterfaceState> = messages(&RecordedRun::open(recording()).unwrap());
+    let r = drive_to(&cut, Driven::Local2d, "drive-damaged-out", None);
+    eprintln!("{r:#?}");
+    assert!(!r.complete);
+    let why = r.stopped.as_deref().unwrap();
+    assert!(why.contains("damaged"), "{why}");
+    assert!(r.damage.is_some());
+    assert!(r.compared > 0 && r.compared < whole.len() as u64);
+    assert_eq!(r.max_abs_diff, 0.0);
+
+    let out = dir.join("cli");
+    let child = spawn(&[
+        "replay",
+        cut.to_str().unwrap(),
+        "--drive",
+        "local2d",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let o = wait_with_timeout(child, Duration::from_secs(120));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("stopped early") && err.contains("damaged"),
+        "{err}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(json["complete"], false);
+    assert_eq!(json["max_abs_diff"].as_f64(), Some(0.0));
+}
+
+/// A file of another wire schema version is refused, naming both versions.
+#[test]
+fn other_schema_version_is_refused() {
+    let dir = tmp_dir("drive-foreign");
+    let path = dir.join("foreign.mcap");
+    {
+        let file = std::fs::File::create(&path).unwrap();
+        let mut w = mcap::Writer::new(std::io::BufWriter::new(file)).unwrap();
+        w.write_metadata(&mcap::records::Metadata {
+            name: META_RUN.into(),
+            metadata: BTreeMap::from([
+                (
+                    "schema_version".to_string(),
+                    (SCHEMA_VERSION + 1).to_string(),
+                ),
+                ("run_id".to_string(), "foreign".to_string()),
+            ]),
+        })
+        .unwrap();
+        w.finish().unwrap();
+    }
+    let e = drive(
+        &path,
+        &DriveOptions {
+            driven: Driven::Local2d,
+            out_dir: dir.join("out"),
+            scenario: None,
+        },
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, DriveError::Read(ReadError::SchemaVersion { .. })),
+        "{e}"
+    );
+    let out = dir.join("cli");
+    let child = spawn(&[
+        "replay",
+        path.to_str().unwrap(),
+        "--drive",
+        "net1d",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let o = wait_with_timeout(child, Duration::from_secs(60));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!("wire schema version {}", SCHEMA_VERSION + 1)),
+        "{err}"
+    );
+}
