@@ -38,7 +38,7 @@ pub mod summary;
 
 pub use local2d::{run_local2d, Local2dReport};
 pub use net1d::{run_net1d, Net1dOptions};
-pub use scenario::{Scenario, ScenarioError, SchemeName, TransportKind};
+pub use scenario::{InletInput, InletKind, Scenario, ScenarioError, SchemeName, TransportKind};
 pub use summary::Summary;
 
 use crate::coupling::CouplingError;
@@ -73,6 +73,12 @@ pub enum CosimError {
     Step1d {
         /// The solver's error.
         source: crate::network1d::solver::StepError,
+    },
+    /// The heart at the 1D inlet failed.
+    #[error("the heart at the 1D inlet failed: {source}")]
+    Heart {
+        /// The heart coupling's error.
+        source: crate::heart::CoupledError,
     },
     /// The coupling failed (no convergence, non-finite data, a participant's error).
     #[error("coupling step {step}: {source}")]
@@ -121,6 +127,15 @@ impl CosimError {
                 }
             }
             e => CosimError::Coupling { step, source: e },
+        }
+    }
+
+    /// Maps an error of the 1D side's own stepping (network, or heart and network): a network
+    /// error as [`CosimError::Step1d`], a heart error as [`CosimError::Heart`].
+    pub fn from_inlet(e: crate::heart::CoupledError) -> Self {
+        match e {
+            crate::heart::CoupledError::Network(source) => CosimError::Step1d { source },
+            source => CosimError::Heart { source },
         }
     }
 

@@ -14,17 +14,24 @@
 //! iteration index returning to 0 (the 2D side checkpoints when it sees iteration 0 of a new
 //! step); its restore sets [`flags::RESTORED`] on the next state (the 2D side restores its own
 //! checkpoint). The 1D side checkpoints its `State` by value.
+//!
+//! With `[inlet] kind = "heart"` the lumped heart drives the network's inlet: every 1D step
+//! of the warm-up and of the coupled windows is a [`HeartInlet::step`] (heart and network
+//! stepped together, as `hemocosim net1d --inlet heart` does), the cardiac period is the
+//! heart's, the heart's state is checkpointed with the network's, and `summary.json` gains the
+//! heart's indices over the last coupled beat.
 
-use super::scenario::{Scenario, SchemeName};
+use super::scenario::{InletKind, Scenario, SchemeName};
 use super::setup;
 use super::summary::{self, Summary};
 use super::CosimError;
 use crate::coupling::{Coupler, IterationReport, Participant as CouplingParticipant};
+use crate::heart::{CoupledError, HeartInlet, HeartState};
 use crate::msgs::{
     flags, CouplingIteration, InterfaceState, LesionResponse, Participant, StepTiming,
 };
 use crate::network1d::lumped::ExternalLesion;
-use crate::network1d::solver::{StepError, StepStats};
+use crate::network1d::solver::StepStats;
 use crate::network1d::{Simulation, State};
 use crate::record::{Recorder, RecorderOptions, RecordingLink};
 use crate::transport::{Link, LinkError};
@@ -67,12 +74,44 @@ impl Net1dOptions {
     }
 }
 
+/// The heart's indices gathered over one beat (the 1D inlet's pressure, the valve's flow).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BeatRecord {
+    /// Largest 1D inlet (aortic-root) pressure [Pa].
+    pub p_sys: f64,
+    /// Smallest 1D inlet pressure [Pa].
+    pub p_dia: f64,
+    /// Aortic-valve volume ∫Q_av dt [m³].
+    pub stroke_volume: f64,
+}
+
+impl BeatRecord {
+    const EMPTY: BeatRecord = BeatRecord {
+        p_sys: f64::MIN,
+        p_dia: f64::MAX,
+        stroke_volume: 0.0,
+    };
+}
+
+/// The heart at the 1D inlet, with its indices over the current and the last whole beat.
+#[derive(Debug, Clone)]
+pub struct HeartDrive {
+    /// The heart and its coupling to the inlet.
+    pub inlet: HeartInlet,
+    /// The beat in progress.
+    pub beat: BeatRecord,
+    /// The last whole beat.
+    pub last: Option<BeatRecord>,
+}
+
 /// The local 1D network as a coupling participant: advances to the window end with the 2D
 /// answer's linearised ΔP(Q) on the coupled link and reports the interface state.
 #[derive(Debug)]
 pub struct Net1dSide {
     /// The network, solver and state.
     pub sim: Simulation,
+    /// The heart driving the inlet, if the scenario says so.
+    pub heart: Option<HeartDrive>,
     /// The coupled link.
     pub link: usize,
     /// One-way: keep the network's Young–Tsai model, ignore the 2D answers.
@@ -92,6 +131,7 @@ impl Net1dSide {
     pub fn new(sim: Simulation, link: usize, one_way: bool, explicit: bool) -> Self {
         Self {
             sim,
+            heart: None,
             link,
             one_way,
             extrapolate: explicit,
@@ -99,6 +139,48 @@ impl Net1dSide {
             acc: StepStats::default(),
             solve_ns: 0,
             steps: 0,
+        }
+    }
+
+    /// Advances the network (and the heart, if it drives the inlet) to `t_end` [s] in
+    /// CFL-limited steps; returns the steps taken.
+    pub fn advance_network(
+        &mut self,
+        t_end: f64,
+        acc: &mut StepStats,
+    ) -> Result<u64, CoupledError> {
+        let Some(h) = &mut self.heart else {
+            return Ok(self.sim.advance_to(t_end, acc)?);
+        };
+        let sim = &mut self.sim;
+        let mut steps = 0;
+        while sim.state.t < t_end - 1e-12 {
+            let dt = sim
+                .solver
+                .stable_dt(&sim.network, &sim.state)
+                .min(t_end - sim.state.t);
+            let r = h
+                .inlet
+                .step(&sim.network, &mut sim.solver, &mut sim.state, dt)?;
+            h.beat.p_sys = h.beat.p_sys.max(r.p_inlet);
+            h.beat.p_dia = h.beat.p_dia.min(r.p_inlet);
+            h.beat.stroke_volume += r.heart.aortic_flow * dt;
+            acc.max_junction_iterations = acc
+                .max_junction_iterations
+                .max(r.stats.max_junction_iterations);
+            acc.max_junction_mass_error = acc
+                .max_junction_mass_error
+                .max(r.stats.max_junction_mass_error);
+            steps += 1;
+        }
+        Ok(steps)
+    }
+
+    /// Closes the heart's beat in progress (at a beat boundary) and starts the next.
+    pub fn begin_beat(&mut self) {
+        if let Some(h) = &mut self.heart {
+            h.last = Some(h.beat);
+            h.beat = BeatRecord::EMPTY;
         }
     }
 
@@ -113,14 +195,14 @@ impl Net1dSide {
 }
 
 impl CouplingParticipant for Net1dSide {
-    type Checkpoint = State;
-    type Error = StepError;
+    type Checkpoint = (State, Option<(HeartState, BeatRecord)>);
+    type Error = CoupledError;
 
     fn advance(
         &mut self,
         input: &crate::coupling::WindowInterpolant,
         output: &mut [f64],
-    ) -> Result<(), StepError> {
+    ) -> Result<(), CoupledError> {
         let t = Instant::now();
         let q_lin = input.end[1] * 1e-6;
         // Explicit coupling: the answer linearises the 2D step that has just been taken; its
@@ -139,7 +221,9 @@ impl CouplingParticipant for Net1dSide {
             ddp_dq: input.end[2] * 1e6,
         });
         self.sim.solver.set_external_lesion(self.link, model);
-        self.steps += self.sim.advance_to(input.t1, &mut self.acc)?;
+        let mut acc = self.acc;
+        self.steps += self.advance_network(input.t1, &mut acc)?;
+        self.acc = acc;
         output.copy_from_slice(&self.interface());
         self.solve_ns += t.elapsed().as_nanos() as u64;
         if self.extrapolate {
@@ -148,12 +232,19 @@ impl CouplingParticipant for Net1dSide {
         Ok(())
     }
 
-    fn checkpoint(&self) -> State {
-        self.sim.state.clone()
+    fn checkpoint(&self) -> Self::Checkpoint {
+        (
+            self.sim.state.clone(),
+            self.heart.as_ref().map(|h| (h.inlet.state, h.beat)),
+        )
     }
 
-    fn restore(&mut self, checkpoint: &State) {
-        self.sim.state.clone_from(checkpoint);
+    fn restore(&mut self, checkpoint: &Self::Checkpoint) {
+        self.sim.state.clone_from(&checkpoint.0);
+        if let (Some(h), Some((state, beat))) = (&mut self.heart, checkpoint.1) {
+            h.inlet.state = state;
+            h.beat = beat;
+        }
     }
 }
 
@@ -348,7 +439,19 @@ fn drive<K: Link>(
         field: "network",
         detail: e.to_string(),
     })?;
-    let period = sim.period();
+    let heart = match s.inlet.kind {
+        InletKind::Network => None,
+        InletKind::Heart => Some(HeartDrive {
+            inlet: HeartInlet::new(s.inlet.heart, s.inlet.coupling)
+                .map_err(|e| CosimError::Scenario(super::ScenarioError::Inlet(e)))?,
+            beat: BeatRecord::EMPTY,
+            last: None,
+        }),
+    };
+    let period = match &heart {
+        Some(h) => h.inlet.heart().params().period,
+        None => sim.period(),
+    };
     let window = s.coupling.window_s;
     let per_cycle = (period / window).round();
     if per_cycle < 2.0 || (per_cycle * window - period).abs() > 1e-9 * period {
@@ -371,6 +474,7 @@ fn drive<K: Link>(
         s.coupling.one_way,
         s.coupling.scheme == SchemeName::Explicit,
     );
+    side.heart = heart;
 
     // Warm-up: the uncoupled network (Young–Tsai link) to a periodic state, in slices so that
     // heartbeats keep flowing while the 2D side waits for its first state.
@@ -384,9 +488,8 @@ fn drive<K: Link>(
             return Err(CosimError::Interrupted);
         }
         let t_end = period * k as f64 / WARMUP_SLICES as f64;
-        side.sim
-            .advance_to(t_end, &mut acc)
-            .map_err(|source| CosimError::Step1d { source })?;
+        side.advance_network(t_end, &mut acc)
+            .map_err(CosimError::from_inlet)?;
         if k % WARMUP_SLICES == 0 {
             let now = side.interface();
             if let Some(p) = prev_cycle {
@@ -432,6 +535,9 @@ fn drive<K: Link>(
             return Err(CosimError::Interrupted);
         }
         let t = t0 + k as f64 * window;
+        if k % per_cycle == 0 {
+            side.begin_beat();
+        }
         proxy.begin_step(k as u64);
         side.solve_ns = 0;
         iterations.clear();
@@ -504,6 +610,7 @@ fn drive<K: Link>(
             None => std::thread::sleep(Duration::from_millis(1)),
         }
     }
+    side.begin_beat();
     let rtt = std::mem::take(&mut proxy.rtt_us);
     let last = t_rec.len() - 1 - per_cycle;
     let input = summary::Inputs {
@@ -526,6 +633,7 @@ fn drive<K: Link>(
         coupled_wall_s: coupled_wall,
         wall_s: wall.elapsed().as_secs_f64(),
         site: &site,
+        heart: side.heart.as_ref().and_then(|h| h.last),
     };
     Ok(Summary::from_inputs(input))
 }

@@ -31,6 +31,9 @@ pub enum ScenarioError {
         /// The value given.
         value: String,
     },
+    /// A heart parameter of `[inlet]` is out of range.
+    #[error("scenario [inlet]: {0}")]
+    Inlet(#[source] crate::heart::ParamError),
 }
 
 fn bad(field: &'static str, constraint: impl Into<String>, value: impl ToString) -> ScenarioError {
@@ -297,6 +300,42 @@ impl TransportInput {
     }
 }
 
+/// What drives the 1D network's inlet.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InletKind {
+    /// The network's own inlet condition (`arterial61`: the sigmoid aortic pressure; default).
+    #[default]
+    Network,
+    /// The lumped heart (time-varying elastance ventricle, aortic valve, atrial filling),
+    /// coupled to the 1D inlet every 1D step ([`HeartInlet`](crate::heart::HeartInlet)); the
+    /// cardiac period is then the heart's.
+    Heart,
+}
+
+impl InletKind {
+    /// The name in files and on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            InletKind::Network => "network",
+            InletKind::Heart => "heart",
+        }
+    }
+}
+
+/// `[inlet]`: the 1D network's inlet. `[inlet.heart]` and `[inlet.coupling]` are the `[heart]`
+/// and `[inlet]` tables of a `hemocosim net1d --heart` file, used when `kind = "heart"`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InletInput {
+    /// `network` (default) or `heart`.
+    pub kind: InletKind,
+    /// The heart's parameters (units in [`HeartParams`](crate::heart::HeartParams)).
+    pub heart: crate::heart::HeartParams,
+    /// The heart–1D inlet coupling (iterations, tolerance [Pa], initial LV volume [m³]).
+    pub coupling: crate::heart::CouplingParams,
+}
+
 /// A coupled run. `Default` is the default scenario: `arterial61` with the 2D lesion in
 /// the proximal LAD, 70 % by area, Carreau–Yasuda blood, explicit coupling over iceoryx2.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -310,6 +349,8 @@ pub struct Scenario {
     pub coupling: CouplingInput,
     /// `[run]`.
     pub run: RunInput,
+    /// `[inlet]`.
+    pub inlet: InletInput,
     /// `[transport]`.
     pub transport: TransportInput,
 }
@@ -358,6 +399,13 @@ impl Scenario {
         }
         if !(n.cfl > 0.0 && n.cfl <= 1.0) {
             return Err(bad("network.cfl", "in (0, 1]", n.cfl));
+        }
+        if self.inlet.kind == InletKind::Heart {
+            self.inlet.heart.validate().map_err(ScenarioError::Inlet)?;
+            self.inlet
+                .coupling
+                .validate()
+                .map_err(ScenarioError::Inlet)?;
         }
         let l = &self.lesion;
         if !(l.severity > 0.0 && l.severity < 1.0) {

@@ -84,6 +84,26 @@ pub struct Summary {
     pub lesion_length_m: f64,
     /// Messages per topic in `run.mcap`.
     pub mcap_counts: BTreeMap<String, u64>,
+    /// What drove the 1D inlet: `network` or `heart`.
+    #[serde(default = "network_inlet")]
+    pub inlet: String,
+    /// Heart-driven runs: largest aortic-root (1D inlet) pressure over the last coupled beat
+    /// [mmHg].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub aortic_systolic_mmhg: Option<f64>,
+    /// Heart-driven runs: smallest aortic-root pressure over the last coupled beat [mmHg].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub aortic_diastolic_mmhg: Option<f64>,
+    /// Heart-driven runs: stroke volume × heart rate over the last coupled beat [L/min].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cardiac_output_l_min: Option<f64>,
+    /// Heart-driven runs: aortic-valve volume ∫Q_av dt of the last coupled beat [mL].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stroke_volume_ml: Option<f64>,
+}
+
+fn network_inlet() -> String {
+    "network".into()
 }
 
 /// What the 1D side gathered, for [`Summary::from_inputs`].
@@ -108,6 +128,7 @@ pub(crate) struct Inputs<'a> {
     pub coupled_wall_s: f64,
     pub wall_s: f64,
     pub site: &'a LesionSite,
+    pub heart: Option<super::net1d::BeatRecord>,
 }
 
 /// The `q`-quantile (0–1) of sorted data, nearest rank.
@@ -193,6 +214,11 @@ impl Summary {
             lesion_radius_m: i.site.radius,
             lesion_length_m: i.site.length,
             mcap_counts: BTreeMap::new(),
+            inlet: s.inlet.kind.as_str().to_string(),
+            aortic_systolic_mmhg: i.heart.map(|h| pa_to_mmhg(h.p_sys)),
+            aortic_diastolic_mmhg: i.heart.map(|h| pa_to_mmhg(h.p_dia)),
+            cardiac_output_l_min: i.heart.map(|h| h.stroke_volume * 1e3 * 60.0 / i.period),
+            stroke_volume_ml: i.heart.map(|h| h.stroke_volume / crate::units::ML_M3),
         }
     }
 
@@ -234,6 +260,17 @@ impl Summary {
             "transport / coupling", self.transport, self.coupling,
             if self.one_way { " (one-way)" } else { "" },
             "wall time", self.wall_time_s,
-        )
+        ) + &match (
+            self.aortic_systolic_mmhg,
+            self.aortic_diastolic_mmhg,
+            self.stroke_volume_ml,
+            self.cardiac_output_l_min,
+        ) {
+            (Some(sys), Some(dia), Some(sv), Some(co)) => format!(
+                "{:<22} {sys:.1} / {dia:.1} mmHg, stroke volume {sv:.1} mL, {co:.2} L/min\n",
+                "heart (aortic root)"
+            ),
+            _ => String::new(),
+        }
     }
 }

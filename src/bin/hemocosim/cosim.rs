@@ -2,7 +2,9 @@
 //! `--couple RUN_ID` mode of `hemocosim net1d` and `hemocosim local2d` (the participants).
 
 use anyhow::{bail, Context, Result};
-use hemocosim::cosim::{self, Net1dOptions, Scenario, SchemeName, Summary, TransportKind};
+use hemocosim::cosim::{
+    self, InletKind, Net1dOptions, Scenario, SchemeName, Summary, TransportKind,
+};
 use hemocosim::msgs::{Participant, RunId};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus};
@@ -170,6 +172,18 @@ pub struct RunArgs {
     /// Coupled cardiac cycles (after the scenario's warm-up cycles).
     #[arg(long)]
     cycles: Option<u32>,
+    /// What drives the 1D inlet (overrides the scenario's `[inlet] kind`): `network` (its own
+    /// inlet condition) or `heart` (the lumped left ventricle and aortic valve, coupled to the
+    /// inlet every 1D step; the cardiac period is the heart's, and summary.json then has
+    /// aortic_systolic_mmhg, aortic_diastolic_mmhg, cardiac_output_l_min, stroke_volume_ml
+    /// over the last coupled beat).
+    #[arg(long, value_parser = ["network", "heart"])]
+    inlet: Option<String>,
+    /// Heart parameters for `--inlet heart`: a TOML file with `[heart]` and `[inlet]` (the
+    /// file of `hemocosim net1d --heart`); replaces the scenario's `[inlet.heart]` and
+    /// `[inlet.coupling]`.
+    #[arg(long, value_name = "HEART.toml")]
+    heart: Option<PathBuf>,
     /// Output folder.
     #[arg(long, value_name = "DIR", default_value = "out/run")]
     out: PathBuf,
@@ -196,6 +210,24 @@ pub fn run(args: RunArgs) -> Result<()> {
     }
     if let Some(n) = args.cycles {
         s.run.cycles = n;
+    }
+    if let Some(i) = &args.inlet {
+        s.inlet.kind = if i == "heart" {
+            InletKind::Heart
+        } else {
+            InletKind::Network
+        };
+    }
+    if let Some(p) = &args.heart {
+        if s.inlet.kind != InletKind::Heart {
+            bail!("--heart needs --inlet heart (or [inlet] kind = \"heart\" in the scenario)");
+        }
+        let text = std::fs::read_to_string(p)
+            .with_context(|| format!("cannot read the heart file {}", p.display()))?;
+        let file: hemocosim::heart::HeartInletFile = toml::from_str(&text)
+            .map_err(|e| anyhow::anyhow!("{}: {}", p.display(), e.message()))?;
+        s.inlet.heart = file.heart;
+        s.inlet.coupling = file.inlet;
     }
     s.validate()?;
     let id = args.run_id.clone().unwrap_or_else(|| {
