@@ -155,5 +155,34 @@ fn cli_run_inlet_heart() {
     );
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
-    assert!(err.contains("period"), "{err}");
+    assert!(
+        err.contains("heart.period") && err.contains("heart.toml"),
+        "{err}"
+    );
+}
+
+/// The scenario-file form: `[inlet] kind = "heart"` with `[inlet.heart]` and
+/// `[inlet.coupling]` parses, round-trips through the TOML the participants receive, and a bad
+/// heart parameter or an unknown inlet kind is refused naming it.
+#[test]
+fn scenario_inlet_heart_table() {
+    let s = Scenario::parse(
+        "[inlet]\nkind = \"heart\"\n[inlet.heart]\nperiod = 1.0\n[inlet.coupling]\nmax_iterations = 3\n",
+    )
+    .unwrap();
+    s.validate().unwrap();
+    assert_eq!(s.inlet.kind, InletKind::Heart);
+    assert_eq!(s.inlet.heart.period, 1.0);
+    assert_eq!(s.inlet.coupling.max_iterations, 3);
+    assert_eq!(Scenario::parse(&s.to_toml()).unwrap(), s);
+    let bad = Scenario::parse("[inlet]\nkind = \"heart\"\n[inlet.coupling]\nmax_iterations = 0\n")
+        .unwrap()
+        .validate()
+        .unwrap_err()
+        .to_string();
+    assert!(bad.contains("inlet.coupling.max_iterations"), "{bad}");
+    let e = Scenario::parse("[inlet]\nkind = \"lung\"\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("lung"), "{e}");
 }

@@ -154,7 +154,7 @@ fn changed_1d_model_is_reported() {
     }
 }
 
-/// A truncated recording drives the 2D side up to the damage: every response before it is
+/// A truncated recording drives either side up to the damage: every output before it is
 /// still bit-exact, the report and the command say where it stopped, and the command exits
 /// non-zero.
 #[test]
@@ -172,6 +172,18 @@ fn damaged_recording_drives_up_to_the_damage() {
     assert!(r.damage.is_some());
     assert!(r.compared > 0 && r.compared < whole.len() as u64);
     assert_eq!(r.max_abs_diff, 0.0);
+
+    // The 1D side, from the same cut file: bit-exact until the answers run out.
+    let r1 = drive_to(&cut, Driven::Net1d, "drive-damaged-1d", None);
+    eprintln!("{r1:#?}");
+    assert!(!r1.complete);
+    let why = r1.stopped.as_deref().unwrap();
+    assert!(
+        why.contains("no recorded LesionResponse") && why.contains("damaged"),
+        "{why}"
+    );
+    assert!(r1.compared > 0);
+    assert_eq!(r1.max_abs_diff, 0.0);
 
     let out = dir.join("cli");
     let child = spawn(&[

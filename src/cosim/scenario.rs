@@ -32,7 +32,7 @@ pub enum ScenarioError {
         value: String,
     },
     /// A heart parameter of `[inlet]` is out of range.
-    #[error("scenario [inlet]: {0}")]
+    #[error("scenario: {0}")]
     Inlet(#[source] crate::heart::ParamError),
 }
 
@@ -401,11 +401,15 @@ impl Scenario {
             return Err(bad("network.cfl", "in (0, 1]", n.cfl));
         }
         if self.inlet.kind == InletKind::Heart {
-            self.inlet.heart.validate().map_err(ScenarioError::Inlet)?;
-            self.inlet
-                .coupling
-                .validate()
-                .map_err(ScenarioError::Inlet)?;
+            // The heart's errors name the field as in a heart file; say where it is here.
+            self.inlet.heart.validate().map_err(|mut e| {
+                e.field = format!("inlet.{}", e.field);
+                ScenarioError::Inlet(e)
+            })?;
+            self.inlet.coupling.validate().map_err(|mut e| {
+                e.field = e.field.replacen("inlet.", "inlet.coupling.", 1);
+                ScenarioError::Inlet(e)
+            })?;
         }
         let l = &self.lesion;
         if !(l.severity > 0.0 && l.severity < 1.0) {

@@ -226,6 +226,8 @@ pub fn run(args: RunArgs) -> Result<()> {
             .with_context(|| format!("cannot read the heart file {}", p.display()))?;
         let file: hemocosim::heart::HeartInletFile = toml::from_str(&text)
             .map_err(|e| anyhow::anyhow!("{}: {}", p.display(), e.message()))?;
+        file.validate()
+            .with_context(|| format!("heart file {}", p.display()))?;
         s.inlet.heart = file.heart;
         s.inlet.coupling = file.inlet;
     }
