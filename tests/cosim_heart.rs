@@ -18,7 +18,6 @@ fn heart_scenario() -> Scenario {
     s.lesion.dt_s = 10e-3;
     s.inlet.kind = InletKind::Heart;
     s.run.warmup_cycles = 3;
-    s.lesion.rheology = "newtonian".into();
     s
 }
 
@@ -28,12 +27,13 @@ fn heart_scenario() -> Scenario {
 /// cardiac output 4–8 L/min (Guyton & Hall, ch. 9 and 20); CO = SV × HR by definition (HR
 /// 75 /min from the heart's 0.8 s period); the run is paced by the heart's period (80 windows
 /// of 10 ms in one beat); the mean aortic pressure P_a lies between diastolic and systolic,
-/// and the lesion still gives a pressure drop (FFR < 1). Measured: 127.7 / 80.1 mmHg, SV
-/// 68.7 mL, CO 5.15 L/min (the uncoupled heart-driven arterial61 of `heart_inlet.rs`, a
+/// and the lesion still gives a pressure drop (FFR < 1). Measured: 127.8 / 80.1 mmHg, SV
+/// 68.6 mL, CO 5.15 L/min (the uncoupled heart-driven arterial61 of `heart_inlet.rs`, a
 /// second model of the same heart and network without the 2D lesion: 126.5 / 78.6 mmHg,
-/// 69.26 mL). Newtonian blood: with Carreau–Yasuda the 2D solver's relative Newton update does
-/// not converge at the near-zero late-diastolic LAD flow (~1e-9 m³/s) of the heart-driven
-/// network, whose coronary bed has no intramyocardial pressure yet.
+/// 69.26 mL). Carreau–Yasuda blood (the scenario's default): this run is also the regression
+/// test of the 2D solver at the near-zero late-diastolic LAD flow (~1e-9 m³/s) of the
+/// heart-driven network, where the undamped Newton iteration cycles between two states and the
+/// line-searched fallback of `LesionSolver::step` converges.
 #[test]
 fn heart_driven_coupled_run_is_physiological() {
     let s = heart_scenario();

@@ -510,6 +510,9 @@ pub struct LesionSolver {
     dx: Vec<f64>,
     hist: Vec<f64>,
     xtmp: Vec<f64>,
+    /// Trial point and its residual of the damped Newton fallback.
+    trial: Vec<f64>,
+    trial_res: Vec<f64>,
     sens: Vec<f64>,
     dp_weights: Vec<f64>,
     /// Cumulated time in assembly [s].
@@ -584,6 +587,8 @@ impl LesionSolver {
             dx: vec![0.0; n],
             hist: vec![0.0; n],
             xtmp: vec![0.0; n],
+            trial: vec![0.0; n],
+            trial_res: vec![0.0; n],
             sens: vec![0.0; n],
             dp_weights,
             time_assembly: 0.0,
@@ -738,6 +743,134 @@ impl LesionSolver {
         })
     }
 
+    /// Residual of the system at `x` into `res` (Dirichlet rows zeroed); returns its max norm.
+    #[allow(clippy::too_many_arguments)]
+    fn residual_into(
+        model: &LesionModel,
+        hist: &[f64],
+        x: &[f64],
+        p_out: f64,
+        a0: f64,
+        res: &mut [f64],
+    ) -> f64 {
+        let time = (a0 != 0.0).then_some(TimeTerm { a0, history: hist });
+        model
+            .asm
+            .assemble(&model.mesh, &model.phys, x, time, p_out, res, None);
+        for &d in &model.dirichlet {
+            res[d] = 0.0;
+        }
+        res.iter().fold(0.0, |m, r| m.max(r.abs()))
+    }
+
+    /// Exact Newton with a backtracking line search on the residual's max norm (the step is
+    /// halved, at most 6 times, until the residual decreases): the fallback of
+    /// [`LesionSolver::step`] when the undamped iteration does not converge. Converged on the
+    /// same relative update as [`LesionSolver::newton`], within 4 × `max_iter` iterations.
+    #[allow(clippy::too_many_arguments)]
+    fn newton_damped(
+        &mut self,
+        model: &LesionModel,
+        x: &mut [f64],
+        q: f64,
+        p_out: f64,
+        t: f64,
+        a0: f64,
+    ) -> Result<SolveStats, SolveError> {
+        model.set_dirichlet(x, q, t);
+        let nvel = 2 * model.mesh.nodes.len();
+        let mut stats = SolveStats::default();
+        let tol = if a0 != 0.0 {
+            self.newton.step_tol.max(self.newton.tol)
+        } else {
+            self.newton.tol
+        };
+        for it in 1..=4 * self.newton.max_iter {
+            let t0 = std::time::Instant::now();
+            let time = (a0 != 0.0).then_some(TimeTerm {
+                a0,
+                history: &self.hist,
+            });
+            model.asm.assemble(
+                &model.mesh,
+                &model.phys,
+                x,
+                time,
+                p_out,
+                &mut self.res,
+                Some(&mut self.jac[..]),
+            );
+            for &d in &model.dirichlet {
+                self.res[d] = 0.0;
+            }
+            for &s in &model.dir_slots {
+                self.jac[s] = 0.0;
+            }
+            for &s in &model.dir_diag {
+                self.jac[s] = 1.0;
+            }
+            self.time_assembly += t0.elapsed().as_secs_f64();
+            let r0 = self.res.iter().fold(0.0f64, |m, r| m.max(r.abs()));
+            self.factor(model, t)?;
+            self.factored_a0 = a0;
+            stats.factorizations += 1;
+            let mut dx = std::mem::take(&mut self.dx);
+            for (d, r) in dx.iter_mut().zip(&self.res) {
+                *d = -r;
+            }
+            self.solve_in_place(&mut dx);
+            // converged when the full Newton step is small (then it is taken undamped)
+            let (mut umax, mut dmax) = (0.0f64, 0.0f64);
+            for i in 0..nvel {
+                umax = umax.max((x[i] + dx[i]).abs());
+                dmax = dmax.max(dx[i].abs());
+            }
+            let full = if umax > 0.0 { dmax / umax } else { dmax };
+            let mut alpha = 1.0;
+            for _ in 0..=6 {
+                if full <= tol {
+                    break;
+                }
+                for ((y, xi), d) in self.trial.iter_mut().zip(x.iter()).zip(&dx) {
+                    *y = xi + alpha * d;
+                }
+                let r = Self::residual_into(
+                    model,
+                    &self.hist,
+                    &self.trial,
+                    p_out,
+                    a0,
+                    &mut self.trial_res,
+                );
+                if r.is_finite() && r < r0 {
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            let mut finite = true;
+            for (xi, d) in x.iter_mut().zip(&dx) {
+                *xi += alpha * d;
+                finite &= xi.is_finite();
+            }
+            self.dx = dx;
+            stats.iterations = it;
+            stats.residual = full;
+            tracing::trace!(it, alpha, full, "damped newton");
+            if !finite {
+                break;
+            }
+            if full <= tol {
+                return Ok(stats);
+            }
+        }
+        Err(SolveError::Diverged {
+            t,
+            q,
+            residual: stats.residual,
+            iterations: stats.iterations,
+        })
+    }
+
     /// Steady solution at flow `q` [m³/s] and outlet pressure `p_out` [Pa], by Newton with
     /// continuation in the flow rate from Stokes flow (the step shrinks when Newton fails).
     pub fn solve_steady(
@@ -805,7 +938,8 @@ impl LesionSolver {
 
     /// Advances `state` by one time step `dt` to flow `q` [m³/s] at the inlet and outlet
     /// pressure `p_out` [Pa] (both at the new time): BDF2 (BDF1 on the first step) with
-    /// modified Newton. On error the state is unchanged.
+    /// modified Newton; if that fails, again with a fresh Jacobian, and last exact Newton with
+    /// a line search. On error the state is unchanged.
     pub fn step(
         &mut self,
         model: &LesionModel,
@@ -844,9 +978,18 @@ impl LesionSolver {
                 x.copy_from_slice(&state.x);
                 match self.newton(model, &mut x, q, p_out, t_new, a0, true, false) {
                     Ok(s) => s,
-                    Err(e) => {
-                        self.xtmp = x;
-                        return Err(e);
+                    Err(_) => {
+                        // last resort: exact Newton with a backtracking line search on the
+                        // residual (shear-thinning blood near zero flow, where the undamped
+                        // iteration cycles between two states)
+                        x.copy_from_slice(&state.x);
+                        match self.newton_damped(model, &mut x, q, p_out, t_new, a0) {
+                            Ok(s) => s,
+                            Err(e) => {
+                                self.xtmp = x;
+                                return Err(e);
+                            }
+                        }
                     }
                 }
             }
