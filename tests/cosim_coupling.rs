@@ -122,3 +122,37 @@ fn one_way_reproduces_the_uncoupled_network() {
         assert_eq!(st.p_distal_pa.to_bits(), u.p_distal_pa.to_bits());
     }
 }
+
+/// Hyperaemia (coronary microvascular resistances divided by 4, the study's default) raises the
+/// lesion flow, so the coupled run's pressure drop grows and FFR falls below the resting Pd/Pa —
+/// the physiological reason FFR is measured in hyperaemia. The hyperaemic value is checked
+/// against an independent second method, the one-way study of `clinical::study` (same network,
+/// lesion and factor): FFR 0.887–0.933 for the 70 % lesions across rheologies and geometries
+/// (README, "The study"); the coarse coupled mesh here must land in the same band widened by
+/// 0.03. Measured: rest 0.982 (ΔP 222 Pa), hyperaemia 0.914 (ΔP 1033 Pa). A network without
+/// resistive outlets cannot be made hyperaemic: refused naming the field.
+#[test]
+fn hyperaemia_lowers_ffr_and_raises_the_pressure_drop() {
+    let rest_s = fast_scenario();
+    let mut hyp_s = fast_scenario();
+    hyp_s.network.hyperaemia_factor = Some(4.0);
+    let run = |s: &hemocosim::cosim::Scenario, tag: &str| {
+        let dir = tmp_dir(tag);
+        let id = RunId::new(&run_id(tag)).unwrap();
+        run_in_process(s, id, &Net1dOptions::new(&dir)).unwrap().0
+    };
+    let rest = run(&rest_s, "rest");
+    let hyp = run(&hyp_s, "hyperaemia");
+    eprintln!("{}\n{}", rest.table(), hyp.table());
+    assert!(rest.physiological_state.starts_with("rest"));
+    assert!(hyp.physiological_state.starts_with("hyperaemia"));
+    assert!(hyp.dp_mean_pa > 2.0 * rest.dp_mean_pa, "{rest:?} {hyp:?}");
+    assert!(hyp.ffr < rest.ffr - 0.03, "{rest:?} {hyp:?}");
+    assert!((0.857..0.963).contains(&hyp.ffr), "{hyp:?}");
+
+    let mut bad = fast_scenario();
+    bad.network.name = "arterial61".into();
+    bad.network.hyperaemia_factor = Some(4.0);
+    let e = setup::coupled_network(&bad).unwrap_err();
+    assert!(e.to_string().contains("network.hyperaemia_factor"), "{e}");
+}

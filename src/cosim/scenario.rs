@@ -48,7 +48,9 @@ fn bad(field: &'static str, constraint: impl Into<String>, value: impl ToString)
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NetworkInput {
-    /// Built-in network name (`arterial61`, …) or path of a network file (default `arterial61`).
+    /// Built-in network name (`arterial61`, …) or path of a network file (default
+    /// `arterial61-coronary-wk`: arterial61 with Reymond 2009 Windkessels on the three coronary
+    /// beds, so that coronary flow and its hyperaemic change are physiological).
     pub name: String,
     /// The vessel whose cosine stenosis the 2D model replaces (default `lad_proximal`).
     pub vessel: String,
@@ -59,16 +61,22 @@ pub struct NetworkInput {
     /// Courant number of the 1D time step, in (0, 1] (default 0.9). The 1D Δt is CFL-limited
     /// and the 1D side subcycles: it takes as many steps as it needs to land on each window end.
     pub cfl: f64,
+    /// Hyperaemia: the factor (> 1) by which the coronary microvascular resistances are divided
+    /// (every Windkessel and coronary outlet's resistances: in the built-in
+    /// `arterial61-coronary-*` networks, exactly the three coronary beds); maximal hyperaemia
+    /// lowers them about 3–5× (the study's default is 4). Absent (the default): rest.
+    pub hyperaemia_factor: Option<f64>,
 }
 
 impl Default for NetworkInput {
     fn default() -> Self {
         Self {
-            name: "arterial61".into(),
+            name: "arterial61-coronary-wk".into(),
             vessel: "lad_proximal".into(),
             scheme: SchemeKind::Lcg,
             dx_mm: 2.0,
             cfl: 0.9,
+            hyperaemia_factor: None,
         }
     }
 }
@@ -394,6 +402,11 @@ impl Scenario {
         if n.name.trim().is_empty() {
             return Err(bad("network.name", "a built-in name or a file", "\"\""));
         }
+        if let Some(f) = n.hyperaemia_factor {
+            if !(f.is_finite() && f > 1.0) {
+                return Err(bad("network.hyperaemia_factor", "> 1", f));
+            }
+        }
         if !(n.dx_mm.is_finite() && n.dx_mm > 0.0) {
             return Err(bad("network.dx_mm", "> 0", n.dx_mm));
         }
@@ -539,5 +552,12 @@ mod tests {
             .validate()
             .unwrap_err();
         assert!(e.to_string().contains("lesion.dt_s"), "{e}");
+        for f in ["1.0", "0.5", "nan"] {
+            let e = Scenario::parse(&format!("[network]\nhyperaemia_factor = {f}\n"))
+                .unwrap()
+                .validate()
+                .unwrap_err();
+            assert!(e.to_string().contains("network.hyperaemia_factor"), "{e}");
+        }
     }
 }

@@ -10,11 +10,20 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// The physiological state every scenario of this version is in: the network's outlets are
-/// not changed to model hyperaemia.
-pub const PHYSIOLOGICAL_STATE: &str = "rest: the network's outlet conditions are those of the \
-     resting circulation (no hyperaemic vasodilation is modelled), so `ffr` is the whole-cycle \
-     Pd/Pa at rest, an estimate of FFR that reads high against a hyperaemic measurement";
+/// The physiological state of scenario `s`, as `summary.json` states it.
+pub fn physiological_state(s: &Scenario) -> String {
+    match s.network.hyperaemia_factor {
+        None => "rest: the network's outlet conditions are those of the resting circulation, so \
+                 `ffr` is the whole-cycle Pd/Pa at rest (an estimate of FFR that reads high \
+                 against a hyperaemic measurement) and `ifr` is the resting wave-free ratio"
+            .to_string(),
+        Some(f) => format!(
+            "hyperaemia: coronary microvascular resistances divided by {f}, so `ffr` is the \
+             hyperaemic whole-cycle Pd/Pa (FFR); `ifr` is computed over the wave-free window of \
+             this hyperaemic run, which is not the resting iFR (run without hyperaemia for it)"
+        ),
+    }
+}
 
 /// The results of a coupled run (`DIR/summary.json`). Pressures in Pa unless the key says mmHg.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -190,7 +199,7 @@ impl Summary {
             dp_2d_mean_pa: dp_2d_mean,
             p_a_mean_mmhg: pa_to_mmhg(pa_mean),
             p_d_mean_mmhg: pa_to_mmhg(pd_mean),
-            physiological_state: PHYSIOLOGICAL_STATE.to_string(),
+            physiological_state: physiological_state(s),
             exchanges: rtt.len() as u64,
             windows: i.windows,
             iterations_max: i.iterations_max,
@@ -246,12 +255,17 @@ impl Summary {
     /// The short table printed at the end of a run.
     pub fn table(&self) -> String {
         let ifr = self.ifr.map_or("n/a".to_string(), |v| format!("{v:.3}"));
+        let ffr_label = if self.physiological_state.starts_with("hyperaemia") {
+            "FFR (hyperaemia)"
+        } else {
+            "FFR (rest, Pd/Pa)"
+        };
         format!(
             "{:<22} {}\n{:<22} {:.3}\n{:<22} {}\n{:<22} {:.2} mmHg ({:.1} Pa)\n{:<22} {:.1} / {:.1} mmHg\n\
              {:<22} {} ({} windows, {:.2} iterations per window)\n{:<22} {:.1} µs median, {:.1} µs p99\n\
              {:<22} {} / {}{}\n{:<22} {:.2} s\n",
             "network", self.network,
-            "FFR (rest, Pd/Pa)", self.ffr,
+            ffr_label, self.ffr,
             "iFR", ifr,
             "mean ΔP", pa_to_mmhg(self.dp_mean_pa), self.dp_mean_pa,
             "mean Pa / Pd", self.p_a_mean_mmhg, self.p_d_mean_mmhg,

@@ -169,6 +169,11 @@ pub struct RunArgs {
     /// One-way coupling: the 1D network keeps its Young–Tsai lesion and only drives the 2D model.
     #[arg(long)]
     one_way: bool,
+    /// Hyperaemia: divide the coronary microvascular resistances by FACTOR (> 1; about 3–5 at
+    /// maximal hyperaemia), so that `ffr` is a hyperaemic FFR (scenario key
+    /// `network.hyperaemia_factor`; default: rest).
+    #[arg(long, value_name = "FACTOR")]
+    hyperaemia: Option<f64>,
     /// Coupled cardiac cycles (after the scenario's warm-up cycles).
     #[arg(long)]
     cycles: Option<u32>,
@@ -204,6 +209,9 @@ pub fn run(args: RunArgs) -> Result<()> {
         } else {
             SchemeName::Explicit
         };
+    }
+    if let Some(f) = args.hyperaemia {
+        s.network.hyperaemia_factor = Some(f);
     }
     if args.one_way {
         s.coupling.one_way = true;
