@@ -261,3 +261,97 @@ fn cli_heart_inlet_rejects_bad_input() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("--inlet heart"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The heart drives the coronary intramyocardial pressure (Kim et al. 2010: P_im = P_LV for the
+/// left coronary beds), which makes the LAD flow diastolic-dominant in time with the heart's own
+/// beat. On `arterial61-coronary-kim` (Δx 4 mm, default heart, 4 beats) the distal-LAD
+/// diastolic-to-systolic peak velocity ratio (systole = the heart's ejection, aortic-root flow
+/// above 1 % of its peak) exceeds 1 (diastolic-dominant) and stays below 3.4, the normal-LAD
+/// value 2.08 ± 0.64 plus 2 SD (transthoracic Doppler, PMID 16932084, whose lower 2-SD bound
+/// 0.8 is below 1). Second method: the same run with P_im held at 0 through the solver hook
+/// loses the diastolic dominance (DSVR < 1), so the shape comes from the LV-driven P_im.
+/// Measured: 1.17, with P_im = 0: 0.58. The scales k of
+/// the outlets: 1 for the left beds (LAD, LCx; their tables peak at 120 mmHg), 25/120 for the
+/// RCA (its right-ventricle-like table). Pressures stay in the ranges of
+/// `heart_driven_arterial61_is_physiological`.
+#[test]
+fn lv_pressure_drives_the_coronary_intramyocardial_pressure() {
+    use hemocosim::heart::{intramyocardial_scales, Intramyocardial};
+    use hemocosim::network1d::solver::{Probe, Quantity, Site};
+    let net = builtin::by_name("arterial61-coronary-kim").unwrap();
+    let id = |name: &str| {
+        hemocosim::network1d::VesselId(
+            net.vessels.iter().position(|v| v.name == name).unwrap() as u32
+        )
+    };
+    let scales = intramyocardial_scales(&net);
+    assert_eq!(scales.len(), 3, "{scales:?}");
+    for (v, k) in &scales {
+        let name = &net.vessels[v.0 as usize].name;
+        let expect = if name.starts_with("rca") {
+            25.0 / 120.0
+        } else {
+            1.0
+        };
+        assert!((k - expect).abs() < 1e-12, "{name}: {k}");
+    }
+    let (lad, root) = (id("lad_distal"), net.inlet_vessel);
+    let opts = SolverOptions {
+        dx: Some(4e-3),
+        ..SolverOptions::default()
+    };
+    let probe = |vessel, site, quantity| Probe {
+        vessel,
+        site,
+        quantity,
+    };
+    let cfg = HeartDrivenConfig {
+        max_beats: 4,
+        tolerance: None,
+        samples_per_beat: 200,
+        probes: vec![
+            probe(lad, Site::Mid, Quantity::U),
+            probe(root, Site::Inlet, Quantity::Q),
+            probe(lad, Site::Mid, Quantity::Q),
+        ],
+    };
+    // (DSVR, mean distal-LAD flow, summary) with the LV driving P_im, or with P_im held at 0
+    let run = |drive: Intramyocardial| {
+        let mut sim = Simulation::new(net.clone(), &opts).unwrap();
+        if drive == Intramyocardial::Tables {
+            sim.solver.set_intramyocardial_pressure(Some(0.0));
+        }
+        let coupling = CouplingParams {
+            intramyocardial: drive,
+            ..CouplingParams::default()
+        };
+        let mut heart = HeartInlet::new(HeartParams::default(), coupling).unwrap();
+        let r = run_heart_driven(&mut sim, &mut heart, &cfg, |_, _| {}).unwrap();
+        let (u, q_root, q_lad) = (&r.samples[0], &r.samples[1], &r.samples[2]);
+        let q_peak = q_root.iter().cloned().fold(f64::MIN, f64::max);
+        let (mut sys, mut dia) = (f64::MIN, f64::MIN);
+        for (&v, &q) in u.iter().zip(q_root) {
+            if q > 0.01 * q_peak {
+                sys = sys.max(v);
+            } else {
+                dia = dia.max(v);
+            }
+        }
+        let mean_q = q_lad.iter().sum::<f64>() / q_lad.len() as f64;
+        (dia / sys, mean_q, r.summary)
+    };
+    let (dsvr, mean_q, s) = run(Intramyocardial::LeftVentricle);
+    let (dsvr0, _, _) = run(Intramyocardial::Tables);
+    eprintln!(
+        "LV-driven P_im: DSVR {dsvr:.2} (P_im = 0: {dsvr0:.2}), mean distal-LAD flow {:.3} ml/s, \
+         aortic {:.1}/{:.1} mmHg",
+        mean_q * 1e6,
+        s.aortic_systolic_mmhg,
+        s.aortic_diastolic_mmhg
+    );
+    assert!(dsvr > 1.0 && dsvr <= 3.4, "DSVR {dsvr}");
+    assert!(dsvr0 < 1.0, "DSVR with P_im = 0: {dsvr0}");
+    assert!(mean_q > 0.0);
+    assert!((100.0..140.0).contains(&s.aortic_systolic_mmhg), "{s:?}");
+    assert!((60.0..90.0).contains(&s.aortic_diastolic_mmhg), "{s:?}");
+}

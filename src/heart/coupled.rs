@@ -44,9 +44,9 @@
 use super::params::{HeartParams, ParamError};
 use super::run::{BeatIndices, HeartSummary, RunFacts};
 use super::solver::{HeartSolver, HeartState, HeartStep, LinearLoad, StepError};
-use crate::network1d::boundary::{area_for_flow, InletValue};
+use crate::network1d::boundary::{area_for_flow, InletValue, Outlet};
 use crate::network1d::solver::{Probe, StepError as NetStepError, StepStats};
-use crate::network1d::{tube, Network, Simulation, Solver, State};
+use crate::network1d::{tube, Network, Simulation, Solver, State, VesselId};
 use crate::units::ML_M3;
 use serde::{Deserialize, Serialize};
 
@@ -61,6 +61,25 @@ pub struct CouplingParams {
     pub tolerance_pa: f64,
     /// Initial left-ventricular volume [m³], > 0. Default 120 mL (the standalone heart's).
     pub initial_volume: f64,
+    /// What drives the intramyocardial pressure P_im of the network's coronary (Kim 2010)
+    /// outlets. Default `left-ventricle`.
+    pub intramyocardial: Intramyocardial,
+}
+
+/// The source of the coronary beds' intramyocardial pressure in a heart-driven run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Intramyocardial {
+    /// The outlets' own P_im(t) tables (timed by the network's inlet, not by the heart).
+    Tables,
+    /// The heart's LV pressure, each step (Kim et al. 2010: P_im = P_LV for the left coronary
+    /// beds): every coronary outlet gets P_im = k·P_LV(t) with k = the peak of its own P_im table
+    /// over the largest such peak in the network — 1 for the left beds, and for a right
+    /// coronary whose table follows the right ventricle (25 against 120 mmHg in
+    /// `arterial61-coronary-kim`) the same ratio of the LV pressure. A network without coronary
+    /// outlets is unaffected.
+    #[default]
+    LeftVentricle,
 }
 
 impl Default for CouplingParams {
@@ -69,6 +88,7 @@ impl Default for CouplingParams {
             max_iterations: 6,
             tolerance_pa: 1e-6,
             initial_volume: 120.0 * ML_M3,
+            intramyocardial: Intramyocardial::LeftVentricle,
         }
     }
 }
@@ -193,6 +213,33 @@ pub struct HeartInlet {
     /// The heart's state (plain data).
     pub state: HeartState,
     params: CouplingParams,
+    /// (coronary outlet vessel, k) of [`Intramyocardial::LeftVentricle`], found at the first
+    /// step.
+    p_im_scale: Option<Vec<(VesselId, f64)>>,
+}
+
+/// The coronary outlets of `net` and their P_im scale k (see [`Intramyocardial::LeftVentricle`]).
+pub fn intramyocardial_scales(net: &Network) -> Vec<(VesselId, f64)> {
+    let peaks: Vec<(VesselId, f64)> = net
+        .vessels
+        .iter()
+        .enumerate()
+        .filter_map(|(i, v)| match &v.outlet {
+            Some(Outlet::Coronary(c)) => {
+                let peak = c
+                    .p_im
+                    .as_ref()
+                    .map_or(0.0, |w| w.v.iter().fold(0.0f64, |m, x| m.max(*x)));
+                Some((VesselId(i as u32), peak))
+            }
+            _ => None,
+        })
+        .collect();
+    let top = peaks.iter().fold(0.0f64, |m, p| m.max(p.1));
+    peaks
+        .into_iter()
+        .map(|(v, p)| (v, if top > 0.0 { p / top } else { 1.0 }))
+        .collect()
 }
 
 impl HeartInlet {
@@ -204,6 +251,7 @@ impl HeartInlet {
             solver,
             state: HeartState::at_rest(coupling.initial_volume),
             params: coupling,
+            p_im_scale: None,
         })
     }
 
@@ -263,8 +311,21 @@ impl HeartInlet {
             (q_lin, p_lin, z) = (q, p, zq);
         };
         solver.set_inlet_override(Some(InletValue::Flow(out.aortic_flow)));
+        if self.params.intramyocardial == Intramyocardial::LeftVentricle {
+            let scales = self
+                .p_im_scale
+                .get_or_insert_with(|| intramyocardial_scales(net));
+            for &(v, k) in scales.iter() {
+                solver.set_intramyocardial_pressure_of(v, Some(k * out.lv_pressure));
+            }
+        }
         let stats = solver.step(net, st, dt);
         solver.set_inlet_override(None);
+        if let Some(scales) = &self.p_im_scale {
+            for &(v, _) in scales.iter() {
+                solver.set_intramyocardial_pressure_of(v, None);
+            }
+        }
         let stats = stats?;
         self.state = next;
         let g = solver.grid(v);

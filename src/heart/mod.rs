@@ -83,8 +83,8 @@ mod windkessel;
 
 pub use activation::Activation;
 pub use coupled::{
-    run_heart_driven, CoupledError, CouplingParams, HeartBeat, HeartDrivenConfig,
-    HeartDrivenReport, HeartInlet, HeartInletFile, InletStep,
+    intramyocardial_scales, run_heart_driven, CoupledError, CouplingParams, HeartBeat,
+    HeartDrivenConfig, HeartDrivenReport, HeartInlet, HeartInletFile, InletStep, Intramyocardial,
 };
 pub use params::{Atrium, HeartParams, ParamError, Valve, Ventricle, Windkessel3, DEFAULT_PERIOD};
 pub use run::{
