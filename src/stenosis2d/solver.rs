@@ -653,37 +653,8 @@ impl LesionSolver {
         let mut need_jac = force_jac || !self.factored || self.factored_a0 != a0;
         let mut prev_update = f64::INFINITY;
         for it in 1..=self.newton.max_iter {
-            let t0 = std::time::Instant::now();
-            let time = if a0 != 0.0 {
-                Some(TimeTerm {
-                    a0,
-                    history: &self.hist,
-                })
-            } else {
-                None
-            };
-            let jac = if need_jac {
-                Some(&mut self.jac[..])
-            } else {
-                None
-            };
-            let with_jac = jac.is_some();
-            model
-                .asm
-                .assemble(&model.mesh, &model.phys, x, time, p_out, &mut self.res, jac);
-            // Dirichlet rows: identity, residual 0 (x already holds the values)
-            for &d in &model.dirichlet {
-                self.res[d] = 0.0;
-            }
-            if with_jac {
-                for &s in &model.dir_slots {
-                    self.jac[s] = 0.0;
-                }
-                for &s in &model.dir_diag {
-                    self.jac[s] = 1.0;
-                }
-            }
-            self.time_assembly += t0.elapsed().as_secs_f64();
+            let with_jac = need_jac;
+            self.assemble_system(model, x, p_out, a0, with_jac);
             if with_jac {
                 self.factor(model, t)?;
                 self.factored_a0 = a0;
@@ -743,6 +714,40 @@ impl LesionSolver {
         })
     }
 
+    /// Assembles the residual at `x` (and the Jacobian if `with_jac`) into the solver's buffers,
+    /// the Dirichlet rows replaced by identity rows with residual 0 (`x` already holds the
+    /// values); the time term is BDF with leading coefficient `a0` (0: steady).
+    fn assemble_system(
+        &mut self,
+        model: &LesionModel,
+        x: &[f64],
+        p_out: f64,
+        a0: f64,
+        with_jac: bool,
+    ) {
+        let t0 = std::time::Instant::now();
+        let time = (a0 != 0.0).then_some(TimeTerm {
+            a0,
+            history: &self.hist,
+        });
+        let jac = with_jac.then_some(&mut self.jac[..]);
+        model
+            .asm
+            .assemble(&model.mesh, &model.phys, x, time, p_out, &mut self.res, jac);
+        for &d in &model.dirichlet {
+            self.res[d] = 0.0;
+        }
+        if with_jac {
+            for &s in &model.dir_slots {
+                self.jac[s] = 0.0;
+            }
+            for &s in &model.dir_diag {
+                self.jac[s] = 1.0;
+            }
+        }
+        self.time_assembly += t0.elapsed().as_secs_f64();
+    }
+
     /// Residual of the system at `x` into `res` (Dirichlet rows zeroed); returns its max norm.
     #[allow(clippy::too_many_arguments)]
     fn residual_into(
@@ -786,30 +791,7 @@ impl LesionSolver {
             self.newton.tol
         };
         for it in 1..=4 * self.newton.max_iter {
-            let t0 = std::time::Instant::now();
-            let time = (a0 != 0.0).then_some(TimeTerm {
-                a0,
-                history: &self.hist,
-            });
-            model.asm.assemble(
-                &model.mesh,
-                &model.phys,
-                x,
-                time,
-                p_out,
-                &mut self.res,
-                Some(&mut self.jac[..]),
-            );
-            for &d in &model.dirichlet {
-                self.res[d] = 0.0;
-            }
-            for &s in &model.dir_slots {
-                self.jac[s] = 0.0;
-            }
-            for &s in &model.dir_diag {
-                self.jac[s] = 1.0;
-            }
-            self.time_assembly += t0.elapsed().as_secs_f64();
+            self.assemble_system(model, x, p_out, a0, true);
             let r0 = self.res.iter().fold(0.0f64, |m, r| m.max(r.abs()));
             self.factor(model, t)?;
             self.factored_a0 = a0;
