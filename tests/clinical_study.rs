@@ -303,3 +303,90 @@ fn bad_study_input_names_the_field() {
         assert!(!dir.join("cases").exists(), "nothing ran");
     }
 }
+
+/// Regression: the default study stopped at `area70-power-law-irregular` in hyperaemia, where
+/// the level-0 2D run at T/100 steps diverges at t = 0.135 s (inflow 6.06 mL/s, the jet of the
+/// 70 % lesion at a throat Reynolds number of about 2000). The run is redone from its start at
+/// twice the steps per cycle, and the case finishes; the rest run, which converges at T/100, is
+/// left alone. Default 1D and 2D settings for that one case (the divergence depends on them).
+#[test]
+fn diverging_2d_run_is_redone_with_finer_steps() {
+    let study = Study::parse(
+        r#"
+severities = [0.7]
+severity_kind = "area"
+rheologies = ["power-law"]
+geometries = ["irregular"]
+"#,
+    )
+    .unwrap();
+    let dir = out_dir("refine");
+    let rep = run(&study, &dir);
+    let r = &rep.records[0];
+    assert_eq!(r.rest.steps_per_cycle, 100);
+    assert_eq!(r.hyperaemia.steps_per_cycle, 200);
+    assert!(r.row.ffr > 0.8 && r.row.ffr < 0.95, "{:?}", r.row);
+    // The saved record says so too.
+    let saved: CaseRecord = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("cases/area70-power-law-irregular.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(saved.hyperaemia.steps_per_cycle, 200);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The study two-way through the co-simulation (`coupled.enabled`, `hemocosim study --coupled`):
+/// coarse 1D grid, one coupled cycle after two warm-up cycles, the 70 % and 40 % smooth
+/// Newtonian lesions. Checked: the seed's severity ordering; each `study.csv` row is the
+/// hyperaemic (FFR, ΔP) and resting (iFR) run's own `summary.json`, whose recordings exist;
+/// a rerun resumes; and against the independent one-way study (the seed's method, 2D model
+/// driven by the 1D waveforms, P_d 10 D past the lesion instead of the 1D pressure 6 D past it)
+/// FFR agrees within 0.02 and ΔP within 25 %: the two-way feedback of the lesion's resistance on
+/// the coronary flow is small at these severities.
+#[test]
+fn coupled_study_runs_two_way_and_agrees_with_one_way() {
+    let mut study = coarse(&[0.4, 0.7], &["newtonian"]);
+    study.geometries = vec!["smooth".into()];
+    let one_way = run(&study, &out_dir("oneway"));
+    study.coupled.enabled = true;
+    study.coupled.run.cycles = 1;
+    study.coupled.run.warmup_cycles = 2;
+    study.validate().unwrap();
+    let dir = out_dir("coupled");
+    let rep = run(&study, &dir);
+    assert_eq!(rep.cases.len(), 2);
+    assert!(rep.records.is_empty());
+    assert_eq!(rep.coupled_records.len(), 2);
+    let (c40, c70) = (&rep.cases[0], &rep.cases[1]);
+    assert!(c70.ffr < c40.ffr && c70.ifr < c40.ifr, "{c40:?} {c70:?}");
+    assert!(c70.dp_mean_mmhg > c40.dp_mean_mmhg);
+    for (r, ow) in rep.coupled_records.iter().zip(&one_way.cases) {
+        let id = r.inputs.case.id();
+        let summary = |state: &str| -> serde_json::Value {
+            let p = dir.join(format!("coupled/{id}-{state}/summary.json"));
+            assert!(dir.join(format!("coupled/{id}-{state}/run.mcap")).exists());
+            serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+        };
+        let (rest, hyper) = (summary("rest"), summary("hyperaemia"));
+        assert_eq!(r.row.ffr, hyper["ffr"].as_f64().unwrap());
+        assert_eq!(r.row.ifr, rest["ifr"].as_f64().unwrap());
+        assert_eq!(
+            r.row.dp_mean_mmhg,
+            pa_to_mmhg(hyper["dp_mean_pa"].as_f64().unwrap())
+        );
+        assert!(hyper["physiological_state"]
+            .as_str()
+            .unwrap()
+            .starts_with("hyperaemia"));
+        assert!((r.row.ffr - ow.ffr).abs() < 0.02, "{:?} vs {ow:?}", r.row);
+        assert!(
+            (r.row.dp_mean_mmhg / ow.dp_mean_mmhg - 1.0).abs() < 0.25,
+            "{:?} vs {ow:?}",
+            r.row
+        );
+    }
+    let again = run(&study, &dir);
+    assert!(again.cases_ran.is_empty());
+    assert_eq!(again.cases, rep.cases);
+    let _ = std::fs::remove_dir_all(&dir);
+}

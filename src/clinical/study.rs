@@ -39,6 +39,9 @@
 //! the hyperaemic run (the state of FFR = pd/pa); the resting figures, the wave-free ΔP and the
 //! detected wave-free windows are in `cases/<id>.json`.
 
+mod coupled;
+pub use coupled::{CoupledCaseInputs, CoupledCaseRecord, CoupledSettings};
+
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -66,7 +69,7 @@ use crate::stenosis2d::LesionSolver;
 use crate::units::{pa_to_mmhg, ML_M3, MMHG_PA, MM_M};
 
 /// Bumped whenever the runner changes what a saved job means, so old saves are redone.
-const SAVE_VERSION: u32 = 1;
+const SAVE_VERSION: u32 = 2;
 
 /// Radius of the `arterial61` proximal LAD at its stenosis centre [mm] (Ø 3.8 → 3.066 mm over
 /// 15 mm, centre at 7.5 mm).
@@ -173,6 +176,8 @@ pub struct Study {
     pub network1d: Network1dSettings,
     /// `[lesion2d]`.
     pub lesion2d: Lesion2dSettings,
+    /// `[coupled]`: run the 2D stage through the two-way co-simulation instead (`--coupled`).
+    pub coupled: CoupledSettings,
 }
 
 impl Default for Study {
@@ -185,6 +190,7 @@ impl Default for Study {
             hyperaemia_factor: 4.0,
             network1d: Network1dSettings::default(),
             lesion2d: Lesion2dSettings::default(),
+            coupled: CoupledSettings::default(),
         }
     }
 }
@@ -278,6 +284,16 @@ pub enum StudyError {
     /// A worker thread panicked.
     #[error("a study worker panicked: {0}")]
     Panic(String),
+    /// A coupled (two-way co-simulation) run of a case failed, or its settings are invalid.
+    #[error("case {case} ({state}), coupled run: {cause}")]
+    Coupled {
+        /// The case id (`settings` for the `[coupled]` settings).
+        case: String,
+        /// `rest` or `hyperaemia`.
+        state: &'static str,
+        /// The cause.
+        cause: String,
+    },
 }
 
 fn field_err(field: &str, constraint: &'static str, value: impl std::fmt::Debug) -> StudyError {
@@ -473,7 +489,7 @@ impl Study {
         for c in self.cases()? {
             self.lesion_case(&c)?;
         }
-        Ok(())
+        coupled::validate(self)
     }
 
     fn rheology_list(&self) -> Result<Vec<Rheology>, StudyError> {
@@ -692,6 +708,9 @@ pub struct StateResult {
     pub young_tsai_dp_mmhg: f64,
     /// Newton iterations of the run.
     pub newton_iterations: u64,
+    /// BDF2 steps per cycle the run used: `lesion2d.steps_per_cycle`, doubled for each rerun
+    /// after a divergence (see [`MAX_STEP_DOUBLINGS`]).
+    pub steps_per_cycle: u32,
 }
 
 /// The landmarks of a detected wave-free window (record times of the analysed cycle) [s].
@@ -795,8 +814,10 @@ pub enum StudyEvent {
 pub struct StudyReport {
     /// The rows, in [`Study::cases`] order.
     pub cases: Vec<StudyCase>,
-    /// The full case records, same order.
+    /// The full case records of a one-way study, same order (empty for a coupled one).
     pub records: Vec<CaseRecord>,
+    /// The full case records of a coupled study (`coupled.enabled`), same order (else empty).
+    pub coupled_records: Vec<CoupledCaseRecord>,
     /// Table 1 rows (rest), per severity.
     pub table1: Vec<Table1Row>,
     /// The 1D runs, per severity rest then hyperaemia.
@@ -832,6 +853,83 @@ fn save<T: Serialize>(path: &Path, value: &T) -> Result<(), StudyError> {
     let tmp = path.with_extension("json.tmp");
     std::fs::write(&tmp, text).map_err(|e| err(e.to_string()))?;
     std::fs::rename(&tmp, path).map_err(|e| err(e.to_string()))
+}
+
+/// A saved job: its inputs and their hash.
+trait Saved<I> {
+    fn saved_inputs(&self) -> (&str, &I);
+}
+
+impl Saved<Network1dInputs> for Network1dRecord {
+    fn saved_inputs(&self) -> (&str, &Network1dInputs) {
+        (&self.inputs_hash, &self.inputs)
+    }
+}
+
+impl Saved<CaseInputs> for CaseRecord {
+    fn saved_inputs(&self) -> (&str, &CaseInputs) {
+        (&self.inputs_hash, &self.inputs)
+    }
+}
+
+impl Saved<CoupledCaseInputs> for CoupledCaseRecord {
+    fn saved_inputs(&self) -> (&str, &CoupledCaseInputs) {
+        (&self.inputs_hash, &self.inputs)
+    }
+}
+
+/// The saves `dir/<id>.json` of `inputs` whose inputs are unchanged (None: to run).
+fn load_saved<I, R>(dir: &Path, inputs: &[I], id: impl Fn(&I) -> String) -> Vec<Option<R>>
+where
+    I: Serialize + PartialEq,
+    R: Saved<I> + for<'de> Deserialize<'de>,
+{
+    inputs
+        .iter()
+        .map(|inp| {
+            let saved: Option<R> = read_saved(&dir.join(format!("{}.json", id(inp))));
+            saved.filter(|r| {
+                let (hash, saved_inp) = r.saved_inputs();
+                hash == inputs_hash(inp) && saved_inp == inp
+            })
+        })
+        .collect()
+}
+
+/// Indices of the jobs still to run.
+fn todo<R>(done: &[Option<R>]) -> Vec<usize> {
+    (0..done.len()).filter(|&i| done[i].is_none()).collect()
+}
+
+/// Runs the jobs `todo` of `inputs` on `threads` workers; each result is saved at once to
+/// `dir/<id>.json`, reported to `on_done` and put in `done`. Returns the ids run.
+#[allow(clippy::too_many_arguments)]
+fn run_saved<I: Sync, R: Send + Serialize>(
+    todo: &[usize],
+    inputs: &[I],
+    threads: usize,
+    dir: &Path,
+    id: impl Fn(&I) -> String,
+    work: impl Fn(&I) -> Result<R, StudyError> + Sync,
+    mut on_done: impl FnMut(&str, &R),
+    done: &mut [Option<R>],
+) -> Result<Vec<String>, StudyError> {
+    let mut ran = Vec::new();
+    run_queue(
+        todo,
+        threads,
+        |&i| work(&inputs[i]),
+        |k, rec| {
+            let i = todo[k];
+            let id = id(&inputs[i]);
+            save(&dir.join(format!("{id}.json")), &rec)?;
+            on_done(&id, &rec);
+            ran.push(id);
+            done[i] = Some(rec);
+            Ok(())
+        },
+    )?;
+    Ok(ran)
 }
 
 /// Runs `jobs` closures on `threads` scoped workers pulling from a shared index; results come
@@ -905,7 +1003,11 @@ pub fn run_study(
     let (severities, kind) = study.severities()?;
     let cases = study.cases()?;
     let dir_1d = dir.join("network1d");
-    let dir_cases = dir.join("cases");
+    let dir_cases = dir.join(if study.coupled.enabled {
+        "cases-coupled"
+    } else {
+        "cases"
+    });
     for d in [&dir_1d, &dir_cases] {
         std::fs::create_dir_all(d).map_err(|e| StudyError::Save {
             path: d.clone(),
@@ -930,14 +1032,9 @@ pub fn run_study(
             })
         })
         .collect();
-    let mut done_1d: Vec<Option<Network1dRecord>> = inputs_1d
-        .iter()
-        .map(|inp| {
-            let saved: Option<Network1dRecord> =
-                read_saved(&dir_1d.join(format!("{}.json", inp.id())));
-            saved.filter(|r| r.inputs_hash == inputs_hash(inp) && r.inputs == *inp)
-        })
-        .collect();
+    let mut done_1d: Vec<Option<Network1dRecord>> =
+        load_saved(&dir_1d, &inputs_1d, Network1dInputs::id);
+    let coupled = study.coupled.enabled;
     let inputs_2d: Vec<CaseInputs> = cases
         .iter()
         .map(|c| CaseInputs {
@@ -948,22 +1045,26 @@ pub fn run_study(
             lesion2d: study.lesion2d.clone(),
         })
         .collect();
-    let mut done_2d: Vec<Option<CaseRecord>> = inputs_2d
+    let inputs_c: Vec<CoupledCaseInputs> = cases
         .iter()
-        .map(|inp| {
-            let saved: Option<CaseRecord> =
-                read_saved(&dir_cases.join(format!("{}.json", inp.case.id())));
-            saved.filter(|r| r.inputs_hash == inputs_hash(inp) && r.inputs == *inp)
-        })
+        .map(|c| CoupledCaseInputs::new(study, *c))
         .collect();
-    let todo_1d: Vec<usize> = (0..inputs_1d.len())
-        .filter(|&i| done_1d[i].is_none())
-        .collect();
-    let todo_2d: Vec<usize> = (0..inputs_2d.len())
-        .filter(|&i| done_2d[i].is_none())
-        .collect();
+    let (mut done_2d, mut done_c): (Vec<Option<CaseRecord>>, Vec<Option<CoupledCaseRecord>>) =
+        if coupled {
+            let d = load_saved(&dir_cases, &inputs_c, |i| i.case.id());
+            (vec![None; cases.len()], d)
+        } else {
+            let d = load_saved(&dir_cases, &inputs_2d, |i| i.case.id());
+            (d, vec![None; cases.len()])
+        };
+    let todo_1d = todo(&done_1d);
+    let todo_2d = if coupled {
+        todo(&done_c)
+    } else {
+        todo(&done_2d)
+    };
     let cases_resumed: Vec<String> = (0..cases.len())
-        .filter(|&i| done_2d[i].is_some())
+        .filter(|i| !todo_2d.contains(i))
         .map(|i| cases[i].id())
         .collect();
     on_event(&StudyEvent::Planned {
@@ -976,23 +1077,20 @@ pub fn run_study(
     // 1D stage (only the runs missing; a resumed study whose cases are all done still needs
     // the 1D records for Table 1 and Fig. 5, which are saved too).
     let t1 = Instant::now();
-    let mut network1d_ran = Vec::new();
-    run_queue(
+    let network1d_ran = run_saved(
         &todo_1d,
+        &inputs_1d,
         jobs,
-        |&i| run_network1d(&inputs_1d[i]),
-        |k, rec| {
-            let i = todo_1d[k];
-            let id = inputs_1d[i].id();
-            save(&dir_1d.join(format!("{id}.json")), &rec)?;
+        &dir_1d,
+        Network1dInputs::id,
+        run_network1d,
+        |id, rec| {
             on_event(&StudyEvent::Network1dDone {
-                id: id.clone(),
+                id: id.to_owned(),
                 wall_s: rec.wall_s,
-            });
-            network1d_ran.push(id);
-            done_1d[i] = Some(rec);
-            Ok(())
+            })
         },
+        &mut done_1d,
     )?;
     let wall_1d_s = t1.elapsed().as_secs_f64();
     let records_1d: Vec<Network1dRecord> = done_1d
@@ -1006,42 +1104,59 @@ pub fn run_study(
 
     // 2D stage.
     let t2 = Instant::now();
-    let mut cases_ran = Vec::new();
-    run_queue(
-        &todo_2d,
-        jobs,
-        |&i| {
-            let inp = &inputs_2d[i];
-            let bits = inp.case.severity.to_bits();
-            run_case(
-                study,
-                inp,
-                by_key[&(bits, CardiacState::Rest)],
-                by_key[&(bits, CardiacState::Hyperaemia)],
-            )
-        },
-        |k, rec| {
-            let i = todo_2d[k];
-            let id = cases[i].id();
-            save(&dir_cases.join(format!("{id}.json")), &rec)?;
-            on_event(&StudyEvent::CaseDone {
-                id: id.clone(),
-                wall_s: rec.wall_s,
-            });
-            cases_ran.push(id);
-            done_2d[i] = Some(rec);
-            Ok(())
-        },
-    )?;
+    let cases_ran = if coupled {
+        run_saved(
+            &todo_2d,
+            &inputs_c,
+            jobs,
+            &dir_cases,
+            |i| i.case.id(),
+            |inp| coupled::run_case(study, inp, dir),
+            |id, rec| {
+                on_event(&StudyEvent::CaseDone {
+                    id: id.to_owned(),
+                    wall_s: rec.wall_s,
+                })
+            },
+            &mut done_c,
+        )?
+    } else {
+        run_saved(
+            &todo_2d,
+            &inputs_2d,
+            jobs,
+            &dir_cases,
+            |i| i.case.id(),
+            |inp| {
+                let bits = inp.case.severity.to_bits();
+                run_case(
+                    study,
+                    inp,
+                    by_key[&(bits, CardiacState::Rest)],
+                    by_key[&(bits, CardiacState::Hyperaemia)],
+                )
+            },
+            |id, rec| {
+                on_event(&StudyEvent::CaseDone {
+                    id: id.to_owned(),
+                    wall_s: rec.wall_s,
+                })
+            },
+            &mut done_2d,
+        )?
+    };
     let wall_2d_s = t2.elapsed().as_secs_f64();
-    let records: Vec<CaseRecord> = done_2d
-        .into_iter()
-        .map(|r| r.expect("every case done"))
-        .collect();
+    let records: Vec<CaseRecord> = done_2d.into_iter().flatten().collect();
+    let coupled_records: Vec<CoupledCaseRecord> = done_c.into_iter().flatten().collect();
 
     // Outputs.
     let t3 = Instant::now();
-    let rows: Vec<StudyCase> = records.iter().map(|r| r.row).collect();
+    let rows: Vec<StudyCase> = if coupled {
+        coupled_records.iter().map(|r| r.row).collect()
+    } else {
+        records.iter().map(|r| r.row).collect()
+    };
+    debug_assert_eq!(rows.len(), cases.len());
     let table1: Vec<Table1Row> = records_1d
         .iter()
         .filter(|r| r.inputs.state == CardiacState::Rest)
@@ -1074,6 +1189,7 @@ pub fn run_study(
     Ok(StudyReport {
         cases: rows,
         records,
+        coupled_records,
         table1,
         network1d: records_1d,
         network1d_ran,
@@ -1256,12 +1372,49 @@ struct Cycle {
     q: Vec<f64>,
 }
 
+/// Times the 2D step count per cycle may be doubled when a run diverges (100 → 200 → 400 with
+/// the default settings).
+pub const MAX_STEP_DOUBLINGS: u32 = 2;
+
+/// One state's 2D run. A run whose Newton iteration diverges is redone from its start with
+/// twice the steps per cycle, at most [`MAX_STEP_DOUBLINGS`] times (the jet of a 70 % lesion at
+/// peak hyperaemic inflow, throat Reynolds number ≈ 2000, outruns a level-0 step of T/100); the
+/// steps used are saved with the result. Other failures are returned at once.
 fn run_state(
     study: &Study,
     case: &Case,
     id: &str,
     state: CardiacState,
     w: &Waveform,
+) -> Result<(Cycle, StateResult, f64), StudyError> {
+    let mut steps = study.lesion2d.steps_per_cycle;
+    let mut doublings = 0;
+    loop {
+        match run_state_steps(study, case, id, state, w, steps) {
+            Err(StudyError::Solve2d {
+                cause: cause @ SolveError::Diverged { .. },
+                ..
+            }) if doublings < MAX_STEP_DOUBLINGS => {
+                tracing::warn!(
+                    "case {id} ({}): {cause}; rerunning with {} steps per cycle",
+                    state.name(),
+                    2 * steps
+                );
+                steps *= 2;
+                doublings += 1;
+            }
+            r => return r,
+        }
+    }
+}
+
+fn run_state_steps(
+    study: &Study,
+    case: &Case,
+    id: &str,
+    state: CardiacState,
+    w: &Waveform,
+    steps_per_cycle: u32,
 ) -> Result<(Cycle, StateResult, f64), StudyError> {
     let l = &study.lesion2d;
     let case_err = |cause| StudyError::Case2d {
@@ -1274,7 +1427,7 @@ fn run_state(
         cause,
     };
     let model = case.model(&case.mesh).map_err(case_err)?;
-    let n = l.steps_per_cycle as usize;
+    let n = steps_per_cycle as usize;
     let dt = w.period / n as f64;
     let mut solver =
         LesionSolver::new(&model, dt, case.newton, faer::Par::Seq).map_err(solve_err)?;
@@ -1363,6 +1516,7 @@ fn run_state(
             case.rheology.mu_reference(),
         )),
         newton_iterations: iterations,
+        steps_per_cycle,
     };
     Ok((cur, result, f.value))
 }

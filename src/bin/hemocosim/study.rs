@@ -1,4 +1,5 @@
-//! `hemocosim study`: the seed's FFR / iFR / pressure-drop study, one-way 1D → 2D.
+//! `hemocosim study`: the seed's FFR / iFR / pressure-drop study, one-way 1D → 2D (or two-way
+//! through the co-simulation with `--coupled`).
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -18,11 +19,20 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 /// resistances by `hyperaemia_factor` (default 4). Each finished run is saved under DIR
 /// (`network1d/`, `cases/`); rerunning into the same DIR skips runs whose inputs are unchanged.
 /// Writes study.csv, table1.csv and fig5/fig8/fig9/fig10 (.svg, .png) into DIR.
+///
+/// With --coupled, each case runs instead as a two-way co-simulation (the 2D lesion model
+/// replacing the stenosed LAD of `arterial61-coronary-wk`, in this process), at rest and in
+/// hyperaemia; saves go to `cases-coupled/`, each run's recording to `coupled/<case>-<state>/`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Study file (TOML): severities, severity_kind, rheologies, geometries,
-    /// hyperaemia_factor, [network1d], [lesion2d]; every key optional.
+    /// hyperaemia_factor, [network1d], [lesion2d], [coupled]; every key optional.
     study: Option<PathBuf>,
+
+    /// Run the 2D stage two-way through the co-simulation (sets `coupled.enabled`; settings in
+    /// the study file's [coupled], [coupled.run] and [coupled.coupling] tables).
+    #[arg(long)]
+    coupled: bool,
 
     /// Output folder (created if missing; holds the saves a rerun resumes from).
     #[arg(long, value_name = "DIR", default_value = "study-out")]
@@ -35,10 +45,14 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> Result<()> {
-    let study = match &args.study {
+    let mut study = match &args.study {
         Some(p) => Study::load(p).with_context(|| format!("study {}", p.display()))?,
         None => Study::default(),
     };
+    if args.coupled {
+        study.coupled.enabled = true;
+        study.validate().context("study --coupled")?;
+    }
     let jobs = match args.jobs {
         Some(0) => anyhow::bail!("--jobs must be at least 1"),
         Some(n) => n,
@@ -82,11 +96,13 @@ pub fn run(args: Args) -> Result<()> {
     bar.finish_and_clear();
     println!("{}", table1_text(&report.table1));
     print!("{}", summary_table(&report.cases));
+    let ids: Vec<String> = study.cases()?.iter().map(|c| c.id()).collect();
     let walls: Vec<f64> = report
-        .records
+        .cases
         .iter()
-        .filter(|r| report.cases_ran.contains(&r.inputs.case.id()))
-        .map(|r| r.wall_s)
+        .zip(&ids)
+        .filter(|(_, id)| report.cases_ran.contains(id))
+        .map(|(r, _)| r.wall_s)
         .collect();
     let walls_1d: Vec<f64> = report
         .network1d
@@ -94,12 +110,36 @@ pub fn run(args: Args) -> Result<()> {
         .filter(|r| report.network1d_ran.contains(&r.inputs.id()))
         .map(|r| r.wall_s)
         .collect();
+    let where_pd = if study.coupled.enabled {
+        "two-way co-simulation: P_a, P_d the 1D pressures 1 D before and 6 D past the lesion"
+            .to_owned()
+    } else {
+        format!("P_d {} D past the lesion centre", study.lesion2d.probe_d)
+    };
     println!(
-        "hyperaemia: coronary Windkessel resistances / {}; severity kind: {}; P_d {} D past the lesion centre",
+        "hyperaemia: coronary Windkessel resistances / {}; severity kind: {}; {where_pd}",
         study.hyperaemia_factor,
         report.cases[0].severity_kind.name(),
-        study.lesion2d.probe_d
     );
+    let refined: Vec<String> = report
+        .records
+        .iter()
+        .flat_map(|r| {
+            [("rest", &r.rest), ("hyperaemia", &r.hyperaemia)]
+                .into_iter()
+                .filter(|(_, s)| s.steps_per_cycle != study.lesion2d.steps_per_cycle)
+                .map(move |(name, s)| {
+                    format!("{} ({name}): {}", r.inputs.case.id(), s.steps_per_cycle)
+                })
+        })
+        .collect();
+    if !refined.is_empty() {
+        println!(
+            "2D steps per cycle raised from {} after a divergence: {}",
+            study.lesion2d.steps_per_cycle,
+            refined.join(", ")
+        );
+    }
     println!(
         "time: total {:.1} s on {jobs} threads = 1D stage {:.1} s + 2D stage {:.1} s + outputs {:.1} s",
         t0.elapsed().as_secs_f64(),
