@@ -54,7 +54,6 @@ use super::study_output::{
     write_study_outputs, Geometry, Rheology, SeverityKind, StudyCase, StudyOutputError, Table1Row,
 };
 use super::{ffr, ifr, pressure_drop, ClinicalError, Record, WaveFreeWindow};
-use crate::network1d::boundary::Outlet;
 use crate::network1d::builtin::{arterial61, CoronaryOutlets};
 use crate::network1d::lumped::{PressureDrop as _, YoungTsai};
 use crate::network1d::network::{Blood, NetworkSpec};
@@ -1218,11 +1217,8 @@ pub fn study_network(
 ) -> Network {
     let net = arterial61(severity, kind, CoronaryOutlets::Windkessel);
     let mut vessels = net.vessels;
+    crate::network1d::boundary::dilate(&mut vessels, divisor);
     for v in vessels.iter_mut() {
-        if let Some(Outlet::Windkessel3 { r1, r2, .. }) = &mut v.outlet {
-            *r1 /= divisor;
-            *r2 /= divisor;
-        }
         let h = if v.name == "lad_proximal" {
             lesion_dx
         } else {
@@ -1583,6 +1579,7 @@ pub fn run_case(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::network1d::boundary::Outlet;
 
     /// The default is the seed's 24 cases, 40/50/70 % by area.
     #[test]

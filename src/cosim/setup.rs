@@ -98,7 +98,7 @@ pub fn coupled_network(s: &Scenario) -> Result<(Network, LesionSite), CosimError
     let mut vessels = net.vessels.clone();
     vessels.splice(vi..=vi, [before, after]);
     if let Some(factor) = s.network.hyperaemia_factor {
-        if dilate(&mut vessels, factor) == 0 {
+        if crate::network1d::boundary::dilate(&mut vessels, factor) == 0 {
             return Err(CosimError::Setup {
                 field: "network.hyperaemia_factor",
                 detail: format!(
@@ -213,30 +213,4 @@ pub fn lesion_model(s: &Scenario) -> Result<(LesionModel, LesionSolver), CosimEr
 pub(crate) fn young_tsai_x(site: &LesionSite, net: &Network, q: f64) -> [f64; 3] {
     let (dp, slope) = site.young_tsai.pressure_drop(q, 0.0, &net.blood);
     [dp, q * 1e6, slope * 1e-6]
-}
-
-/// Hyperaemia: divides the resistances of every Windkessel (R1, R2) and coronary (R_a,
-/// R_a-micro, R_v) outlet by `factor` — in the built-in `arterial61-coronary-*` networks these
-/// are exactly the three coronary beds (every other outlet is reflection-free). Returns how many
-/// outlets were changed.
-pub fn dilate(vessels: &mut [crate::network1d::vessel::VesselSpec], factor: f64) -> usize {
-    use crate::network1d::boundary::Outlet;
-    let mut n = 0;
-    for v in vessels.iter_mut() {
-        match &mut v.outlet {
-            Some(Outlet::Windkessel3 { r1, r2, .. }) => {
-                *r1 /= factor;
-                *r2 /= factor;
-                n += 1;
-            }
-            Some(Outlet::Coronary(c)) => {
-                c.ra /= factor;
-                c.ram /= factor;
-                c.rv /= factor;
-                n += 1;
-            }
-            _ => {}
-        }
-    }
-    n
 }

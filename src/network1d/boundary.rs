@@ -421,6 +421,31 @@ pub fn outlet_resistance(
     None
 }
 
+/// Hyperaemia: divides the resistances of every Windkessel (R1, R2) and coronary (R_a,
+/// R_a-micro, R_v) outlet by `factor` — in the built-in `arterial61-coronary-*` networks these
+/// are exactly the three coronary beds (every other outlet is reflection-free). Returns how many
+/// outlets were changed.
+pub fn dilate(vessels: &mut [super::vessel::VesselSpec], factor: f64) -> usize {
+    let mut n = 0;
+    for v in vessels.iter_mut() {
+        match &mut v.outlet {
+            Some(Outlet::Windkessel3 { r1, r2, .. }) => {
+                *r1 /= factor;
+                *r2 /= factor;
+                n += 1;
+            }
+            Some(Outlet::Coronary(c)) => {
+                c.ra /= factor;
+                c.ram /= factor;
+                c.rv /= factor;
+                n += 1;
+            }
+            _ => {}
+        }
+    }
+    n
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
