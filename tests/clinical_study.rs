@@ -283,7 +283,8 @@ fn coarse_study_all_rheologies() {
 }
 
 /// Bad study input: one clear error naming the field (unknown rheology, severity ≥ 1, missing
-/// kind) before anything runs.
+/// kind, a co-simulation setting out of range, a ripple the co-simulation does not have)
+/// before anything runs.
 #[test]
 fn bad_study_input_names_the_field() {
     for (text, field) in [
@@ -293,6 +294,14 @@ fn bad_study_input_names_the_field() {
             "`severities`",
         ),
         ("severities = [0.4]", "`severity_kind`"),
+        (
+            "[coupled]\nenabled = true\n[coupled.run]\ncycles = 0",
+            "`coupled.run.cycles`",
+        ),
+        (
+            "[coupled]\nenabled = true\n[lesion2d]\nirregularity_ripples = 4",
+            "`lesion2d.irregularity_ripples`",
+        ),
     ] {
         let dir = out_dir("bad");
         let e = Study::parse(text)
@@ -300,7 +309,10 @@ fn bad_study_input_names_the_field() {
             .unwrap_err()
             .to_string();
         assert!(e.contains(field), "{text}: {e}");
-        assert!(!dir.join("cases").exists(), "nothing ran");
+        assert!(
+            !dir.join("cases").exists() && !dir.join("cases-coupled").exists(),
+            "nothing ran"
+        );
     }
 }
 

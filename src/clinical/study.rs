@@ -9,8 +9,11 @@
 //!    Fig. 5 and Table 1).
 //! 2. **2D stage**, one job per case (severity × rheology × geometry): the pulsatile 2D lesion
 //!    model runs on the rest waveforms (→ iFR, resting ΔP) and on the hyperaemic waveforms
-//!    (→ FFR, hyperaemic ΔP), from a steady solution at the waveform's t = 0 values (which cuts
-//!    the start-up transient) for [`Lesion2dSettings::cycles`] cycles; the last cycle is analysed.
+//!    (→ FFR, hyperaemic ΔP), from a steady solution at the waveform sample nearest the mean
+//!    flow (which cuts the start-up transient) for [`Lesion2dSettings::cycles`] cycles; the last
+//!    cycle is analysed. A run that diverges is redone at twice the steps per cycle, at most
+//!    [`MAX_STEP_DOUBLINGS`] times. With [`CoupledSettings::enabled`] (`--coupled`) this stage
+//!    runs each case two-way through the co-simulation instead ([`coupled`]).
 //! 3. **Outputs**: each finished job is saved at once (`network1d/<id>.json`, `cases/<id>.json`)
 //!    with a hash of its inputs, so a rerun skips it when the inputs are unchanged and redoes it
 //!    otherwise; at the end [`write_study_outputs`] writes `study.csv`, `table1.csv` and the
@@ -39,7 +42,7 @@
 //! the hyperaemic run (the state of FFR = pd/pa); the resting figures, the wave-free ΔP and the
 //! detected wave-free windows are in `cases/<id>.json`.
 
-mod coupled;
+pub mod coupled;
 pub use coupled::{CoupledCaseInputs, CoupledCaseRecord, CoupledSettings};
 
 use std::collections::HashMap;
@@ -217,7 +220,7 @@ pub enum StudyError {
         /// The field.
         field: String,
         /// The constraint.
-        constraint: &'static str,
+        constraint: String,
         /// The value given.
         value: String,
     },
@@ -295,10 +298,14 @@ pub enum StudyError {
     },
 }
 
-fn field_err(field: &str, constraint: &'static str, value: impl std::fmt::Debug) -> StudyError {
+fn field_err(
+    field: &str,
+    constraint: impl Into<String>,
+    value: impl std::fmt::Debug,
+) -> StudyError {
     StudyError::Field {
         field: field.to_owned(),
-        constraint,
+        constraint: constraint.into(),
         value: format!("{value:?}"),
     }
 }
@@ -586,7 +593,7 @@ fn parse_names<T: std::str::FromStr<Err = super::study_output::UnknownName> + Pa
             .parse()
             .map_err(|e: super::study_output::UnknownName| StudyError::Field {
                 field: field.to_owned(),
-                constraint: "names from the list",
+                constraint: "names from the list".into(),
                 value: e.to_string(),
             })?;
         if out.contains(&v) {

@@ -29,7 +29,9 @@ use super::{
     SAVE_VERSION,
 };
 use crate::clinical::study_output::{Geometry, StudyCase};
-use crate::cosim::scenario::{CouplingInput, LesionGeometry, RunInput, Scenario, TransportKind};
+use crate::cosim::scenario::{
+    CouplingInput, LesionGeometry, RunInput, Scenario, ScenarioError, TransportKind,
+};
 use crate::cosim::{run_in_process, Net1dOptions, Summary};
 use crate::msgs::RunId;
 use crate::units::pa_to_mmhg;
@@ -164,17 +166,45 @@ pub fn validate(study: &Study) -> Result<(), StudyError> {
             study.hyperaemia_factor,
         ));
     }
-    // The scenario's own checks name its fields; say where they are in a study file.
+    // The scenario's own checks name its fields; name them as a study file has them.
     let first = study.cases()?[0];
     for state in [CardiacState::Rest, CardiacState::Hyperaemia] {
-        let s = scenario(study, &first, state);
-        s.validate().map_err(|e| StudyError::Coupled {
-            case: "settings".into(),
-            state: state.name(),
-            cause: format!("{e} (in a study file: [coupled], [coupled.run], [coupled.coupling])"),
-        })?;
+        scenario(study, &first, state)
+            .validate()
+            .map_err(|e| match e {
+                ScenarioError::Field {
+                    field,
+                    constraint,
+                    value,
+                } => StudyError::Field {
+                    field: study_field(field),
+                    constraint,
+                    value,
+                },
+                other => StudyError::Coupled {
+                    case: "settings".into(),
+                    state: state.name(),
+                    cause: other.to_string(),
+                },
+            })?;
     }
     Ok(())
+}
+
+/// The study-file name of a scenario field that [`scenario`] fills.
+fn study_field(scenario_field: &str) -> String {
+    let (section, key) = scenario_field
+        .split_once('.')
+        .unwrap_or(("", scenario_field));
+    match (section, key) {
+        ("network", "dx_mm") => "network1d.dx_mm".into(),
+        ("network", "hyperaemia_factor") => "hyperaemia_factor".into(),
+        ("lesion", "dt_s") => "coupled.dt_s".into(),
+        ("lesion", "mesh_level") => "lesion2d.mesh_level".into(),
+        ("lesion", k) => format!("lesion2d.{k}"),
+        ("run" | "coupling", _) => format!("coupled.{scenario_field}"),
+        _ => scenario_field.into(),
+    }
 }
 
 /// Runs case `inp` at rest and in hyperaemia through the co-simulation, writing each run's
