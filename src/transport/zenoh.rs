@@ -16,8 +16,10 @@
 //! The session runs in peer mode with multicast scouting off. By default it stays on the
 //! loopback interface: the 1D network listens on `tcp/127.0.0.1:<port of the run id>` and every
 //! other participant connects there (see [`ZenohOptions::loopback`]); two hosts give explicit
-//! `listen` / `connect` endpoints. TLS settings are handed to zenoh's `transport/link/tls`
-//! unchanged.
+//! `listen` / `connect` endpoints. Over TLS (`tls/` endpoints) the settings are handed to
+//! zenoh's `transport/link/tls` unchanged; [`ZenohOptions::validate`] checks that each side has
+//! the keys its endpoints need (the listener its certificate and key, with mutual TLS the
+//! connector too).
 
 use super::{Envelope, Inbox, Link, LinkError, LinkOptions, PartnerStatus};
 use crate::msgs::{Message, Participant, RunId, Topic, Topics};
@@ -53,9 +55,16 @@ pub struct ZenohOptions {
     /// Link lease [s]: a peer that is silent this long (cut cable, frozen host) is dropped,
     /// which the partner sees as loss. Keep-alives go out four times per lease. Range 0.1–60 s.
     pub lease: Duration,
-    /// TLS settings, handed unchanged to zenoh's `transport/link/tls` (keys such as
-    /// `root_ca_certificate`, `listen_private_key`, `listen_certificate`, `enable_mtls`,
-    /// `connect_private_key`, `connect_certificate`); use `tls/` endpoints with it.
+    /// TLS settings: a JSON object handed unchanged to zenoh's `transport/link/tls`. Its keys
+    /// (zenoh 1.10): `root_ca_certificate` (PEM file of the CA that signed the partner's
+    /// certificate; the connector also trusts the public Web PKI roots), `listen_certificate`
+    /// and `listen_private_key` (PEM files of the listening side), `enable_mtls` (bool: the
+    /// listener demands a client certificate too), `connect_certificate` and
+    /// `connect_private_key` (PEM files of the connecting side, for mutual TLS),
+    /// `verify_name_on_connect` (bool, default true: the listener's certificate must name the
+    /// address dialled, IP or DNS name), `close_link_on_expiration` (bool); each file key also
+    /// has a `…_base64` variant that holds the PEM text in base64 instead of a path. Given
+    /// exactly when every endpoint is a `tls/` one.
     pub tls: Option<serde_json::Value>,
     /// zenoh's low-latency unicast transport (no batching queues, no QoS priorities). Both
     /// ends of a link must agree. Default on.
@@ -104,7 +113,58 @@ impl ZenohOptions {
                 );
             }
         }
-        Ok(())
+        self.validate_tls()
+    }
+
+    /// TLS settings given exactly with `tls/` endpoints, holding the keys those endpoints need.
+    fn validate_tls(&self) -> Result<(), LinkError> {
+        let bad = |field: &str, why: String| Err(err(format!("zenoh option {field}"), why));
+        let mut endpoints = self.listen.iter().chain(&self.connect);
+        let Some(tls) = &self.tls else {
+            return match endpoints.find(|e| is_tls(e)) {
+                Some(e) => bad(
+                    "tls",
+                    format!(
+                        "the endpoint {e:?} needs TLS settings (listen_certificate and \
+                         listen_private_key to listen, root_ca_certificate to trust a private CA)"
+                    ),
+                ),
+                None => Ok(()),
+            };
+        };
+        let Some(keys) = tls.as_object() else {
+            return bad(
+                "tls",
+                format!("must be an object of zenoh's transport/link/tls keys, got {tls}"),
+            );
+        };
+        if let Some(e) = endpoints.find(|e| !is_tls(e)) {
+            return bad(
+                "tls",
+                format!("is given, so every endpoint must be a tls/ one, got {e:?}"),
+            );
+        }
+        let has = |key: &str| keys.contains_key(key) || keys.contains_key(&format!("{key}_base64"));
+        let mtls = keys.get("enable_mtls") == Some(&serde_json::Value::Bool(true));
+        let mut needed: Vec<(&str, &str)> = Vec::new();
+        if !self.listen.is_empty() {
+            needed.push(("listen_certificate", "a tls/ endpoint to listen on"));
+            needed.push(("listen_private_key", "a tls/ endpoint to listen on"));
+            if mtls {
+                needed.push(("root_ca_certificate", "enable_mtls on a listening side"));
+            }
+        }
+        if !self.connect.is_empty() && mtls {
+            needed.push(("connect_certificate", "enable_mtls on a connecting side"));
+            needed.push(("connect_private_key", "enable_mtls on a connecting side"));
+        }
+        match needed.into_iter().find(|(key, _)| !has(key)) {
+            Some((key, why)) => bad(
+                &format!("tls.{key}"),
+                format!("{why} needs it (a PEM file path, or {key}_base64)"),
+            ),
+            None => Ok(()),
+        }
     }
 
     /// The zenoh configuration: peer mode, these endpoints, no multicast scouting.
@@ -139,6 +199,10 @@ impl ZenohOptions {
         }
         Ok(c)
     }
+}
+
+fn is_tls(endpoint: &str) -> bool {
+    endpoint.starts_with("tls/")
 }
 
 /// The default loopback TCP port of a run: 20000–29999, derived from the run id (FNV-1a), so
@@ -419,5 +483,72 @@ impl Link for ZenohLink {
             .close()
             .wait()
             .map_err(|e| err("closing the session", e))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn options(local: Participant, endpoint: &str) -> ZenohOptions {
+        let mut o = ZenohOptions::loopback(&RunId::new("tls-validate").unwrap(), local);
+        if local == Participant::Net1d {
+            o.listen = vec![endpoint.into()];
+        } else {
+            o.connect = vec![endpoint.into()];
+        }
+        o
+    }
+
+    fn refusal(o: &ZenohOptions) -> String {
+        o.validate().expect_err("must be refused").to_string()
+    }
+
+    /// TLS settings come exactly with `tls/` endpoints; the refusal names the endpoint.
+    #[test]
+    fn tls_settings_come_with_tls_endpoints() {
+        let mut o = options(Participant::Net1d, "tls/127.0.0.1:7447");
+        let e = refusal(&o);
+        assert!(
+            e.contains("zenoh option tls") && e.contains("tls/127.0.0.1:7447"),
+            "{e}"
+        );
+        o.tls = Some(json!({"listen_certificate": "c.pem", "listen_private_key": "k.pem"}));
+        o.validate().unwrap();
+        o.listen.push("tcp/127.0.0.1:7448".into());
+        let e = refusal(&o);
+        assert!(
+            e.contains("every endpoint must be a tls/") && e.contains("tcp/"),
+            "{e}"
+        );
+        o.listen.pop();
+        o.tls = Some(json!(["listen_certificate"]));
+        assert!(refusal(&o).contains("must be an object"));
+    }
+
+    /// Each side needs its own keys: the listener its certificate and key (as a path or
+    /// `…_base64`), with mutual TLS also the CA, and the connector then its certificate and key.
+    #[test]
+    fn each_side_needs_its_own_keys() {
+        let mut l = options(Participant::Net1d, "tls/127.0.0.1:7447");
+        l.tls = Some(json!({"listen_certificate": "c.pem"}));
+        assert!(refusal(&l).contains("tls.listen_private_key"));
+        l.tls = Some(json!({"listen_certificate": "c.pem", "listen_private_key_base64": "LS0t"}));
+        l.validate().unwrap();
+        l.tls = Some(json!({
+            "listen_certificate": "c.pem", "listen_private_key": "k.pem", "enable_mtls": true
+        }));
+        assert!(refusal(&l).contains("tls.root_ca_certificate"));
+
+        let mut c = options(Participant::Local2d, "tls/127.0.0.1:7447");
+        c.tls = Some(json!({"root_ca_certificate": "ca.pem"}));
+        c.validate().unwrap();
+        c.tls = Some(json!({"root_ca_certificate": "ca.pem", "enable_mtls": true}));
+        let e = refusal(&c);
+        assert!(
+            e.contains("tls.connect_certificate") && e.contains("enable_mtls"),
+            "{e}"
+        );
     }
 }
