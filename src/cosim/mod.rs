@@ -38,7 +38,9 @@ pub mod summary;
 
 pub use local2d::{run_local2d, Local2dReport};
 pub use net1d::{run_net1d, Net1dOptions};
-pub use scenario::{InletInput, InletKind, Scenario, ScenarioError, SchemeName, TransportKind};
+pub use scenario::{
+    InletInput, InletKind, Scenario, ScenarioError, SchemeName, TransportKind, ZenohTlsInput,
+};
 pub use summary::Summary;
 
 use crate::coupling::CouplingError;
@@ -157,15 +159,23 @@ pub fn link_options(run_id: RunId, local: Participant) -> LinkOptions {
 
 /// The zenoh session settings of `local`: loopback by default (the 1D side listens on a port
 /// derived from the run id), or the scenario's endpoints — `listen` for the 1D side,
-/// `connect` for the 2D side — when given.
+/// `connect` for the 2D side — when given. With `[transport.zenoh_tls]` the loopback default
+/// is `tls/` too, and the certificate and key files must be readable PEM files.
 #[cfg(feature = "zenoh")]
 pub fn zenoh_options(
     s: &Scenario,
     run_id: &RunId,
     local: Participant,
-) -> crate::transport::zenoh::ZenohOptions {
+) -> Result<crate::transport::zenoh::ZenohOptions, ScenarioError> {
     let mut z = crate::transport::zenoh::ZenohOptions::loopback(run_id, local);
     let t = &s.transport;
+    if let Some(tls) = &t.zenoh_tls {
+        tls.check_files()?;
+        for e in z.listen.iter_mut().chain(z.connect.iter_mut()) {
+            *e = e.replacen("tcp/", "tls/", 1);
+        }
+        z.tls = Some(tls.to_zenoh());
+    }
     if local == Participant::Net1d && !t.zenoh_listen.is_empty() {
         z.listen = t.zenoh_listen.clone();
         z.connect = t.zenoh_connect.clone();
@@ -174,7 +184,7 @@ pub fn zenoh_options(
         z.connect = t.zenoh_connect.clone();
         z.listen = Vec::new();
     }
-    z
+    Ok(z)
 }
 
 /// Runs both sides of `s` in this process over a fresh in-process bus: the 2D side on a

@@ -4,7 +4,7 @@ use crate::coupling::{AcceleratorKind, Convergence, CouplingScheme};
 use crate::network1d::SchemeKind;
 use crate::severity::SeverityKind;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 /// Why a scenario was refused. Each variant names the field and the broken constraint.
@@ -282,6 +282,145 @@ pub struct TransportInput {
     pub zenoh_listen: Vec<String>,
     /// zenoh endpoints the 2D side connects to (default: loopback, port from the run id).
     pub zenoh_connect: Vec<String>,
+    /// `[transport.zenoh_tls]`: zenoh over TLS. When given, every zenoh endpoint is a `tls/`
+    /// one (the loopback default too: `tls/127.0.0.1:<port>`); a `tls/` endpoint needs it.
+    pub zenoh_tls: Option<ZenohTlsInput>,
+}
+
+/// `[transport.zenoh_tls]`: TLS 1.3 for zenoh. The keys are zenoh's `transport/link/tls` keys
+/// and reach it unchanged. Paths are PEM files, relative to the working directory; each side
+/// needs only its own: the listening side (the 1D network) its certificate and key, the
+/// connecting side (the 2D model) the CA, and with `enable_mtls` each side both.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ZenohTlsInput {
+    /// CA certificate(s) that signed the partner's certificate. The connecting side checks
+    /// the listener's certificate against it (and the public Web PKI roots); with
+    /// `enable_mtls` the listening side checks the connector's.
+    pub root_ca_certificate: Option<PathBuf>,
+    /// Certificate of the listening side; with `verify_name_on_connect` its subject
+    /// alternative names must hold the address the partner dials (IP address or DNS name).
+    pub listen_certificate: Option<PathBuf>,
+    /// Private key of `listen_certificate` (PKCS#8, RSA or SEC1).
+    pub listen_private_key: Option<PathBuf>,
+    /// Mutual TLS: the listener demands a certificate signed by `root_ca_certificate` from
+    /// the connector (default false).
+    pub enable_mtls: bool,
+    /// Certificate of the connecting side (mutual TLS).
+    pub connect_certificate: Option<PathBuf>,
+    /// Private key of `connect_certificate`.
+    pub connect_private_key: Option<PathBuf>,
+    /// The connector checks that the listener's certificate names the address it dialled
+    /// (default true).
+    pub verify_name_on_connect: bool,
+}
+
+impl Default for ZenohTlsInput {
+    fn default() -> Self {
+        Self {
+            root_ca_certificate: None,
+            listen_certificate: None,
+            listen_private_key: None,
+            enable_mtls: false,
+            connect_certificate: None,
+            connect_private_key: None,
+            verify_name_on_connect: true,
+        }
+    }
+}
+
+impl ZenohTlsInput {
+    /// The files given, each with its scenario field.
+    fn files(&self) -> impl Iterator<Item = (&'static str, &Path)> {
+        [
+            (
+                "transport.zenoh_tls.root_ca_certificate",
+                &self.root_ca_certificate,
+            ),
+            (
+                "transport.zenoh_tls.listen_certificate",
+                &self.listen_certificate,
+            ),
+            (
+                "transport.zenoh_tls.listen_private_key",
+                &self.listen_private_key,
+            ),
+            (
+                "transport.zenoh_tls.connect_certificate",
+                &self.connect_certificate,
+            ),
+            (
+                "transport.zenoh_tls.connect_private_key",
+                &self.connect_private_key,
+            ),
+        ]
+        .into_iter()
+        .filter_map(|(field, p)| p.as_deref().map(|p| (field, p)))
+    }
+
+    /// Certificates and keys come in pairs, and paths are UTF-8 (zenoh takes strings).
+    fn validate(&self) -> Result<(), ScenarioError> {
+        for (cert, key, a, b) in [
+            (
+                "transport.zenoh_tls.listen_certificate",
+                "transport.zenoh_tls.listen_private_key",
+                &self.listen_certificate,
+                &self.listen_private_key,
+            ),
+            (
+                "transport.zenoh_tls.connect_certificate",
+                "transport.zenoh_tls.connect_private_key",
+                &self.connect_certificate,
+                &self.connect_private_key,
+            ),
+        ] {
+            match (a, b) {
+                (Some(_), None) => return Err(bad(key, format!("given with {cert}"), "nothing")),
+                (None, Some(_)) => return Err(bad(cert, format!("given with {key}"), "nothing")),
+                _ => {}
+            }
+        }
+        match self.files().find(|(_, p)| p.to_str().is_none()) {
+            Some((field, p)) => Err(bad(field, "a UTF-8 path", p.display())),
+            None => Ok(()),
+        }
+    }
+
+    /// Checks that every file given is a PEM file that can be read; the error names the field.
+    pub fn check_files(&self) -> Result<(), ScenarioError> {
+        for (field, path) in self.files() {
+            let pem = std::fs::read(path).map_err(|e| {
+                bad(
+                    field,
+                    "a readable PEM file",
+                    format!("{} ({e})", path.display()),
+                )
+            })?;
+            if !pem.windows(11).any(|w| w == b"-----BEGIN ") {
+                return Err(bad(
+                    field,
+                    "a PEM file (-----BEGIN …)",
+                    format!("{} (no PEM block)", path.display()),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// zenoh's `transport/link/tls` object: the keys given, under their own names.
+    pub fn to_zenoh(&self) -> serde_json::Value {
+        let mut keys = serde_json::Map::new();
+        for (field, path) in self.files() {
+            let key = field.trim_start_matches("transport.zenoh_tls.");
+            keys.insert(key.into(), path.to_string_lossy().into_owned().into());
+        }
+        keys.insert("enable_mtls".into(), self.enable_mtls.into());
+        keys.insert(
+            "verify_name_on_connect".into(),
+            self.verify_name_on_connect.into(),
+        );
+        serde_json::Value::Object(keys)
+    }
 }
 
 impl Default for TransportInput {
@@ -292,6 +431,7 @@ impl Default for TransportInput {
             exchange_timeout_s: 60.0,
             zenoh_listen: Vec::new(),
             zenoh_connect: Vec::new(),
+            zenoh_tls: None,
         }
     }
 }
@@ -518,6 +658,29 @@ impl Scenario {
                 ));
             }
         }
+        let mut endpoints = t.zenoh_listen.iter().chain(&t.zenoh_connect);
+        match &t.zenoh_tls {
+            Some(tls) => {
+                tls.validate()?;
+                if let Some(e) = endpoints.find(|e| !e.starts_with("tls/")) {
+                    return Err(bad(
+                        "transport.zenoh_listen/zenoh_connect",
+                        "tls/ endpoints such as tls/127.0.0.1:7447 when [transport.zenoh_tls] \
+                         is given",
+                        format!("{e:?}"),
+                    ));
+                }
+            }
+            None => {
+                if let Some(e) = endpoints.find(|e| e.starts_with("tls/")) {
+                    return Err(bad(
+                        "transport.zenoh_tls",
+                        format!("given (certificates and keys) for the tls/ endpoint {e:?}"),
+                        "nothing",
+                    ));
+                }
+            }
+        }
         Ok(())
     }
 }
@@ -559,5 +722,108 @@ mod tests {
                 .unwrap_err();
             assert!(e.to_string().contains("network.hyperaemia_factor"), "{e}");
         }
+    }
+
+    fn refusal(text: &str) -> String {
+        Scenario::parse(text)
+            .unwrap()
+            .validate()
+            .expect_err("must be refused")
+            .to_string()
+    }
+
+    /// `[transport.zenoh_tls]` and `tls/` endpoints come together, certificates with their
+    /// keys; each refusal names the field.
+    #[test]
+    fn zenoh_tls_comes_with_tls_endpoints() {
+        let e = refusal("[transport]\nzenoh_listen = [\"tls/127.0.0.1:7447\"]\n");
+        assert!(
+            e.contains("transport.zenoh_tls ") && e.contains("tls/127.0.0.1"),
+            "{e}"
+        );
+        let tls = "[transport.zenoh_tls]\nlisten_certificate = \"c.pem\"\n\
+                   listen_private_key = \"k.pem\"\n";
+        let e = refusal(&format!(
+            "[transport]\nzenoh_connect = [\"tcp/10.0.0.1:7447\"]\n{tls}"
+        ));
+        assert!(
+            e.contains("transport.zenoh_listen/zenoh_connect") && e.contains("tcp/"),
+            "{e}"
+        );
+        let e = refusal("[transport.zenoh_tls]\nlisten_certificate = \"c.pem\"\n");
+        assert!(e.contains("transport.zenoh_tls.listen_private_key"), "{e}");
+        let e = refusal("[transport.zenoh_tls]\nconnect_private_key = \"k.pem\"\n");
+        assert!(e.contains("transport.zenoh_tls.connect_certificate"), "{e}");
+        let e = Scenario::parse("[transport.zenoh_tls]\nroot_ca = \"ca.pem\"\n").unwrap_err();
+        assert!(e.to_string().contains("root_ca"), "{e}");
+
+        let s = Scenario::parse(&format!(
+            "[transport]\nkind = \"zenoh\"\nzenoh_listen = [\"tls/0.0.0.0:7447\"]\n{tls}"
+        ))
+        .unwrap();
+        s.validate().unwrap();
+        assert_eq!(Scenario::parse(&s.to_toml()).unwrap(), s);
+        let z = s.transport.zenoh_tls.as_ref().unwrap().to_zenoh();
+        assert_eq!(
+            z,
+            serde_json::json!({
+                "listen_certificate": "c.pem", "listen_private_key": "k.pem",
+                "enable_mtls": false, "verify_name_on_connect": true
+            })
+        );
+    }
+
+    /// A certificate file that is missing or holds no PEM block is refused naming the field.
+    #[test]
+    fn zenoh_tls_files_must_be_pem() {
+        let dir = std::env::temp_dir().join(format!("hemocosim-tls-files-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let pem = dir.join("ca.pem");
+        std::fs::write(
+            &pem,
+            "-----BEGIN CERTIFICATE-----\nMIIB\n-----END CERTIFICATE-----\n",
+        )
+        .unwrap();
+        let der = dir.join("ca.der");
+        std::fs::write(&der, [0x30, 0x82, 0x01, 0x0a]).unwrap();
+        let mut tls = ZenohTlsInput {
+            root_ca_certificate: Some(pem),
+            ..ZenohTlsInput::default()
+        };
+        tls.check_files().unwrap();
+        tls.listen_certificate = Some(dir.join("missing.pem"));
+        tls.listen_private_key = Some(der.clone());
+        let e = tls.check_files().unwrap_err().to_string();
+        assert!(
+            e.contains("transport.zenoh_tls.listen_certificate") && e.contains("missing.pem"),
+            "{e}"
+        );
+        tls.listen_certificate = tls.root_ca_certificate.clone();
+        let e = tls.check_files().unwrap_err().to_string();
+        assert!(
+            e.contains("transport.zenoh_tls.listen_private_key") && e.contains("PEM"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// With `[transport.zenoh_tls]` the loopback default speaks TLS, and each side gets the
+    /// settings; explicit endpoints still replace the default.
+    #[cfg(feature = "zenoh")]
+    #[test]
+    fn zenoh_tls_loopback_default_is_tls() {
+        use crate::msgs::{Participant, RunId};
+        let id = RunId::new("tls-loopback").unwrap();
+        let mut s = Scenario::default();
+        s.transport.zenoh_tls = Some(ZenohTlsInput::default());
+        let port = crate::transport::zenoh::loopback_port(&id);
+        let net = crate::cosim::zenoh_options(&s, &id, Participant::Net1d).unwrap();
+        assert_eq!(net.listen, vec![format!("tls/127.0.0.1:{port}")]);
+        assert_eq!(net.tls, Some(ZenohTlsInput::default().to_zenoh()));
+        let les = crate::cosim::zenoh_options(&s, &id, Participant::Local2d).unwrap();
+        assert_eq!(les.connect, vec![format!("tls/127.0.0.1:{port}")]);
+        s.transport.zenoh_connect = vec!["tls/10.0.0.1:7447".into()];
+        let les = crate::cosim::zenoh_options(&s, &id, Participant::Local2d).unwrap();
+        assert_eq!(les.connect, s.transport.zenoh_connect);
     }
 }

@@ -89,7 +89,7 @@ pub fn net1d(c: &CoupleArgs, out: &Path) -> Result<()> {
         ),
         #[cfg(feature = "zenoh")]
         TransportKind::Zenoh => {
-            let z = cosim::zenoh_options(&s, &run_id, Participant::Net1d);
+            let z = cosim::zenoh_options(&s, &run_id, Participant::Net1d)?;
             cosim::run_net1d(
                 hemocosim::transport::zenoh::ZenohLink::open(options, &z)?,
                 &s,
@@ -121,7 +121,7 @@ pub fn local2d(c: &CoupleArgs) -> Result<()> {
         ),
         #[cfg(feature = "zenoh")]
         TransportKind::Zenoh => {
-            let z = cosim::zenoh_options(&s, &run_id, Participant::Local2d);
+            let z = cosim::zenoh_options(&s, &run_id, Participant::Local2d)?;
             cosim::run_local2d(
                 hemocosim::transport::zenoh::ZenohLink::open(options, &z)?,
                 &s,
@@ -248,6 +248,16 @@ pub fn run(args: RunArgs) -> Result<()> {
         format!("run-{}-{t}", std::process::id())
     });
     let run_id = RunId::new(&id).map_err(|e| anyhow::anyhow!("--run-id {id:?}: {e}"))?;
+    #[cfg(feature = "zenoh")]
+    if s.transport.kind == TransportKind::Zenoh {
+        // Both participants run here: refuse settings either could not open with, before
+        // starting them.
+        for who in [Participant::Net1d, Participant::Local2d] {
+            cosim::zenoh_options(&s, &run_id, who)?
+                .validate()
+                .with_context(|| format!("the scenario's [transport] for {who}"))?;
+        }
+    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let scenario_path = args.out.join("scenario.toml");
