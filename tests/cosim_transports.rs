@@ -1,21 +1,24 @@
-//! The coupled run over every transport: two real processes over iceoryx2 and over zenoh give
-//! the numbers of the in-process run (two threads, the same participant code) bit for bit, with
-//! 1001 exchanges each; the recording reads back with the Rust reader and the Python `mcap`
-//! reader.
+//! The coupled run over every transport: two real processes over iceoryx2, zenoh and zenoh
+//! over TLS give the numbers of the in-process run (two threads, the same participant code) bit
+//! for bit, with 1001 exchanges each; the recording reads back with the Rust reader and the
+//! Python `mcap` reader.
 //!
 //! The reference is the in-process run (an independent execution of the same inputs: a
 //! different transport, a different process layout); equality is exact, so any message lost,
 //! duplicated, reordered or altered on the wire fails the test.
 
 mod cosim_util;
+mod transport_support;
 
 use cosim_util::*;
-use hemocosim::cosim::{run_in_process, Net1dOptions, Summary};
+use hemocosim::cosim::{run_in_process, Net1dOptions, Scenario, Summary};
 use hemocosim::msgs::{InterfaceState, LesionResponse, RunId, Topic};
 use hemocosim::record::RecordedRun;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 use std::time::Duration;
+#[cfg(feature = "zenoh")]
+use transport_support::tls::{cert_dir, Pki};
 
 const LIMIT: Duration = Duration::from_secs(240);
 
@@ -45,12 +48,13 @@ fn reference() -> &'static Reference {
     })
 }
 
-/// Runs the fast scenario as two processes over `transport` and compares with the reference.
-fn two_processes_match_in_process(transport: &str) {
+/// Runs `s` (the fast scenario, perhaps with other transport settings) as two processes over
+/// `transport` in a folder and run id tagged `tag`, and compares with the reference.
+fn two_processes_match_in_process(transport: &str, tag: &str, s: &Scenario) {
     let r = reference();
-    let dir = tmp_dir(transport);
-    let scenario = write_scenario(&dir, &fast_scenario());
-    let id = run_id(transport);
+    let dir = tmp_dir(tag);
+    let scenario = write_scenario(&dir, s);
+    let id = run_id(tag);
     let out = run(
         &[
             "run",
@@ -67,7 +71,7 @@ fn two_processes_match_in_process(transport: &str) {
     assert!(out.status.success(), "{}", text(&out));
     let s = Summary::read(&dir.join("summary.json")).unwrap();
     eprintln!(
-        "{transport}: {} exchanges, rtt median {:.1} µs, wall {:.2} s (in-process {:.2} s)",
+        "{tag}: {} exchanges, rtt median {:.1} µs, wall {:.2} s (in-process {:.2} s)",
         s.exchanges, s.rtt_median_us, s.wall_time_s, r.summary.wall_time_s
     );
     assert_eq!(s.transport, transport);
@@ -98,14 +102,68 @@ fn two_processes_match_in_process(transport: &str) {
 #[cfg(feature = "iceoryx2")]
 #[test]
 fn iceoryx2_processes_match_in_process_bit_for_bit() {
-    two_processes_match_in_process("iceoryx2");
+    two_processes_match_in_process("iceoryx2", "iceoryx2", &fast_scenario());
 }
 
 /// zenoh over loopback: two processes, 1001 exchanges, bit-identical to the in-process run.
 #[cfg(feature = "zenoh")]
 #[test]
 fn zenoh_processes_match_in_process_bit_for_bit() {
-    two_processes_match_in_process("zenoh");
+    two_processes_match_in_process("zenoh", "zenoh", &fast_scenario());
+}
+
+/// zenoh over TLS on loopback (`[transport.zenoh_tls]` with a CA and certificates the test
+/// makes; the loopback default endpoint is then `tls/127.0.0.1:<port>`): two processes, 1001
+/// exchanges, bit-identical to the in-process run.
+#[cfg(feature = "zenoh")]
+#[test]
+fn zenoh_tls_processes_match_in_process_bit_for_bit() {
+    let pki = Pki::generate(&cert_dir("run"), "run");
+    let mut s = fast_scenario();
+    s.transport.zenoh_tls = Some(pki.scenario_input(false));
+    two_processes_match_in_process("zenoh", "zenoh-tls", &s);
+}
+
+/// `hemocosim run` refuses TLS settings it cannot use before starting anyone, naming the
+/// field: a certificate file that is not there, a tcp/ endpoint with TLS settings.
+#[cfg(feature = "zenoh")]
+#[test]
+fn zenoh_tls_bad_settings_are_refused_naming_the_field() {
+    let pki = Pki::generate(&cert_dir("bad"), "bad");
+    let dir = tmp_dir("zenoh-tls-bad");
+    let mut s = fast_scenario();
+    let mut tls = pki.scenario_input(false);
+    tls.listen_certificate = Some(dir.join("missing.pem"));
+    s.transport.zenoh_tls = Some(tls);
+    let mut tcp = s.clone();
+    tcp.transport.zenoh_tls = Some(pki.scenario_input(false));
+    tcp.transport.zenoh_listen = vec!["tcp/127.0.0.1:7447".into()];
+    for (s, field) in [
+        (s, "transport.zenoh_tls.listen_certificate"),
+        (tcp, "transport.zenoh_listen/zenoh_connect"),
+    ] {
+        let scenario = write_scenario(&dir, &s);
+        let out = run(
+            &[
+                "run",
+                scenario.to_str().unwrap(),
+                "--transport",
+                "zenoh",
+                "--run-id",
+                &run_id("tlsbad"),
+                "--out",
+                dir.to_str().unwrap(),
+            ],
+            LIMIT,
+        );
+        assert!(!out.status.success(), "{}", text(&out));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(field), "{field} not named: {}", text(&out));
+        assert!(
+            !err.contains("participant"),
+            "a participant was started: {err}"
+        );
+    }
 }
 
 /// The Rust reader: one channel per topic with a `jsonschema` schema that parses as JSON,

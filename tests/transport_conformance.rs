@@ -1,5 +1,8 @@
 //! One conformance suite for every transport: each test is written once, generic over the
-//! backend, and instantiated for in-process, iceoryx2 and zenoh by `conformance!` below.
+//! backend, and instantiated for in-process, iceoryx2, zenoh over TCP and zenoh over TLS by
+//! `conformance!` below. The TLS tests make their own CA and certificates (rcgen); after the
+//! suite, the ways a TLS link must be refused: a connector trusting another CA, and with
+//! mutual TLS a connector certificate from another CA.
 //!
 //! Each participant runs in its own thread and opens its link there (iceoryx2 ports stay on their
 //! thread). Every wait has a timeout; run ids are unique per test and process.
@@ -10,8 +13,12 @@ use hemocosim::msgs::{
     flags, InterfaceState, LesionResponse, Participant, RunHeader, StepTiming, SCHEMA_VERSION,
 };
 use hemocosim::transport::{Link, LinkError};
+#[cfg(feature = "zenoh")]
+use std::sync::Arc;
 use std::thread;
 use std::time::{Duration, Instant};
+#[cfg(feature = "zenoh")]
+use transport_support::tls::{cert_dir, Pki};
 use transport_support::{respond, state, Backend, Run};
 
 const NET: Participant = Participant::Net1d;
@@ -266,3 +273,84 @@ conformance!(inproc, transport_support::InProc::default());
 conformance!(iceoryx2, transport_support::Iox);
 #[cfg(feature = "zenoh")]
 conformance!(zenoh, transport_support::Zen);
+#[cfg(feature = "zenoh")]
+conformance!(zenoh_tls, transport_support::ZenTls::shared());
+
+// ---- zenoh over TLS: what must not connect -------------------------------------------------
+
+/// How long the refused TLS tests wait for a partner that cannot come.
+#[cfg(feature = "zenoh")]
+const REFUSED: Duration = Duration::from_secs(3);
+
+/// Both sides of `b` open, but no TLS link comes up: each handshake ends in a time-out naming
+/// the partner after `REFUSED`, and both links still close cleanly.
+#[cfg(feature = "zenoh")]
+fn tls_refused(b: transport_support::ZenTls) {
+    let run = Run::new("tlsno");
+    let (b2, r2) = (b.clone(), run.clone());
+    let connector = thread::spawn(move || -> Result<LinkError, LinkError> {
+        let mut link = b2.open(&r2, LES, NET)?;
+        let e = link
+            .handshake(REFUSED)
+            .expect_err("the connector must not meet the listener");
+        link.close()?;
+        Ok(e)
+    });
+    let mut link = b.open(&run, NET, LES).expect("the listener opens");
+    let e = link
+        .handshake(REFUSED)
+        .expect_err("the listener must not meet the connector");
+    let theirs = connector
+        .join()
+        .expect("connector thread")
+        .expect("connector");
+    for (e, partner) in [(&e, "local2d"), (&theirs, "net1d")] {
+        match e {
+            LinkError::Timeout { what, after } => {
+                assert!(what.contains(partner), "{what}");
+                assert!(*after >= REFUSED, "{after:?}");
+            }
+            other => panic!("expected a time-out waiting for {partner}, got {other}"),
+        }
+    }
+    link.close().expect("close");
+}
+
+/// A connector that trusts another CA refuses the listener's certificate: no link.
+#[cfg(feature = "zenoh")]
+#[test]
+fn zenoh_tls_connector_trusting_another_ca_does_not_connect() {
+    let other = Arc::new(Pki::generate(&cert_dir("other-ca"), "other"));
+    tls_refused(transport_support::ZenTls {
+        trusted: other,
+        ..transport_support::ZenTls::shared()
+    });
+}
+
+/// Mutual TLS: a connector certificate signed by the listener's CA is accepted and the
+/// exchanges arrive exact, in order.
+#[cfg(feature = "zenoh")]
+#[test]
+fn zenoh_mtls_exchanges_in_order_exact() {
+    let b = transport_support::ZenTls {
+        mtls: true,
+        ..transport_support::ZenTls::shared()
+    };
+    let run = Run::new("mtls");
+    let server = serve(b.clone(), run.clone(), 3.0);
+    drive(&b, &run, 100, 3.0).expect("1D side");
+    assert_eq!(server.join().expect("2D thread").expect("2D side"), 100);
+}
+
+/// Mutual TLS: the listener refuses a connector certificate signed by another CA, though the
+/// connector trusts the listener.
+#[cfg(feature = "zenoh")]
+#[test]
+fn zenoh_mtls_connector_certificate_of_another_ca_does_not_connect() {
+    let other = Arc::new(Pki::generate(&cert_dir("other-client"), "intruder"));
+    tls_refused(transport_support::ZenTls {
+        shown: other,
+        mtls: true,
+        ..transport_support::ZenTls::shared()
+    });
+}

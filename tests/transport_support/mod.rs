@@ -1,11 +1,16 @@
 //! Shared pieces of the transport tests: one `Backend` per transport, unique run ids, free
-//! loopback ports, and the message values the conformance tests check bit for bit.
+//! loopback ports, test certificates ([`tls`]), and the message values the conformance tests
+//! check bit for bit.
 #![allow(dead_code)]
+
+#[cfg(feature = "zenoh")]
+pub mod tls;
 
 use hemocosim::msgs::{flags, InterfaceState, LesionResponse, Participant, RunId};
 use hemocosim::transport::inproc::{Bus, InProcLink};
 use hemocosim::transport::{Link, LinkError, LinkOptions};
 use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::Arc;
 
 /// Everything a participant needs to join one test run.
 #[derive(Debug, Clone)]
@@ -100,8 +105,22 @@ pub fn zenoh_options(run: &Run, local: Participant) -> hemocosim::transport::zen
     o
 }
 
+/// How a zenoh backend sets up a participant's session; every setup is a [`Backend`].
 #[cfg(feature = "zenoh")]
-impl Backend for Zen {
+pub trait ZenohSetup: Clone + Send + Sync + 'static {
+    /// The zenoh options of `local` in `run`.
+    fn options(&self, run: &Run, local: Participant) -> hemocosim::transport::zenoh::ZenohOptions;
+}
+
+#[cfg(feature = "zenoh")]
+impl ZenohSetup for Zen {
+    fn options(&self, run: &Run, local: Participant) -> hemocosim::transport::zenoh::ZenohOptions {
+        zenoh_options(run, local)
+    }
+}
+
+#[cfg(feature = "zenoh")]
+impl<Z: ZenohSetup> Backend for Z {
     type L = hemocosim::transport::zenoh::ZenohLink;
     fn open(
         &self,
@@ -111,8 +130,61 @@ impl Backend for Zen {
     ) -> Result<Self::L, LinkError> {
         hemocosim::transport::zenoh::ZenohLink::open(
             LinkOptions::new(run.id, local, partner),
-            &zenoh_options(run, local),
+            &self.options(run, local),
         )
+    }
+}
+
+/// zenoh over TLS on loopback (`tls/127.0.0.1:<port>`), multicast scouting off. The 1D side
+/// listens with `listener`'s certificate (and with `mtls` demands a connector certificate
+/// signed by `listener`'s CA); the 2D side trusts `trusted`'s CA and shows `shown`'s connector
+/// certificate.
+#[cfg(feature = "zenoh")]
+#[derive(Debug, Clone)]
+pub struct ZenTls {
+    /// The PKI of the listening side.
+    pub listener: Arc<tls::Pki>,
+    /// The PKI whose CA the connecting side trusts.
+    pub trusted: Arc<tls::Pki>,
+    /// The PKI whose connector certificate the connecting side shows.
+    pub shown: Arc<tls::Pki>,
+    /// Mutual TLS.
+    pub mtls: bool,
+}
+
+#[cfg(feature = "zenoh")]
+impl ZenTls {
+    /// One PKI for both sides, made once per test binary; mutual TLS off.
+    pub fn shared() -> Self {
+        static PKI: std::sync::OnceLock<Arc<tls::Pki>> = std::sync::OnceLock::new();
+        let pki = PKI
+            .get_or_init(|| Arc::new(tls::Pki::generate(&tls::cert_dir("shared"), "shared")))
+            .clone();
+        Self {
+            listener: pki.clone(),
+            trusted: pki.clone(),
+            shown: pki,
+            mtls: false,
+        }
+    }
+}
+
+#[cfg(feature = "zenoh")]
+impl ZenohSetup for ZenTls {
+    fn options(&self, run: &Run, local: Participant) -> hemocosim::transport::zenoh::ZenohOptions {
+        let mut o = zenoh_options(run, local);
+        for e in o.listen.iter_mut().chain(o.connect.iter_mut()) {
+            *e = e.replacen("tcp/", "tls/", 1);
+        }
+        let tls = if local == Participant::Net1d {
+            self.listener.scenario_input(self.mtls)
+        } else {
+            let mut t = self.shown.scenario_input(self.mtls);
+            t.root_ca_certificate = Some(self.trusted.root_ca_certificate.clone());
+            t
+        };
+        o.tls = Some(tls.to_zenoh());
+        o
     }
 }
 
