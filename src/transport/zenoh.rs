@@ -67,7 +67,11 @@ pub struct ZenohOptions {
     /// exactly when every endpoint is a `tls/` one.
     pub tls: Option<serde_json::Value>,
     /// zenoh's low-latency unicast transport (no batching queues, no QoS priorities). Both
-    /// ends of a link must agree. Default on.
+    /// ends of a link must agree. Default on. Not used over TLS: with zenoh 1.10 the
+    /// low-latency transport loses its framing on a TLS link under traffic both ways (the
+    /// receiver reads a message as a length, "Batch len is invalid", and drops the link; seen
+    /// in about one in three runs of the TLS conformance tests), so TLS links keep zenoh's
+    /// batching transport.
     pub low_latency: bool,
 }
 
@@ -190,9 +194,14 @@ impl ZenohOptions {
             (self.lease.as_millis() as u64).to_string(),
         )?;
         set("transport/link/tx/keep_alive", "4".into())?;
-        if self.low_latency {
+        if self.low_latency && self.tls.is_none() {
             set("transport/unicast/lowlatency", "true".into())?;
             set("transport/unicast/qos/enabled", "false".into())?;
+        } else {
+            // The batching transport drops a droppable message (timings, heartbeats, beacons)
+            // when no batch frees up within 1 ms; every express message takes a batch, and with
+            // zenoh's default of 2 a busy machine drops timings. 16 is zenoh's maximum.
+            set("transport/link/tx/queue/size/data", "16".into())?;
         }
         if let Some(tls) = &self.tls {
             set("transport/link/tls", tls.to_string())?;
@@ -550,5 +559,28 @@ mod tests {
             e.contains("tls.connect_certificate") && e.contains("enable_mtls"),
             "{e}"
         );
+    }
+
+    /// Regression: the low-latency transport loses its framing over TLS links (zenoh 1.10),
+    /// so a TLS session keeps the batching transport; a TCP session uses the low-latency one.
+    #[test]
+    fn tls_links_keep_the_batching_transport() {
+        let lowlatency = |o: &ZenohOptions| {
+            o.to_config()
+                .unwrap()
+                .get_json("transport/unicast/lowlatency")
+                .unwrap()
+        };
+        let mut o = options(Participant::Local2d, "tcp/127.0.0.1:7447");
+        assert_eq!(lowlatency(&o), "true");
+        o.connect = vec!["tls/127.0.0.1:7447".into()];
+        o.tls = Some(json!({"root_ca_certificate": "ca.pem"}));
+        assert!(o.low_latency);
+        assert_eq!(lowlatency(&o), "false");
+        let queue = o
+            .to_config()
+            .unwrap()
+            .get_json("transport/link/tx/queue/size/data");
+        assert_eq!(queue.unwrap(), "16");
     }
 }
