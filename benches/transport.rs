@@ -1,7 +1,8 @@
 //! Transport and recorder benchmarks (`cargo bench --bench transport`).
 //!
 //! - round trip per coupling exchange (1D sends an `InterfaceState`, waits for the
-//!   `LesionResponse`), median and p99, per backend, the two participants in two threads;
+//!   `LesionResponse`), median and p99, per backend (zenoh also over TLS, with certificates
+//!   made here), the two participants in two threads;
 //! - partner-loss detection: time from the partner closing its link to `PartnerLost`;
 //! - MCAP recording cost per message.
 //!
@@ -12,6 +13,12 @@ use hemocosim::msgs::{flags, InterfaceState, LesionResponse, Participant, RunId}
 use hemocosim::record::{Recorder, RecorderOptions};
 use hemocosim::transport::{Link, LinkError, LinkOptions};
 use std::time::{Duration, Instant};
+
+/// The test certificates (a CA, a listener certificate for 127.0.0.1) for zenoh over TLS.
+#[cfg(feature = "zenoh")]
+#[path = "../tests/transport_support/tls.rs"]
+#[allow(dead_code)]
+mod tls;
 
 const NET: Participant = Participant::Net1d;
 const LES: Participant = Participant::Local2d;
@@ -174,7 +181,7 @@ fn main() {
     if args.iter().any(|a| a == "--list") {
         return;
     }
-    // `--only NAME` runs one backend (in-process, iceoryx2, zenoh, mcap).
+    // `--only NAME` runs one backend (in-process, iceoryx2, zenoh, zenoh-tls, mcap).
     let only = args
         .iter()
         .position(|a| a == "--only")
@@ -215,7 +222,8 @@ fn main() {
     #[cfg(feature = "zenoh")]
     {
         use hemocosim::transport::zenoh::{ZenohLink, ZenohOptions};
-        let zopen = |id: RunId, low_latency: bool| {
+        // `tls`: zenoh's transport/link/tls settings, over tls/ endpoints.
+        let zopen = |id: RunId, low_latency: bool, tls: Option<serde_json::Value>| {
             let port = std::net::TcpListener::bind("127.0.0.1:0")
                 .and_then(|l| l.local_addr())
                 .expect("free port")
@@ -223,7 +231,9 @@ fn main() {
             move |l: Participant, p: Participant| {
                 let mut o = ZenohOptions::loopback(&id, l);
                 o.low_latency = low_latency;
-                let ep = format!("tcp/127.0.0.1:{port}");
+                let scheme = if tls.is_some() { "tls" } else { "tcp" };
+                o.tls = tls.clone();
+                let ep = format!("{scheme}/127.0.0.1:{port}");
                 if l == NET {
                     o.listen = vec![ep];
                 } else {
@@ -233,10 +243,30 @@ fn main() {
             }
         };
         if want("zenoh") {
-            round_trip("zenoh", n.min(10_000), zopen(run_id("zen"), true)).expect("zenoh");
-            round_trip("zenoh-queued", n.min(10_000), zopen(run_id("zenq"), false))
-                .expect("zenoh without low-latency transport");
-            loss_detection("zenoh", zopen(run_id("zen-loss"), true)).expect("zenoh loss");
+            round_trip("zenoh", n.min(10_000), zopen(run_id("zen"), true, None)).expect("zenoh");
+            round_trip(
+                "zenoh-queued",
+                n.min(10_000),
+                zopen(run_id("zenq"), false, None),
+            )
+            .expect("zenoh without low-latency transport");
+            loss_detection("zenoh", zopen(run_id("zen-loss"), true, None)).expect("zenoh loss");
+        }
+        if want("zenoh-tls") {
+            let dir =
+                std::env::temp_dir().join(format!("hemocosim-bench-tls-{}", std::process::id()));
+            let tls = tls::Pki::generate(&dir, "bench")
+                .scenario_input(false)
+                .to_zenoh();
+            round_trip(
+                "zenoh-tls",
+                n.min(10_000),
+                zopen(run_id("zent"), true, Some(tls.clone())),
+            )
+            .expect("zenoh over TLS");
+            loss_detection("zenoh-tls", zopen(run_id("zent-loss"), true, Some(tls)))
+                .expect("zenoh over TLS loss");
+            let _ = std::fs::remove_dir_all(&dir);
         }
     }
 
