@@ -7,7 +7,9 @@ mod cosim_util;
 
 use cosim_util::*;
 use hemocosim::cosim::Summary;
-use hemocosim::msgs::{InterfaceState, LesionResponse, Participant, RunHeader, RunId};
+use hemocosim::msgs::{
+    InterfaceState, LesionResponse, Participant, RunHeader, RunId, SCHEMA_VERSION,
+};
 use hemocosim::record::RecordedRun;
 use std::path::Path;
 use std::process::Command;
@@ -281,7 +283,8 @@ fn partner_with_another_schema_version_is_refused() {
     assert_eq!(out.status.code(), Some(1), "{}", text(&out));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("schema version 99") && err.contains("this build uses 1"),
+        err.contains("schema version 99")
+            && err.contains(&format!("this build uses {SCHEMA_VERSION}")),
         "{}",
         text(&out)
     );

@@ -117,7 +117,7 @@ fn recording_reads_back_with_the_rust_reader() {
     let run = RecordedRun::open(r.dir.join("run.mcap")).unwrap();
     assert!(run.damage().is_none());
     let info = run.info();
-    assert_eq!(info.channels.len(), 5);
+    assert_eq!(info.channels.len(), Topic::ALL.len());
     for t in Topic::ALL {
         let c = run
             .channel_of(t)

@@ -83,7 +83,7 @@ fn round_trip_every_channel_exact() {
     let id = run_id("rt");
     let rec = write_run(&path, &id, 1000, &RecorderOptions::default());
     let summary = rec.finish().expect("finish");
-    assert_eq!(summary.counts, [1000, 1000, 1, 1000, 1000]);
+    assert_eq!(summary.counts, [1000, 1000, 1, 1000, 1000, 0, 0]);
 
     let run = RecordedRun::open(&path).expect("read back");
     assert!(run.damage().is_none(), "{:?}", run.damage());
@@ -124,7 +124,7 @@ fn round_trip_every_channel_exact() {
 
     let info = run.info();
     assert_eq!(info.messages, 4001);
-    assert_eq!(info.channels.len(), 5);
+    assert_eq!(info.channels.len(), Topic::ALL.len());
     let text = info.to_string();
     assert!(text.contains("hemocosim::InterfaceState"), "{text}");
     assert!(text.contains("complete:       yes"), "{text}");

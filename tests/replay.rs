@@ -370,7 +370,7 @@ fn republish_delivers_every_message_in_order<B: Backend>(backend: B, tag: &str) 
         report.published, 121,
         "30 × 4 messages and the recorded header"
     );
-    assert_eq!(report.per_topic, [30, 30, 1, 30, 30]);
+    assert_eq!(report.per_topic, [30, 30, 1, 30, 30, 0, 0]);
     assert_eq!(got.interface, all::<InterfaceState>(&recorded), "{tag}");
     assert_eq!(got.response, all::<LesionResponse>(&recorded), "{tag}");
     assert_eq!(got.iteration, all::<CouplingIteration>(&recorded), "{tag}");
@@ -466,13 +466,22 @@ fn topic_filters_and_time_windows_select_exactly() {
         ..Default::default()
     });
     assert_eq!(topics_of(&p), ["interface", "response"]);
-    assert_eq!(p.counts(), [50, 50, 0, 0, 0]);
+    assert_eq!(p.counts(), [50, 50, 0, 0, 0, 0, 0]);
     let p = plan(ReplayOptions {
         topics: vec!["hemocosim/filters/*".into()],
         exclude: vec!["?esponse".into(), "t*".into()],
         ..Default::default()
     });
-    assert_eq!(topics_of(&p), ["interface", "header", "iteration"]);
+    assert_eq!(
+        topics_of(&p),
+        [
+            "interface",
+            "header",
+            "iteration",
+            "heart_load",
+            "heart_output"
+        ]
+    );
     assert_eq!(p.skipped.len(), 2);
     let p = plan(ReplayOptions {
         topics: vec!["nothing-like-it".into()],
@@ -511,7 +520,7 @@ fn topic_filters_and_time_windows_select_exactly() {
         start_s: Some(0.45),
         ..Default::default()
     });
-    assert_eq!(p.counts(), [5, 5, 0, 5, 5]);
+    assert_eq!(p.counts(), [5, 5, 0, 5, 5, 0, 0]);
 
     // Delivered over the bus too.
     let bus = InProc(Bus::new());

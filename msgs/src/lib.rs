@@ -15,22 +15,28 @@
 //!    may publish a [`CouplingIteration`]; both publish [`StepTiming`] per step;
 //! 4. every participant publishes a [`RunHeader`] when it starts (beat 0) and then as a heartbeat.
 //!
+//! A heart participant (a lumped heart as its own process, or a user's heart model) meets the
+//! 1D side on a link of its own (run id [`RunId::heart_link`]): every 1D step the 1D side
+//! publishes a [`HeartLoad`] on [`Topic::HeartLoad`] and the heart answers with a
+//! [`HeartOutput`] on [`Topic::HeartOutput`] (iterated within the step; see `HeartLoad`).
+//!
 //! Changing any type's layout or meaning bumps [`SCHEMA_VERSION`]; the layout is pinned by tests.
 #![deny(missing_docs)]
 
 mod names;
 mod types;
 
-pub use names::{NameError, RunId, Topic, Topics, RUN_ID_MAX_LEN};
+pub use names::{NameError, RunId, Topic, Topics, HEART_LINK_SUFFIX, RUN_ID_MAX_LEN};
 pub use types::{
-    flags, CouplingIteration, InterfaceState, LesionResponse, Participant, RunHeader, StepTiming,
+    flags, CouplingIteration, HeartLoad, HeartOutput, InterfaceState, LesionResponse, Participant,
+    RunHeader, StepTiming,
 };
 
 /// Re-exported so that transports can name the trait the message types implement.
 pub use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
 /// Version of the wire contract. Participants refuse partners with another version.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// A message type of the contract: its stable name and the topic it travels on.
 pub trait Message:
@@ -68,5 +74,7 @@ pub fn all_schemas() -> Vec<(&'static str, Topic, serde_json::Value)> {
         one::<RunHeader>(),
         one::<CouplingIteration>(),
         one::<StepTiming>(),
+        one::<HeartLoad>(),
+        one::<HeartOutput>(),
     ]
 }

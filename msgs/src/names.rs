@@ -9,6 +9,9 @@ use std::fmt;
 /// Longest run id, in bytes.
 pub const RUN_ID_MAX_LEN: usize = 32;
 
+/// Suffix of the heart link's run id ([`RunId::heart_link`]).
+pub const HEART_LINK_SUFFIX: &str = "-heart";
+
 /// Why a run id was refused.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum NameError {
@@ -16,6 +19,8 @@ pub enum NameError {
     Length(usize),
     /// The id holds a character outside `[A-Za-z0-9_-]`.
     Character(char),
+    /// The id is too long to derive the heart link's id from it ([`RunId::heart_link`]).
+    HeartLink(usize),
 }
 
 impl fmt::Display for NameError {
@@ -28,6 +33,12 @@ impl fmt::Display for NameError {
             NameError::Character(c) => write!(
                 f,
                 "run id may hold only letters, digits, '-' and '_', got {c:?}"
+            ),
+            NameError::HeartLink(n) => write!(
+                f,
+                "run id of a run with a heart participant must be at most {} characters long \
+                 (its heart link is `<run id>-heart`), got {n}",
+                RUN_ID_MAX_LEN - HEART_LINK_SUFFIX.len()
             ),
         }
     }
@@ -139,16 +150,22 @@ pub enum Topic {
     Iteration,
     /// Per-step wall-clock timings.
     Timing,
+    /// 1D → heart: the linearised aortic load of one 1D step (and interface iteration).
+    HeartLoad,
+    /// Heart → 1D: the heart's answer to one load.
+    HeartOutput,
 }
 
 impl Topic {
     /// Every topic, in a fixed order.
-    pub const ALL: [Topic; 5] = [
+    pub const ALL: [Topic; 7] = [
         Topic::Interface,
         Topic::Response,
         Topic::Header,
         Topic::Iteration,
         Topic::Timing,
+        Topic::HeartLoad,
+        Topic::HeartOutput,
     ];
 
     /// The topic's last name component.
@@ -159,7 +176,20 @@ impl Topic {
             Topic::Header => "header",
             Topic::Iteration => "iteration",
             Topic::Timing => "timing",
+            Topic::HeartLoad => "heart_load",
+            Topic::HeartOutput => "heart_output",
         }
+    }
+}
+
+impl RunId {
+    /// The run id of the 1D network's link to a heart participant in run `self`:
+    /// `<run id>-heart`. A separate run id keeps the heart's link apart from the 2D side's
+    /// (its own services, nodes and headers), so a run id of a heart-driven run with a heart
+    /// participant may be at most `RUN_ID_MAX_LEN − 6` = 26 characters long.
+    pub fn heart_link(&self) -> Result<RunId, NameError> {
+        RunId::new(&format!("{}{HEART_LINK_SUFFIX}", self.as_str()))
+            .map_err(|_| NameError::HeartLink(self.as_str().len()))
     }
 }
 

@@ -18,6 +18,12 @@ pub mod flags {
     pub const RESTORED: u32 = 1 << 2;
     /// One-way coupling: the 1D side does not use the response.
     pub const ONE_WAY: u32 = 1 << 3;
+    /// [`HeartLoad`](crate::HeartLoad): before stepping, keep the answer to the previous load
+    /// as the heart's state (the 1D side accepted it).
+    pub const COMMIT: u32 = 1 << 4;
+    /// [`HeartLoad`](crate::HeartLoad): after any commit and before stepping, save the heart's
+    /// state as the checkpoint that a later [`RESTORED`] returns to.
+    pub const CHECKPOINT: u32 = 1 << 5;
 }
 
 /// 1D → 2D: the state of the 1D network at the lesion interface, one per coupling step and
@@ -75,6 +81,68 @@ pub struct LesionResponse {
     pub wss_max_pa: f64,
     /// Final nonlinear residual of the 2D solve (relative, dimensionless).
     pub residual: f64,
+}
+
+/// 1D → heart: the aortic root that the 1D inlet presents for one 1D time step, as the linear
+/// relation P_ao = p0 + z·Q_av at the new time level; one per step and interface iteration.
+///
+/// The heart answers every load with one [`HeartOutput`]: it steps from its committed state
+/// (never from an uncommitted answer) by `dt_s` against the load, and keeps the result only
+/// when a later load carries [`flags::COMMIT`]. Flags, applied in this order before stepping:
+/// [`flags::RESTORED`] (return to the checkpoint, drop any uncommitted answer) or
+/// [`flags::COMMIT`] (keep the answer to the previous load); then [`flags::CHECKPOINT`] (save
+/// the state); [`flags::FINAL`] (answer with the committed state without stepping, then stop).
+#[repr(C)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema, ZeroCopySend,
+)]
+#[type_name("hemocosim::HeartLoad")]
+#[serde(deny_unknown_fields)]
+pub struct HeartLoad {
+    /// 1D time-step index, from 0 (warm-up steps included); the same for every iteration of
+    /// one step.
+    pub step: u64,
+    /// 1D time at the end of the step (the new level) [s].
+    pub time_s: f64,
+    /// Length of the step [s], > 0.
+    pub dt_s: f64,
+    /// Aortic-root pressure at zero flow of the linearised load, p0 [Pa].
+    pub p0_pa: f64,
+    /// Load impedance z = ∂P_ao/∂Q_av [Pa·s/m³], ≥ 0 (ρc²/(A(u + c)) of the 1D inlet).
+    pub z_pa_s_m3: f64,
+    /// Interface iteration within the step, from 0.
+    pub iteration: u32,
+    /// Bit set of [`flags`]: [`flags::COMMIT`], [`flags::CHECKPOINT`], [`flags::RESTORED`],
+    /// [`flags::FINAL`].
+    pub flags: u32,
+}
+
+/// Heart → 1D: the heart's answer to one [`HeartLoad`], at the new time level.
+#[repr(C)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema, ZeroCopySend,
+)]
+#[type_name("hemocosim::HeartOutput")]
+#[serde(deny_unknown_fields)]
+pub struct HeartOutput {
+    /// The load's step index.
+    pub step: u64,
+    /// The heart's time at the new level [s].
+    pub time_s: f64,
+    /// Aortic-valve flow into the aortic root Q_av [m³/s] (the 1D inlet flow).
+    pub q_av_m3_s: f64,
+    /// Aortic-root pressure P_ao = p0 + z·Q_av [Pa].
+    pub p_ao_pa: f64,
+    /// Left-ventricular pressure P_lv [Pa] (drives the coronary intramyocardial pressure).
+    pub p_lv_pa: f64,
+    /// Mitral-valve flow Q_mv [m³/s].
+    pub q_mv_m3_s: f64,
+    /// Left-ventricular volume V_lv [m³].
+    pub v_lv_m3: f64,
+    /// The load's iteration index.
+    pub iteration: u32,
+    /// Bit set of [`flags`]: [`flags::FINAL`] on the answer to the final load.
+    pub flags: u32,
 }
 
 /// Which program a message comes from.
@@ -218,6 +286,8 @@ message!(
     Topic::Iteration
 );
 message!(StepTiming, "hemocosim::StepTiming", Topic::Timing);
+message!(HeartLoad, "hemocosim::HeartLoad", Topic::HeartLoad);
+message!(HeartOutput, "hemocosim::HeartOutput", Topic::HeartOutput);
 
 impl RunHeader {
     /// A header for `participant` in `run_id`, stamped now.

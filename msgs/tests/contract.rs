@@ -32,6 +32,32 @@ fn sample_response() -> LesionResponse {
     }
 }
 
+fn sample_load() -> HeartLoad {
+    HeartLoad {
+        step: 12_345,
+        time_s: 1.234_5,
+        dt_s: 1e-4,
+        p0_pa: 10_500.125,
+        z_pa_s_m3: 1.6e7,
+        iteration: 1,
+        flags: flags::COMMIT | flags::CHECKPOINT,
+    }
+}
+
+fn sample_output() -> HeartOutput {
+    HeartOutput {
+        step: 12_345,
+        time_s: 1.234_5,
+        q_av_m3_s: 4.5e-4,
+        p_ao_pa: 17_700.5,
+        p_lv_pa: 18_000.25,
+        q_mv_m3_s: 0.0,
+        v_lv_m3: 9.5e-5,
+        iteration: 1,
+        flags: 0,
+    }
+}
+
 fn sample_header() -> RunHeader {
     RunHeader::now(RunId::new("run-01_x").unwrap(), Participant::Local2d, 7)
 }
@@ -48,7 +74,11 @@ fn layout_is_pinned() {
     assert_eq!(align_of::<RunHeader>(), 8);
     assert_eq!(size_of::<CouplingIteration>(), 48);
     assert_eq!(size_of::<StepTiming>(), 32);
-    assert_eq!(SCHEMA_VERSION, 1);
+    assert_eq!(size_of::<HeartLoad>(), 48);
+    assert_eq!(align_of::<HeartLoad>(), 8);
+    assert_eq!(size_of::<HeartOutput>(), 64);
+    assert_eq!(align_of::<HeartOutput>(), 8);
+    assert_eq!(SCHEMA_VERSION, 2);
 }
 
 #[test]
@@ -63,6 +93,10 @@ fn type_names_are_stable_and_match_iceoryx2() {
             "hemocosim::CouplingIteration"
         );
         assert_eq!(StepTiming::type_name(), "hemocosim::StepTiming");
+        assert_eq!(HeartLoad::type_name(), "hemocosim::HeartLoad");
+        assert_eq!(HeartOutput::type_name(), "hemocosim::HeartOutput");
+        assert_eq!(HeartLoad::type_name(), HeartLoad::TYPE_NAME);
+        assert_eq!(HeartOutput::type_name(), HeartOutput::TYPE_NAME);
         assert_eq!(InterfaceState::type_name(), InterfaceState::TYPE_NAME);
         assert_eq!(LesionResponse::type_name(), LesionResponse::TYPE_NAME);
         assert_eq!(RunHeader::type_name(), RunHeader::TYPE_NAME);
@@ -98,6 +132,8 @@ fn json_round_trip_is_exact() {
         iterations: 1,
         participant: Participant::Net1d,
     });
+    round_trip(sample_load());
+    round_trip(sample_output());
     // f64 values that need all 17 significant digits survive too.
     let mut s = sample_state();
     s.q_in_m3_s = 0.1 + 0.2;
@@ -110,7 +146,7 @@ fn json_field_names_are_the_documented_ones() {
     let v = serde_json::to_value(sample_header()).unwrap();
     assert_eq!(v["participant"], "local2d");
     assert_eq!(v["run_id"], "run-01_x");
-    assert_eq!(v["schema_version"], 1);
+    assert_eq!(v["schema_version"], 2);
     let v = serde_json::to_value(sample_state()).unwrap();
     let keys: Vec<_> = v.as_object().unwrap().keys().cloned().collect();
     for k in [
@@ -124,6 +160,22 @@ fn json_field_names_are_the_documented_ones() {
         "flags",
     ] {
         assert!(keys.iter().any(|x| x == k), "missing {k} in {keys:?}");
+    }
+    let load = serde_json::to_value(sample_load()).unwrap();
+    let output = serde_json::to_value(sample_output()).unwrap();
+    for (v, k) in [
+        (&load, "p0_pa"),
+        (&load, "z_pa_s_m3"),
+        (&load, "dt_s"),
+        (&output, "q_av_m3_s"),
+        (&output, "p_ao_pa"),
+        (&output, "p_lv_pa"),
+        (&output, "v_lv_m3"),
+    ] {
+        assert!(
+            v.get(k).is_some_and(|x| x.is_number()),
+            "missing {k} in {v}"
+        );
     }
 }
 
@@ -144,7 +196,7 @@ fn bad_json_is_refused() {
 #[test]
 fn schemas_describe_every_field() {
     let all = all_schemas();
-    assert_eq!(all.len(), 5);
+    assert_eq!(all.len(), 7);
     let topics: Vec<_> = all.iter().map(|(_, t, _)| *t).collect();
     assert_eq!(topics, Topic::ALL.to_vec(), "one type per topic");
     for (name, _, schema) in &all {
@@ -177,6 +229,22 @@ fn run_ids_and_topic_names() {
     assert_eq!(topics.prefix(), "hemocosim/t-123");
     assert_eq!(topics.name(Topic::Interface), "hemocosim/t-123/interface");
     assert_eq!(topics.name(Topic::Response), "hemocosim/t-123/response");
+    assert_eq!(topics.name(Topic::HeartLoad), "hemocosim/t-123/heart_load");
+    assert_eq!(
+        topics.name(Topic::HeartOutput),
+        "hemocosim/t-123/heart_output"
+    );
+    // The heart link of a run has its own run id, and so its own names.
+    let heart = id.heart_link().unwrap();
+    assert_eq!(heart.as_str(), "t-123-heart");
+    assert_ne!(Topics::new(&heart).prefix(), topics.prefix());
+    assert!(RunId::new(&"x".repeat(26)).unwrap().heart_link().is_ok());
+    let e = RunId::new(&"x".repeat(27))
+        .unwrap()
+        .heart_link()
+        .unwrap_err();
+    assert_eq!(e, NameError::HeartLink(27));
+    assert!(e.to_string().contains("at most 26"), "{e}");
     let other = Topics::new(&RunId::new("t-124").unwrap());
     for t in Topic::ALL {
         assert_ne!(topics.name(t), other.name(t));

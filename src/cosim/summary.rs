@@ -150,7 +150,7 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 }
 
 /// Per-topic counts as a name → count map.
-pub(crate) fn counts_map(counts: &[u64; 5]) -> BTreeMap<String, u64> {
+pub(crate) fn counts_map(counts: &[u64; Topic::ALL.len()]) -> BTreeMap<String, u64> {
     Topic::ALL
         .iter()
         .zip(counts)

@@ -141,15 +141,15 @@ pub struct RecordSummary {
     /// The file.
     pub path: PathBuf,
     /// Messages per topic, in [`Topic::ALL`] order.
-    pub counts: [u64; 5],
+    pub counts: [u64; Topic::ALL.len()],
 }
 
 /// Writes one run to one MCAP file.
 pub struct Recorder {
     path: PathBuf,
     writer: Option<mcap::Writer<BufWriter<File>>>,
-    channels: [u16; 5],
-    counts: [u64; 5],
+    channels: [u16; Topic::ALL.len()],
+    counts: [u64; Topic::ALL.len()],
     flush_interval: Duration,
     last_flush: Instant,
     buf: Vec<u8>,
@@ -222,7 +222,7 @@ impl Recorder {
             .map_err(mcap_err("writing the run configuration", &path))?;
 
         let topics = Topics::new(run_id);
-        let mut channels = [0u16; 5];
+        let mut channels = [0u16; Topic::ALL.len()];
         for (type_name, topic, schema) in crate::msgs::all_schemas() {
             let data = serde_json::to_vec(&schema)
                 .map_err(|source| RecordError::Encode { type_name, source })?;
@@ -241,7 +241,7 @@ impl Recorder {
             path,
             writer: Some(writer),
             channels,
-            counts: [0; 5],
+            counts: [0; Topic::ALL.len()],
             flush_interval: options.flush_interval,
             last_flush: Instant::now(),
             buf: Vec::with_capacity(512),
@@ -318,7 +318,7 @@ impl Recorder {
     }
 
     /// Messages recorded so far per topic, in [`Topic::ALL`] order.
-    pub fn counts(&self) -> [u64; 5] {
+    pub fn counts(&self) -> [u64; Topic::ALL.len()] {
         self.counts
     }
 

@@ -400,8 +400,8 @@ impl ReplayPlan {
     }
 
     /// Selected messages per topic, in [`Topic::ALL`] order.
-    pub fn counts(&self) -> [u64; 5] {
-        let mut counts = [0; 5];
+    pub fn counts(&self) -> [u64; Topic::ALL.len()] {
+        let mut counts = [0; Topic::ALL.len()];
         for m in &self.messages {
             counts[topic_index(m.message.topic())] += 1;
         }
@@ -417,7 +417,7 @@ pub struct ReplayReport {
     /// Messages published.
     pub published: u64,
     /// Messages published per topic, in [`Topic::ALL`] order.
-    pub per_topic: [u64; 5],
+    pub per_topic: [u64; Topic::ALL.len()],
     /// From the start of the first pass to the last publication [s].
     pub elapsed: Duration,
     /// Wall time of the last pass, from its start to its last publication [s]; compare with
@@ -461,6 +461,8 @@ fn publish<L: Link>(link: &mut L, env: &Envelope) -> Result<(), LinkError> {
         }
         Envelope::Iteration(m) => link.send(&m),
         Envelope::Timing(m) => link.send(&m),
+        Envelope::HeartLoad(m) => link.send(&m),
+        Envelope::HeartOutput(m) => link.send(&m),
     }
 }
 
@@ -610,6 +612,8 @@ fn default_json(topic: Topic) -> Vec<u8> {
         Topic::Header => j(RunHeader::default()),
         Topic::Iteration => j(crate::msgs::CouplingIteration::default()),
         Topic::Timing => j(crate::msgs::StepTiming::default()),
+        Topic::HeartLoad => j(crate::msgs::HeartLoad::default()),
+        Topic::HeartOutput => j(crate::msgs::HeartOutput::default()),
     }
 }
 

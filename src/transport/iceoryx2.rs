@@ -15,8 +15,8 @@
 
 use super::{Link, LinkError, LinkOptions, PartnerStatus, LIVENESS_POLL};
 use crate::msgs::{
-    CouplingIteration, InterfaceState, LesionResponse, Message, Participant, RunHeader, StepTiming,
-    Topic, Topics,
+    CouplingIteration, HeartLoad, HeartOutput, InterfaceState, LesionResponse, Message,
+    Participant, RunHeader, StepTiming, Topic, Topics,
 };
 use ::iceoryx2::node::NodeView;
 use ::iceoryx2::port::listener::Listener;
@@ -117,6 +117,8 @@ pub struct Iceoryx2Link {
     header: Ports<RunHeader>,
     iteration: Ports<CouplingIteration>,
     timing: Ports<StepTiming>,
+    heart_load: Ports<HeartLoad>,
+    heart_output: Ports<HeartOutput>,
     listener: Listener<ipc::Service>,
     notifier: Notifier<ipc::Service>,
     status: PartnerStatus,
@@ -139,7 +141,7 @@ impl std::fmt::Debug for Iceoryx2Link {
 
 impl Iceoryx2Link {
     /// Opens the link of `options.local` in `options.run_id`: creates the node (after removing
-    /// dead nodes' stale resources), the five topic services and the wake-up events.
+    /// dead nodes' stale resources), the topic services and the wake-up events.
     ///
     /// Fails if another live process already holds this participant's node in this run.
     pub fn open(options: LinkOptions) -> Result<Self, LinkError> {
@@ -213,6 +215,8 @@ impl Iceoryx2Link {
             header: Ports::open(&node, &topics)?,
             iteration: Ports::open(&node, &topics)?,
             timing: Ports::open(&node, &topics)?,
+            heart_load: Ports::open(&node, &topics)?,
+            heart_output: Ports::open(&node, &topics)?,
             listener,
             notifier,
             status: PartnerStatus::Unknown,
@@ -231,6 +235,8 @@ impl Iceoryx2Link {
             Topic::Header => &self.header,
             Topic::Iteration => &self.iteration,
             Topic::Timing => &self.timing,
+            Topic::HeartLoad => &self.heart_load,
+            Topic::HeartOutput => &self.heart_output,
         };
         any.downcast_ref()
             .expect("each topic's ports carry that topic's type")

@@ -180,6 +180,10 @@ pub enum Envelope {
     Iteration(crate::msgs::CouplingIteration),
     /// A [`StepTiming`](crate::msgs::StepTiming).
     Timing(crate::msgs::StepTiming),
+    /// A [`HeartLoad`](crate::msgs::HeartLoad).
+    HeartLoad(crate::msgs::HeartLoad),
+    /// A [`HeartOutput`](crate::msgs::HeartOutput).
+    HeartOutput(crate::msgs::HeartOutput),
 }
 
 impl Envelope {
@@ -193,6 +197,8 @@ impl Envelope {
             Topic::Header => any.downcast_ref().copied().map(Envelope::Header),
             Topic::Iteration => any.downcast_ref().copied().map(Envelope::Iteration),
             Topic::Timing => any.downcast_ref().copied().map(Envelope::Timing),
+            Topic::HeartLoad => any.downcast_ref().copied().map(Envelope::HeartLoad),
+            Topic::HeartOutput => any.downcast_ref().copied().map(Envelope::HeartOutput),
         };
         env.expect("a message type matches the type of its topic")
     }
@@ -205,6 +211,8 @@ impl Envelope {
             Envelope::Header(m) => m,
             Envelope::Iteration(m) => m,
             Envelope::Timing(m) => m,
+            Envelope::HeartLoad(m) => m,
+            Envelope::HeartOutput(m) => m,
         };
         any.downcast_ref::<M>().copied()
     }
@@ -217,6 +225,8 @@ impl Envelope {
             Envelope::Header(_) => Topic::Header,
             Envelope::Iteration(_) => Topic::Iteration,
             Envelope::Timing(_) => Topic::Timing,
+            Envelope::HeartLoad(_) => Topic::HeartLoad,
+            Envelope::HeartOutput(_) => Topic::HeartOutput,
         }
     }
 
@@ -235,6 +245,8 @@ impl Envelope {
             Topic::Header => Envelope::Header(de(bytes)?),
             Topic::Iteration => Envelope::Iteration(de(bytes)?),
             Topic::Timing => Envelope::Timing(de(bytes)?),
+            Topic::HeartLoad => Envelope::HeartLoad(de(bytes)?),
+            Topic::HeartOutput => Envelope::HeartOutput(de(bytes)?),
         })
     }
 }
@@ -247,13 +259,15 @@ pub(crate) const fn topic_index(topic: Topic) -> usize {
         Topic::Header => 2,
         Topic::Iteration => 3,
         Topic::Timing => 4,
+        Topic::HeartLoad => 5,
+        Topic::HeartOutput => 6,
     }
 }
 
 /// Per-topic receive queues for backends whose middleware delivers on a background thread.
 #[derive(Debug, Default)]
 pub(crate) struct Inbox {
-    queues: [std::collections::VecDeque<Envelope>; 5],
+    queues: [std::collections::VecDeque<Envelope>; Topic::ALL.len()],
 }
 
 impl Inbox {
@@ -262,8 +276,10 @@ impl Inbox {
 
     pub(crate) fn push(&mut self, env: Envelope) {
         let q = &mut self.queues[topic_index(env.topic())];
-        if !matches!(env.topic(), Topic::Interface | Topic::Response)
-            && q.len() >= Self::SIDE_CAPACITY
+        if !matches!(
+            env.topic(),
+            Topic::Interface | Topic::Response | Topic::HeartLoad | Topic::HeartOutput
+        ) && q.len() >= Self::SIDE_CAPACITY
         {
             q.pop_front();
         }

@@ -207,7 +207,10 @@ impl ZenohLink {
         let mut subscribers = Vec::with_capacity(Topic::ALL.len());
         for topic in Topic::ALL {
             let key = topics.name(topic);
-            let lossless = matches!(topic, Topic::Interface | Topic::Response);
+            let lossless = matches!(
+                topic,
+                Topic::Interface | Topic::Response | Topic::HeartLoad | Topic::HeartOutput
+            );
             let publisher = session
                 .declare_publisher(key.clone())
                 .express(true)

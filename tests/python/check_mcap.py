@@ -18,7 +18,7 @@ from collections import Counter
 import jsonschema
 from mcap.reader import make_reader
 
-TOPICS = {"interface", "response", "header", "iteration", "timing"}
+TOPICS = {"interface", "response", "header", "iteration", "timing", "heart_load", "heart_output"}
 
 
 def main() -> int:

@@ -25,16 +25,17 @@ def document():
 
 
 def test_every_schema_is_valid_draft_2020_12(schemas):
-    assert len(schemas) == 5
+    assert len(schemas) == 7
     for name, schema in schemas.items():
         jsonschema.Draft202012Validator.check_schema(schema)
         assert schema["$schema"].endswith("2020-12/schema"), name
 
 
 def test_document_names_topics_and_version(document):
-    assert document["schema_version"] == 1
+    assert document["schema_version"] == 2
     topics = {v["topic"] for v in document["types"].values()}
-    assert topics == {"interface", "response", "header", "iteration", "timing"}
+    assert topics == {"interface", "response", "header", "iteration", "timing", "heart_load",
+                      "heart_output"}
 
 
 def test_python_written_messages_validate(schemas):
@@ -44,7 +45,7 @@ def test_python_written_messages_validate(schemas):
     }
     jsonschema.validate(state, schemas["hemocosim.InterfaceState.schema.json"])
     header = {
-        "wall_clock_unix_ns": 1, "beat": 0, "schema_version": 1, "pid": 42,
+        "wall_clock_unix_ns": 1, "beat": 0, "schema_version": 2, "pid": 42,
         "participant": "heart", "run_id": "my-run_1",
     }
     jsonschema.validate(header, schemas["hemocosim.RunHeader.schema.json"])
@@ -67,7 +68,7 @@ def test_malformed_messages_are_refused(schemas, patch):
 
 def test_bad_run_id_and_participant_are_refused(schemas):
     header = {
-        "wall_clock_unix_ns": 1, "beat": 0, "schema_version": 1, "pid": 42,
+        "wall_clock_unix_ns": 1, "beat": 0, "schema_version": 2, "pid": 42,
         "participant": "lungs", "run_id": "my run",
     }
     with pytest.raises(jsonschema.ValidationError):

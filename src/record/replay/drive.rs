@@ -22,8 +22,8 @@
 
 use crate::cosim::{self, CosimError, Net1dOptions, Scenario, ScenarioError};
 use crate::msgs::{
-    CouplingIteration, InterfaceState, LesionResponse, Message, Participant, RunHeader, RunId,
-    StepTiming, Topic,
+    CouplingIteration, HeartLoad, HeartOutput, InterfaceState, LesionResponse, Message,
+    Participant, RunHeader, RunId, StepTiming, Topic,
 };
 use crate::record::reader::{ReadError, RecordedRun};
 use crate::record::{RecordError, Recorder, RecorderOptions, RecordingLink, META_CONFIG};
@@ -377,6 +377,8 @@ fn topic_type_name(t: Topic) -> &'static str {
         Topic::Header => RunHeader::TYPE_NAME,
         Topic::Iteration => CouplingIteration::TYPE_NAME,
         Topic::Timing => StepTiming::TYPE_NAME,
+        Topic::HeartLoad => HeartLoad::TYPE_NAME,
+        Topic::HeartOutput => HeartOutput::TYPE_NAME,
     }
 }
 
@@ -405,8 +407,12 @@ impl Link for RecordedPartner {
                 log.compare(&i, self.expected.iterations.get(self.sent[2]));
                 self.sent[2] += 1;
             }
-            // Headers, heartbeats and timings depend on the wall clock: not compared.
-            Envelope::Header(_) | Envelope::Timing(_) => {}
+            // Headers, heartbeats and timings depend on the wall clock: not compared. The heart
+            // travels on a link of its own, never on this one.
+            Envelope::Header(_)
+            | Envelope::Timing(_)
+            | Envelope::HeartLoad(_)
+            | Envelope::HeartOutput(_) => {}
         }
         Ok(())
     }
@@ -415,7 +421,7 @@ impl Link for RecordedPartner {
         let env = match M::TOPIC {
             Topic::Header => self.served.header.take().map(Envelope::Header),
             Topic::Timing => self.served.timings.pop_front().map(Envelope::Timing),
-            Topic::Iteration => None,
+            Topic::Iteration | Topic::HeartLoad | Topic::HeartOutput => None,
             Topic::Interface => match self.served.states.pop_front() {
                 Some(s) => {
                     self.served_states += 1;
