@@ -206,16 +206,82 @@ pub struct InletStep {
     pub stats: StepStats,
 }
 
+/// The heart as the 1D inlet steps it: trial steps from its committed state against a linear
+/// aortic load (one per interface iteration), then a commit of the last trial once the network
+/// has taken the step. [`HeartInlet`] holds a local heart; a heart on the bus
+/// (`cosim::heart`) answers the same calls with messages, so both give the same bits.
+pub trait AorticHeart {
+    /// Why a trial step failed.
+    type Error: From<CoupledError>;
+
+    /// Steps the heart by `dt` [s] to the 1D time `t1` [s] against `load`, from the committed
+    /// state (never from an earlier trial); `iteration` counts the trials of this step from 0.
+    fn trial(
+        &mut self,
+        t1: f64,
+        dt: f64,
+        load: LinearLoad,
+        iteration: u32,
+    ) -> Result<HeartStep, Self::Error>;
+
+    /// Keeps the last trial as the committed state.
+    fn commit(&mut self);
+
+    /// Aortic-valve flow of the committed state [m³/s]: the first linearisation point of a
+    /// step.
+    fn committed_flow(&self) -> f64;
+}
+
+/// The heart–inlet coupling without the heart: settings and the coronary outlets driven by
+/// the LV pressure. [`InletCoupling::step`] is one coupled step of any [`AorticHeart`].
+#[derive(Debug, Clone)]
+pub struct InletCoupling {
+    params: CouplingParams,
+    /// (coronary outlet vessel, k) of [`Intramyocardial::LeftVentricle`], found at the first
+    /// step.
+    p_im_scale: Option<Vec<(VesselId, f64)>>,
+}
+
+/// The local heart of a [`HeartInlet`] during one step: its stepper, its committed state and
+/// the last trial.
+struct LocalHeart<'a> {
+    solver: &'a HeartSolver,
+    state: &'a mut HeartState,
+    trial: HeartState,
+}
+
+impl AorticHeart for LocalHeart<'_> {
+    type Error = CoupledError;
+
+    fn trial(
+        &mut self,
+        _t1: f64,
+        dt: f64,
+        load: LinearLoad,
+        _iteration: u32,
+    ) -> Result<HeartStep, CoupledError> {
+        let mut trial = *self.state;
+        let out = self.solver.step(&mut trial, dt, load)?;
+        self.trial = trial;
+        Ok(out)
+    }
+
+    fn commit(&mut self) {
+        *self.state = self.trial;
+    }
+
+    fn committed_flow(&self) -> f64 {
+        self.state.aortic_flow
+    }
+}
+
 /// The heart coupled to a 1D network's inlet: its stepper, its state and the coupling settings.
 #[derive(Debug, Clone)]
 pub struct HeartInlet {
     solver: HeartSolver,
     /// The heart's state (plain data).
     pub state: HeartState,
-    params: CouplingParams,
-    /// (coronary outlet vessel, k) of [`Intramyocardial::LeftVentricle`], found at the first
-    /// step.
-    p_im_scale: Option<Vec<(VesselId, f64)>>,
+    coupling: InletCoupling,
 }
 
 /// The coronary outlets of `net` and their P_im scale k (see [`Intramyocardial::LeftVentricle`]).
@@ -245,13 +311,12 @@ pub fn intramyocardial_scales(net: &Network) -> Vec<(VesselId, f64)> {
 impl HeartInlet {
     /// Validates the parameters; the heart starts at rest with `coupling.initial_volume`.
     pub fn new(heart: HeartParams, coupling: CouplingParams) -> Result<Self, ParamError> {
-        coupling.validate()?;
+        let inlet = InletCoupling::new(coupling)?;
         let solver = HeartSolver::new(heart)?;
         Ok(HeartInlet {
             solver,
             state: HeartState::at_rest(coupling.initial_volume),
-            params: coupling,
-            p_im_scale: None,
+            coupling: inlet,
         })
     }
 
@@ -262,7 +327,7 @@ impl HeartInlet {
 
     /// The coupling settings.
     pub fn params(&self) -> &CouplingParams {
-        &self.params
+        &self.coupling.params
     }
 
     /// One coupled step of heart and network by `dt` [s] (stages in the module docs). On a
@@ -274,6 +339,41 @@ impl HeartInlet {
         st: &mut State,
         dt: f64,
     ) -> Result<InletStep, CoupledError> {
+        let mut heart = LocalHeart {
+            solver: &self.solver,
+            trial: self.state,
+            state: &mut self.state,
+        };
+        self.coupling.step(&mut heart, net, solver, st, dt)
+    }
+}
+
+impl InletCoupling {
+    /// Validates the settings.
+    pub fn new(params: CouplingParams) -> Result<Self, ParamError> {
+        params.validate()?;
+        Ok(InletCoupling {
+            params,
+            p_im_scale: None,
+        })
+    }
+
+    /// The settings.
+    pub fn params(&self) -> &CouplingParams {
+        &self.params
+    }
+
+    /// One coupled step of `heart` and the network by `dt` [s] (stages in the module docs):
+    /// trial steps of the heart until the interface closes, the network step with the heart's
+    /// flow, then the heart's commit. On an error before the network step neither has changed.
+    pub fn step<H: AorticHeart>(
+        &mut self,
+        heart: &mut H,
+        net: &Network,
+        solver: &mut Solver,
+        st: &mut State,
+        dt: f64,
+    ) -> Result<InletStep, H::Error> {
         let v = net.inlet_vessel;
         let g = solver.grid(v);
         let rho = net.blood.density;
@@ -290,23 +390,22 @@ impl HeartInlet {
             t: t1,
             q_ml_s: q / ML_M3,
         };
-        let mut q_lin = self.state.aortic_flow;
+        let mut q_lin = heart.committed_flow();
         let (mut p_lin, mut z) = rel.eval(q_lin).ok_or_else(|| no_area(q_lin))?;
         let mut iterations = 0;
-        let (out, next) = loop {
-            let mut trial = self.state;
+        let out = loop {
             let load = LinearLoad {
                 p0: p_lin - z * q_lin,
                 z,
             };
-            let out = self.solver.step(&mut trial, dt, load)?;
+            let out = heart.trial(t1, dt, load, iterations)?;
             iterations += 1;
             let q = out.aortic_flow;
             let (p, zq) = rel.eval(q).ok_or_else(|| no_area(q))?;
             if (out.aortic_pressure - p).abs() <= self.params.tolerance_pa
                 || iterations >= self.params.max_iterations
             {
-                break (out, trial);
+                break out;
             }
             (q_lin, p_lin, z) = (q, p, zq);
         };
@@ -326,8 +425,8 @@ impl HeartInlet {
                 solver.set_intramyocardial_pressure_of(v, None);
             }
         }
-        let stats = stats?;
-        self.state = next;
+        let stats = stats.map_err(CoupledError::from)?;
+        heart.commit();
         let g = solver.grid(v);
         let p_inlet = solver.pressure_at(st, v, 0);
         Ok(InletStep {
