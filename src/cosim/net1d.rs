@@ -33,7 +33,7 @@ use crate::msgs::{
 use crate::network1d::lumped::ExternalLesion;
 use crate::network1d::solver::StepStats;
 use crate::network1d::{Simulation, State};
-use crate::record::{Recorder, RecorderOptions, RecordingLink};
+use crate::record::{finish_shared, Recorder, RecorderOptions, RecordingLink};
 use crate::transport::{Link, LinkError};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -409,7 +409,7 @@ pub fn run_net1d<L: Link>(
         l.recorder().tick()
     });
     let (inner, recorder) = link.into_parts();
-    let finished = recorder.finish();
+    let finished = finish_shared(recorder);
     let closed = inner.close();
     // A signal interrupts blocking waits too (iceoryx2 reports it as its own error).
     let mut summary = result.map_err(|e| {

@@ -30,7 +30,7 @@ pub mod replay;
 pub use reader::{
     ChannelInfo, ChannelRecord, Damage, ReadError, Recorded, RecordedMessage, RecordedRun, RunInfo,
 };
-pub use recording_link::RecordingLink;
+pub use recording_link::{finish_shared, RecordingLink, SharedRecorder};
 
 /// Name of the metadata record that describes the run and the wire contract.
 pub const META_RUN: &str = "hemocosim";

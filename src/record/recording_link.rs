@@ -1,9 +1,15 @@
 //! A [`Link`] that records every message it sends and receives.
 
-use super::Recorder;
+use super::{RecordError, RecordSummary, Recorder};
 use crate::msgs::Message;
 use crate::transport::{unix_now_ns, Link, LinkError, LinkOptions, PartnerStatus};
+use std::cell::{RefCell, RefMut};
+use std::rc::Rc;
 use std::time::Duration;
+
+/// A recorder shared by the links of one participant (the 1D side's links to the 2D side and
+/// to a heart participant write one file).
+pub type SharedRecorder = Rc<RefCell<Recorder>>;
 
 /// Wraps a link so that every message sent or received through it — including the run headers
 /// and heartbeats exchanged by the provided protocol methods — is also written to a
@@ -11,30 +17,63 @@ use std::time::Duration;
 #[derive(Debug)]
 pub struct RecordingLink<L: Link> {
     link: L,
-    recorder: Recorder,
+    recorder: SharedRecorder,
 }
 
 impl<L: Link> RecordingLink<L> {
     /// Records the traffic of `link` with `recorder`.
     pub fn new(link: L, recorder: Recorder) -> Self {
-        Self { link, recorder }
+        Self {
+            link,
+            recorder: Rc::new(RefCell::new(recorder)),
+        }
+    }
+
+    /// Records the traffic of `link` with the recorder of another link, into the same file.
+    pub fn sharing(link: L, recorder: &SharedRecorder) -> Self {
+        Self {
+            link,
+            recorder: recorder.clone(),
+        }
+    }
+
+    /// The recorder, to share with [`RecordingLink::sharing`].
+    pub fn shared(&self) -> &SharedRecorder {
+        &self.recorder
     }
 
     /// The recorder, e.g. to call [`Recorder::tick`] while idle.
-    pub fn recorder(&mut self) -> &mut Recorder {
-        &mut self.recorder
+    pub fn recorder(&mut self) -> RefMut<'_, Recorder> {
+        self.recorder.borrow_mut()
     }
 
-    /// Splits into the link and the recorder.
-    pub fn into_parts(self) -> (L, Recorder) {
+    /// Splits into the link and the recorder (still shared with the links that share it).
+    pub fn into_parts(self) -> (L, SharedRecorder) {
         (self.link, self.recorder)
     }
 
     fn log<M: Message>(&mut self, msg: &M) -> Result<(), LinkError> {
         let now = unix_now_ns();
         self.recorder
+            .borrow_mut()
             .record_at(msg, now, now)
             .map_err(|source| LinkError::Recording { source })
+    }
+}
+
+/// Finishes a shared recorder once no link holds it any more; while one still does, it only
+/// flushes (the last holder's drop finalises the file).
+pub fn finish_shared(recorder: SharedRecorder) -> Result<RecordSummary, RecordError> {
+    match Rc::try_unwrap(recorder) {
+        Ok(r) => r.into_inner().finish(),
+        Err(shared) => {
+            let mut r = shared.borrow_mut();
+            r.flush()?;
+            Ok(RecordSummary {
+                path: r.path().to_path_buf(),
+                counts: r.counts(),
+            })
+        }
     }
 }
 
@@ -62,6 +101,7 @@ impl<L: Link> Link for RecordingLink<L> {
 
     fn wait(&mut self, timeout: Duration) -> Result<(), LinkError> {
         self.recorder
+            .borrow_mut()
             .tick()
             .map_err(|source| LinkError::Recording { source })?;
         self.link.wait(timeout)
@@ -78,9 +118,7 @@ impl<L: Link> Link for RecordingLink<L> {
     fn close(self) -> Result<(), LinkError> {
         let (link, recorder) = self.into_parts();
         let closed = link.close();
-        recorder
-            .finish()
-            .map_err(|source| LinkError::Recording { source })?;
+        finish_shared(recorder).map_err(|source| LinkError::Recording { source })?;
         closed
     }
 }
