@@ -7,9 +7,7 @@ mod cosim_util;
 
 use cosim_util::*;
 use hemocosim::cosim::Summary;
-use hemocosim::msgs::{
-    InterfaceState, LesionResponse, Participant, RunHeader, RunId, SCHEMA_VERSION,
-};
+use hemocosim::msgs::{InterfaceState, LesionResponse, Participant, RunHeader, RunId};
 use hemocosim::record::RecordedRun;
 use std::path::Path;
 use std::process::Command;
@@ -252,7 +250,6 @@ fn partner_that_never_appears_times_out() {
 #[test]
 fn partner_with_another_schema_version_is_refused() {
     use hemocosim::transport::iceoryx2::Iceoryx2Link;
-    use hemocosim::transport::Link;
     let dir = tmp_dir("schema");
     let scenario = write_scenario(&dir, &fast_scenario());
     let id = run_id("schema");
@@ -261,33 +258,15 @@ fn partner_with_another_schema_version_is_refused() {
         Participant::Net1d,
     ))
     .unwrap();
-    let mut child = spawn(&[
+    let child = spawn(&[
         "local2d",
         "--couple",
         &id,
         "--scenario",
         scenario.to_str().unwrap(),
     ]);
-    let start = Instant::now();
-    let mut header = RunHeader::now(RunId::new(&id).unwrap(), Participant::Net1d, 0);
-    header.schema_version = 99;
-    while child.try_wait().unwrap().is_none() {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "local2d did not refuse"
-        );
-        link.send(&header).unwrap();
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let out = child.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("schema version 99")
-            && err.contains(&format!("this build uses {SCHEMA_VERSION}")),
-        "{}",
-        text(&out)
-    );
+    let header = RunHeader::now(RunId::new(&id).unwrap(), Participant::Net1d, 0);
+    assert_refuses_schema(&mut link, header, child);
 }
 
 /// Ctrl-C (SIGINT) to the 1D process: it stops at the next window and finalises the

@@ -40,22 +40,11 @@ pub struct Local2dReport {
 /// Runs the 2D side of scenario `s` over `link` until the 1D side sends [`flags::FINAL`],
 /// the partner is lost, a time-out passes or `stop` is set.
 pub fn run_local2d<L: Link>(
-    mut link: L,
+    link: L,
     s: &Scenario,
     stop: &AtomicBool,
 ) -> Result<Local2dReport, CosimError> {
-    s.validate()?;
-    let result = serve(&mut link, s, stop);
-    let closed = link.close();
-    let report = result.map_err(|e| {
-        if stop.load(Ordering::Relaxed) {
-            CosimError::Interrupted
-        } else {
-            e
-        }
-    })?;
-    closed?;
-    Ok(report)
+    super::run_participant(link, s, stop, serve)
 }
 
 fn serve<L: Link>(

@@ -30,14 +30,16 @@
 //! the code that two processes run over iceoryx2 or zenoh — which is why the numbers are the
 //! same bit for bit over every transport: no numerical decision depends on timing.
 
+pub mod heart;
 pub mod local2d;
 pub mod net1d;
 pub mod scenario;
 pub mod setup;
 pub mod summary;
 
+pub use heart::{heart_link_options, run_heart, HeartReport};
 pub use local2d::{run_local2d, Local2dReport};
-pub use net1d::{run_net1d, Net1dOptions};
+pub use net1d::{run_net1d, run_net1d_with_heart, Net1dOptions};
 pub use scenario::{InletInput, InletKind, Scenario, ScenarioError, SchemeName, TransportKind};
 pub use summary::Summary;
 
@@ -108,25 +110,36 @@ pub enum CosimError {
 }
 
 impl CosimError {
-    /// Maps a coupler error: a link error inside the proxy participant comes out as itself
-    /// (so that "the partner local2d was lost" stays the first words), a 1D solver error as
-    /// [`CosimError::Step1d`].
+    /// Maps a coupler error: a link error inside a participant — the 2D proxy's, or the heart
+    /// link's inside the 1D side — comes out as itself (so that "the partner local2d was lost"
+    /// or "the partner heart was lost" stays the first words); any other participant error
+    /// as [`CosimError::Coupling`].
     pub fn from_coupling(e: CouplingError, step: u64) -> Self {
-        match e {
-            CouplingError::Participant { source, .. } if source.is::<LinkError>() => {
-                match source.downcast::<LinkError>() {
-                    Ok(l) => CosimError::Link(*l),
-                    Err(source) => CosimError::Coupling {
-                        step,
-                        source: CouplingError::Participant {
-                            participant: "local2d",
-                            t: f64::NAN,
-                            source,
-                        },
-                    },
-                }
-            }
-            e => CosimError::Coupling { step, source: e },
+        let CouplingError::Participant {
+            participant,
+            t,
+            source,
+        } = e
+        else {
+            return CosimError::Coupling { step, source: e };
+        };
+        let source = match source.downcast::<LinkError>() {
+            Ok(l) => return CosimError::Link(*l),
+            Err(source) => source,
+        };
+        let source: Box<dyn std::error::Error + Send + Sync> = match source.downcast::<CosimError>()
+        {
+            Ok(c) if matches!(*c, CosimError::Link(_)) => return *c,
+            Ok(c) => c,
+            Err(source) => source,
+        };
+        CosimError::Coupling {
+            step,
+            source: CouplingError::Participant {
+                participant,
+                t,
+                source,
+            },
         }
     }
 
@@ -143,6 +156,28 @@ impl CosimError {
     pub fn is_partner_lost(&self) -> bool {
         matches!(self, CosimError::Link(LinkError::PartnerLost { .. }))
     }
+}
+
+/// Runs a participant's loop `serve` over `link` after validating `s`, then closes the link;
+/// an error while `stop` is set is [`CosimError::Interrupted`].
+fn run_participant<L: crate::transport::Link, R>(
+    mut link: L,
+    s: &Scenario,
+    stop: &std::sync::atomic::AtomicBool,
+    serve: impl FnOnce(&mut L, &Scenario, &std::sync::atomic::AtomicBool) -> Result<R, CosimError>,
+) -> Result<R, CosimError> {
+    s.validate()?;
+    let result = serve(&mut link, s, stop);
+    let closed = link.close();
+    let report = result.map_err(|e| {
+        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            CosimError::Interrupted
+        } else {
+            e
+        }
+    })?;
+    closed?;
+    Ok(report)
 }
 
 /// The link options of `local` in run `run_id` (its partner is the other side).
@@ -178,9 +213,10 @@ pub fn zenoh_options(
 }
 
 /// Runs both sides of `s` in this process over a fresh in-process bus: the 2D side on a
-/// second thread, the 1D side on the calling one — the same code the two processes run.
-/// Returns the 1D side's summary and the 2D side's report; the first error of either side
-/// wins: the 2D side's when the 1D side only saw it leave, else the 1D side's.
+/// second thread (and a heart participant on a third when `[inlet] process` is true), the 1D
+/// side on the calling one — the same code the processes run. Returns the 1D side's summary
+/// and the 2D side's report; the first error wins: that of the partner the 1D side only saw
+/// leave, else the 1D side's, else the others'.
 pub fn run_in_process(
     s: &Scenario,
     run_id: RunId,
@@ -189,27 +225,48 @@ pub fn run_in_process(
     let bus = crate::transport::inproc::Bus::new();
     let link2d = bus.open(link_options(run_id, Participant::Local2d))?;
     let link1d = bus.open(link_options(run_id, Participant::Net1d))?;
+    let thread_error = |who: &str, e| CosimError::Io {
+        path: format!("{who} thread").into(),
+        source: e,
+    };
     let stop = opts.stop.clone();
     let s2 = s.clone();
     let local = std::thread::Builder::new()
         .name("local2d".into())
         .spawn(move || run_local2d(link2d, &s2, &stop))
-        .map_err(|e| CosimError::Io {
-            path: "local2d thread".into(),
-            source: e,
-        })?;
-    let net = run_net1d(link1d, s, opts);
-    let local = local.join().unwrap_or_else(|_| {
-        Err(CosimError::Setup {
-            field: "lesion",
-            detail: "the 2D side panicked".into(),
-        })
-    });
-    match (net, local) {
-        (Ok(n), Ok(l)) => Ok((n, l)),
-        // The 1D side only saw the 2D side leave; the 2D side knows why.
-        (Err(e), Err(l)) if e.is_partner_lost() => Err(l),
-        (Err(e), _) => Err(e),
-        (Ok(_), Err(l)) => Err(l),
+        .map_err(|e| thread_error("local2d", e))?;
+    let mut heart_link = None;
+    let mut heart = None;
+    if s.inlet.process {
+        let link_heart = bus.open(heart_link_options(&run_id, Participant::Heart)?)?;
+        heart_link = Some(bus.open(heart_link_options(&run_id, Participant::Net1d)?)?);
+        let stop = opts.stop.clone();
+        let s3 = s.clone();
+        heart = Some(
+            std::thread::Builder::new()
+                .name("heart".into())
+                .spawn(move || run_heart(link_heart, &s3, &stop))
+                .map_err(|e| thread_error("heart", e))?,
+        );
+    }
+    let net = run_net1d_with_heart(link1d, heart_link, s, opts);
+    let panicked = |who: &'static str| CosimError::Setup {
+        field: who,
+        detail: format!("the {who} thread panicked"),
+    };
+    let local = local.join().unwrap_or_else(|_| Err(panicked("lesion")));
+    let heart = heart.map(|h| h.join().unwrap_or_else(|_| Err(panicked("inlet"))));
+    let lost = match &net {
+        Err(CosimError::Link(LinkError::PartnerLost { partner, .. })) => Some(*partner),
+        _ => None,
+    };
+    match (net, local, heart) {
+        (Ok(n), Ok(l), None | Some(Ok(_))) => Ok((n, l)),
+        // The 1D side only saw a partner leave; the partner knows why.
+        (Err(_), _, Some(Err(h))) if lost == Some(Participant::Heart) => Err(h),
+        (Err(_), Err(l), _) if lost == Some(Participant::Local2d) => Err(l),
+        (Err(e), _, _) => Err(e),
+        (Ok(_), Err(l), _) => Err(l),
+        (Ok(_), Ok(_), Some(Err(h))) => Err(h),
     }
 }

@@ -21,12 +21,13 @@
 //! heart's, the heart's state is checkpointed with the network's, and `summary.json` gains the
 //! heart's indices over the last coupled beat.
 
+use super::heart::RemoteHeart;
 use super::scenario::{InletKind, Scenario, SchemeName};
 use super::setup;
 use super::summary::{self, Summary};
 use super::CosimError;
 use crate::coupling::{Coupler, IterationReport, Participant as CouplingParticipant};
-use crate::heart::{CoupledError, HeartInlet, HeartState};
+use crate::heart::{HeartInlet, HeartState, InletCoupling};
 use crate::msgs::{
     flags, CouplingIteration, InterfaceState, LesionResponse, Participant, StepTiming,
 };
@@ -93,11 +94,25 @@ impl BeatRecord {
     };
 }
 
+/// Where the heart at the 1D inlet runs.
+#[derive(Debug)]
+pub enum HeartKind<H: Link> {
+    /// In this process.
+    Local(HeartInlet),
+    /// A participant of its own, over the heart link.
+    Remote {
+        /// The interface iteration (kept on the 1D side).
+        coupling: InletCoupling,
+        /// The heart's end of the exchanges.
+        heart: RemoteHeart<H>,
+    },
+}
+
 /// The heart at the 1D inlet, with its indices over the current and the last whole beat.
-#[derive(Debug, Clone)]
-pub struct HeartDrive {
+#[derive(Debug)]
+pub struct HeartDrive<H: Link> {
     /// The heart and its coupling to the inlet.
-    pub inlet: HeartInlet,
+    pub inlet: HeartKind<H>,
     /// The beat in progress.
     pub beat: BeatRecord,
     /// The last whole beat.
@@ -107,11 +122,11 @@ pub struct HeartDrive {
 /// The local 1D network as a coupling participant: advances to the window end with the 2D
 /// answer's linearised ΔP(Q) on the coupled link and reports the interface state.
 #[derive(Debug)]
-pub struct Net1dSide {
+pub struct Net1dSide<H: Link> {
     /// The network, solver and state.
     pub sim: Simulation,
     /// The heart driving the inlet, if the scenario says so.
-    pub heart: Option<HeartDrive>,
+    pub heart: Option<HeartDrive<H>>,
     /// The coupled link.
     pub link: usize,
     /// One-way: keep the network's Young–Tsai model, ignore the 2D answers.
@@ -125,7 +140,7 @@ pub struct Net1dSide {
     q_lin_prev: Option<f64>,
 }
 
-impl Net1dSide {
+impl<H: Link> Net1dSide<H> {
     /// The 1D participant over `sim`, coupled at `link`; `explicit` selects the extrapolated
     /// linearisation point of explicit coupling.
     pub fn new(sim: Simulation, link: usize, one_way: bool, explicit: bool) -> Self {
@@ -144,13 +159,12 @@ impl Net1dSide {
 
     /// Advances the network (and the heart, if it drives the inlet) to `t_end` [s] in
     /// CFL-limited steps; returns the steps taken.
-    pub fn advance_network(
-        &mut self,
-        t_end: f64,
-        acc: &mut StepStats,
-    ) -> Result<u64, CoupledError> {
+    pub fn advance_network(&mut self, t_end: f64, acc: &mut StepStats) -> Result<u64, CosimError> {
         let Some(h) = &mut self.heart else {
-            return Ok(self.sim.advance_to(t_end, acc)?);
+            return self
+                .sim
+                .advance_to(t_end, acc)
+                .map_err(|source| CosimError::Step1d { source });
         };
         let sim = &mut self.sim;
         let mut steps = 0;
@@ -159,9 +173,13 @@ impl Net1dSide {
                 .solver
                 .stable_dt(&sim.network, &sim.state)
                 .min(t_end - sim.state.t);
-            let r = h
-                .inlet
-                .step(&sim.network, &mut sim.solver, &mut sim.state, dt)?;
+            let (net, solver, st) = (&sim.network, &mut sim.solver, &mut sim.state);
+            let r = match &mut h.inlet {
+                HeartKind::Local(inlet) => inlet.step(net, solver, st, dt)?,
+                HeartKind::Remote { coupling, heart } => {
+                    coupling.step(heart, net, solver, st, dt)?
+                }
+            };
             h.beat.p_sys = h.beat.p_sys.max(r.p_inlet);
             h.beat.p_dia = h.beat.p_dia.min(r.p_inlet);
             h.beat.stroke_volume += r.heart.aortic_flow * dt;
@@ -194,15 +212,15 @@ impl Net1dSide {
     }
 }
 
-impl CouplingParticipant for Net1dSide {
-    type Checkpoint = (State, Option<(HeartState, BeatRecord)>);
-    type Error = CoupledError;
+impl<H: Link> CouplingParticipant for Net1dSide<H> {
+    type Checkpoint = (State, Option<(Option<HeartState>, BeatRecord)>);
+    type Error = CosimError;
 
     fn advance(
         &mut self,
         input: &crate::coupling::WindowInterpolant,
         output: &mut [f64],
-    ) -> Result<(), CoupledError> {
+    ) -> Result<(), CosimError> {
         let t = Instant::now();
         let q_lin = input.end[1] * 1e-6;
         // Explicit coupling: the answer linearises the 2D step that has just been taken; its
@@ -233,16 +251,24 @@ impl CouplingParticipant for Net1dSide {
     }
 
     fn checkpoint(&self) -> Self::Checkpoint {
-        (
-            self.sim.state.clone(),
-            self.heart.as_ref().map(|h| (h.inlet.state, h.beat)),
-        )
+        let heart = self.heart.as_ref().map(|h| match &h.inlet {
+            HeartKind::Local(inlet) => (Some(inlet.state), h.beat),
+            HeartKind::Remote { heart, .. } => {
+                heart.checkpoint();
+                (None, h.beat)
+            }
+        });
+        (self.sim.state.clone(), heart)
     }
 
     fn restore(&mut self, checkpoint: &Self::Checkpoint) {
         self.sim.state.clone_from(&checkpoint.0);
         if let (Some(h), Some((state, beat))) = (&mut self.heart, checkpoint.1) {
-            h.inlet.state = state;
+            match (&mut h.inlet, state) {
+                (HeartKind::Local(inlet), Some(state)) => inlet.state = state,
+                (HeartKind::Remote { heart, .. }, _) => heart.restore(),
+                (HeartKind::Local(_), None) => {}
+            }
             h.beat = beat;
         }
     }
@@ -359,13 +385,36 @@ fn stopped(stop: &AtomicBool) -> bool {
 /// Runs the 1D side of scenario `s` over `link`: handshake, warm-up, the coupled windows, the
 /// closing exchange ([`flags::FINAL`]), then `summary.json`. Every message through the link is
 /// recorded to `out_dir/run.mcap`, which is finalised on every exit path (normal end, error,
-/// partner loss, stop request).
+/// partner loss, stop request). A scenario whose heart is a participant of its own
+/// (`[inlet] process = true`) needs [`run_net1d_with_heart`].
 pub fn run_net1d<L: Link>(
     link: L,
     s: &Scenario,
     opts: &Net1dOptions,
 ) -> Result<Summary, CosimError> {
+    run_net1d_with_heart(link, None::<L>, s, opts)
+}
+
+/// [`run_net1d`] with the link to a heart participant (`Some` exactly when the scenario's
+/// `[inlet] process` is true, opened with [`super::heart::heart_link_options`]); its traffic is
+/// recorded into the same `run.mcap`, and it is closed with the run.
+pub fn run_net1d_with_heart<L: Link, H: Link>(
+    link: L,
+    heart: Option<H>,
+    s: &Scenario,
+    opts: &Net1dOptions,
+) -> Result<Summary, CosimError> {
     s.validate()?;
+    if heart.is_some() != s.inlet.process {
+        return Err(CosimError::Setup {
+            field: "inlet.process",
+            detail: if s.inlet.process {
+                "the heart is a participant of its own, but the 1D side has no link to it".into()
+            } else {
+                "a heart link was given, but the heart is not a participant of its own".into()
+            },
+        });
+    }
     let wall = Instant::now();
     std::fs::create_dir_all(&opts.out_dir).map_err(|source| CosimError::Io {
         path: opts.out_dir.clone(),
@@ -373,7 +422,7 @@ pub fn run_net1d<L: Link>(
     })?;
     if !opts.record {
         let mut link = link;
-        let result = drive(&mut link, s, opts, wall, |_| Ok(()));
+        let result = drive(&mut link, heart, s, opts, wall, |_| Ok(()));
         let closed = link.close();
         // A signal interrupts blocking waits too (iceoryx2 reports it as its own error).
         let mut summary = result.map_err(|e| {
@@ -405,9 +454,15 @@ pub fn run_net1d<L: Link>(
     let mcap = opts.out_dir.join("run.mcap");
     let recorder = Recorder::create(&mcap, &link.run_id(), &config, &opts.recorder)?;
     let mut link = RecordingLink::new(link, recorder);
-    let result = drive(&mut link, s, opts, wall, |l: &mut RecordingLink<L>| {
-        l.recorder().tick()
-    });
+    let heart = heart.map(|h| RecordingLink::sharing(h, link.shared()));
+    let result = drive(
+        &mut link,
+        heart,
+        s,
+        opts,
+        wall,
+        |l: &mut RecordingLink<L>| l.recorder().tick(),
+    );
     let (inner, recorder) = link.into_parts();
     let finished = finish_shared(recorder);
     let closed = inner.close();
@@ -427,8 +482,9 @@ pub fn run_net1d<L: Link>(
     Ok(summary)
 }
 
-fn drive<K: Link>(
+fn drive<K: Link, H: Link>(
     link: &mut K,
+    heart_link: Option<H>,
     s: &Scenario,
     opts: &Net1dOptions,
     wall: Instant,
@@ -439,17 +495,27 @@ fn drive<K: Link>(
         field: "network",
         detail: e.to_string(),
     })?;
-    let heart = match s.inlet.kind {
-        InletKind::Network => None,
-        InletKind::Heart => Some(HeartDrive {
-            inlet: HeartInlet::new(s.inlet.heart, s.inlet.coupling)
-                .map_err(|e| CosimError::Scenario(super::ScenarioError::Inlet(e)))?,
-            beat: BeatRecord::EMPTY,
-            last: None,
+    let inlet_error = |e| CosimError::Scenario(super::ScenarioError::Inlet(e));
+    let mut heart_link = heart_link;
+    let heart = match (s.inlet.kind, heart_link.take()) {
+        (InletKind::Network, _) => None,
+        (InletKind::Heart, None) => Some(HeartKind::Local(
+            HeartInlet::new(s.inlet.heart, s.inlet.coupling).map_err(inlet_error)?,
+        )),
+        (InletKind::Heart, Some(h)) => Some(HeartKind::Remote {
+            coupling: InletCoupling::new(s.inlet.coupling).map_err(inlet_error)?,
+            heart: RemoteHeart::new(h, s.transport.exchange_timeout()),
         }),
-    };
+    }
+    .map(|inlet| HeartDrive {
+        inlet,
+        beat: BeatRecord::EMPTY,
+        last: None,
+    });
+    // The 1D side counts the heart's beats: a heart participant beats with the scenario's
+    // `[inlet.heart] period` too.
     let period = match &heart {
-        Some(h) => h.inlet.heart().params().period,
+        Some(_) => s.inlet.heart.period,
         None => sim.period(),
     };
     let window = s.coupling.window_s;
@@ -466,6 +532,14 @@ fn drive<K: Link>(
     let windows = per_cycle * s.run.cycles as usize;
 
     link.handshake(s.transport.handshake_timeout())?;
+    let mut heart = heart;
+    if let Some(HeartDrive {
+        inlet: HeartKind::Remote { heart, .. },
+        ..
+    }) = &mut heart
+    {
+        heart.link.handshake(s.transport.handshake_timeout())?;
+    }
     let mut beat = 1u64;
     let mut last_beat = Instant::now();
     let mut side = Net1dSide::new(
@@ -488,8 +562,7 @@ fn drive<K: Link>(
             return Err(CosimError::Interrupted);
         }
         let t_end = period * k as f64 / WARMUP_SLICES as f64;
-        side.advance_network(t_end, &mut acc)
-            .map_err(CosimError::from_inlet)?;
+        side.advance_network(t_end, &mut acc)?;
         if k % WARMUP_SLICES == 0 {
             let now = side.interface();
             if let Some(p) = prev_cycle {
@@ -601,6 +674,13 @@ fn drive<K: Link>(
         ..Default::default()
     };
     proxy.exchange(fin)?;
+    if let Some(HeartDrive {
+        inlet: HeartKind::Remote { heart, .. },
+        ..
+    }) = &mut side.heart
+    {
+        heart.finish(fin.time_s)?;
+    }
     let coupled_wall = coupled_wall.elapsed().as_secs_f64();
     // The 2D side's last timing was published before its final answer.
     let deadline = Instant::now() + Duration::from_millis(200);
@@ -635,5 +715,13 @@ fn drive<K: Link>(
         site: &site,
         heart: side.heart.as_ref().and_then(|h| h.last),
     };
-    Ok(Summary::from_inputs(input))
+    let summary = Summary::from_inputs(input);
+    if let Some(HeartDrive {
+        inlet: HeartKind::Remote { heart, .. },
+        ..
+    }) = side.heart
+    {
+        heart.link.close()?;
+    }
+    Ok(summary)
 }

@@ -342,6 +342,10 @@ pub struct InletInput {
     pub heart: crate::heart::HeartParams,
     /// The heart–1D inlet coupling (iterations, tolerance [Pa], initial LV volume [m³]).
     pub coupling: crate::heart::CouplingParams,
+    /// With `kind = "heart"`: the heart is a participant of its own on the bus
+    /// (`hemocosim heart --couple RUN_ID`, or a user's heart model speaking the heart protocol,
+    /// `docs/heart-protocol.md`) instead of a part of the 1D process. Default false.
+    pub process: bool,
 }
 
 /// A coupled run. `Default` is the default scenario: `arterial61` with the 2D lesion in
@@ -412,6 +416,13 @@ impl Scenario {
         }
         if !(n.cfl > 0.0 && n.cfl <= 1.0) {
             return Err(bad("network.cfl", "in (0, 1]", n.cfl));
+        }
+        if self.inlet.process && self.inlet.kind != InletKind::Heart {
+            return Err(bad(
+                "inlet.process",
+                "false unless inlet.kind = \"heart\"",
+                true,
+            ));
         }
         if self.inlet.kind == InletKind::Heart {
             // The heart's errors name the field as in a heart file; say where it is here.

@@ -492,23 +492,42 @@ pub trait Link {
         state: &InterfaceState,
         timeout: Duration,
     ) -> Result<LesionResponse, LinkError> {
+        self.request(
+            state,
+            (state.step, state.iteration),
+            timeout,
+            |r: &LesionResponse| (r.step, r.iteration),
+        )
+    }
+
+    /// Sends `request` and waits at most `timeout` for the answer of type `R` whose
+    /// `(step, iteration)` — read with `key` — is `id`; other (stale) answers are skipped. A
+    /// time-out names the awaited type, the partner and `id`.
+    fn request<Q: Message, R: Message>(
+        &mut self,
+        request: &Q,
+        id: (u64, u32),
+        timeout: Duration,
+        key: impl Fn(&R) -> (u64, u32),
+    ) -> Result<R, LinkError> {
         let start = Instant::now();
-        self.send(state)?;
+        self.send(request)?;
         loop {
             let left = (start + timeout).saturating_duration_since(Instant::now());
-            let r = self.recv::<LesionResponse>(left).map_err(|e| match e {
+            let r = self.recv::<R>(left).map_err(|e| match e {
                 LinkError::Timeout { .. } => LinkError::Timeout {
                     what: format!(
-                        "the LesionResponse of {} to step {} iteration {}",
+                        "the {} of {} to step {} iteration {}",
+                        R::TYPE_NAME.trim_start_matches("hemocosim::"),
                         self.partner(),
-                        state.step,
-                        state.iteration
+                        id.0,
+                        id.1
                     ),
                     after: start.elapsed(),
                 },
                 e => e,
             })?;
-            if r.step == state.step && r.iteration == state.iteration {
+            if key(&r) == id {
                 return Ok(r);
             }
         }

@@ -3,8 +3,9 @@
 #![allow(dead_code)]
 
 use hemocosim::cosim::Scenario;
-use hemocosim::msgs::{InterfaceState, LesionResponse, Message};
+use hemocosim::msgs::{InterfaceState, LesionResponse, Message, RunHeader, SCHEMA_VERSION};
 use hemocosim::record::RecordedRun;
+use hemocosim::transport::Link;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -123,4 +124,29 @@ pub fn cmdline(pid: u32) -> String {
     std::fs::read(format!("/proc/{pid}/cmdline"))
         .map(|b| String::from_utf8_lossy(&b).replace('\0', " "))
         .unwrap_or_default()
+}
+
+/// Publishes `header` with a foreign schema version (99) on `link` every 20 ms until `child`
+/// (a participant waiting for its handshake) exits, at most 60 s; asserts that it refused with
+/// exit status 1, naming both versions.
+pub fn assert_refuses_schema<L: Link>(link: &mut L, mut header: RunHeader, mut child: Child) {
+    header.schema_version = 99;
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the participant did not refuse"
+        );
+        link.send(&header).unwrap();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("schema version 99")
+            && err.contains(&format!("this build uses {SCHEMA_VERSION}")),
+        "{}",
+        text(&out)
+    );
 }

@@ -6,6 +6,7 @@ use hemocosim::cosim::{
     self, InletKind, Net1dOptions, Scenario, SchemeName, Summary, TransportKind,
 };
 use hemocosim::msgs::{Participant, RunId};
+use hemocosim::transport::{Link, LinkOptions};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -74,75 +75,140 @@ fn participant_scenario(c: &CoupleArgs) -> Result<(RunId, Scenario)> {
     Ok((run_id, s))
 }
 
-/// `hemocosim net1d --couple RUN_ID`: the 1D side; writes `out/run.mcap`, `out/summary.json`.
-pub fn net1d(c: &CoupleArgs, out: &Path) -> Result<()> {
-    let (run_id, s) = participant_scenario(c)?;
-    let mut opts = Net1dOptions::new(out);
-    opts.stop = stop_flag();
-    let options = cosim::link_options(run_id, Participant::Net1d);
-    let summary = match s.transport.kind {
+/// Opens a participant's links over one transport.
+trait Opener {
+    /// The link type.
+    type Link: Link;
+    /// Opens the link of `options`; `endpoints`: with the scenario's zenoh endpoints (the
+    /// 1D–2D link) rather than the loopback default (the heart link).
+    fn open(s: &Scenario, options: LinkOptions, endpoints: bool) -> Result<Self::Link>;
+}
+
+#[cfg(feature = "iceoryx2")]
+struct Iceoryx2;
+
+#[cfg(feature = "iceoryx2")]
+impl Opener for Iceoryx2 {
+    type Link = hemocosim::transport::iceoryx2::Iceoryx2Link;
+    fn open(_: &Scenario, options: LinkOptions, _: bool) -> Result<Self::Link> {
+        Ok(hemocosim::transport::iceoryx2::Iceoryx2Link::open(options)?)
+    }
+}
+
+#[cfg(feature = "zenoh")]
+struct Zenoh;
+
+#[cfg(feature = "zenoh")]
+impl Opener for Zenoh {
+    type Link = hemocosim::transport::zenoh::ZenohLink;
+    fn open(s: &Scenario, options: LinkOptions, endpoints: bool) -> Result<Self::Link> {
+        let z = if endpoints {
+            cosim::zenoh_options(s, &options.run_id, options.local)
+        } else {
+            hemocosim::transport::zenoh::ZenohOptions::loopback(&options.run_id, options.local)
+        };
+        Ok(hemocosim::transport::zenoh::ZenohLink::open(options, &z)?)
+    }
+}
+
+/// A participant's loop, generic over the transport.
+trait Role {
+    fn run<O: Opener>(self, s: &Scenario, run_id: RunId) -> Result<()>;
+}
+
+/// Runs `role` over the scenario's transport.
+fn dispatch<R: Role>(role: R, s: &Scenario, run_id: RunId) -> Result<()> {
+    match s.transport.kind {
         #[cfg(feature = "iceoryx2")]
-        TransportKind::Iceoryx2 => cosim::run_net1d(
-            hemocosim::transport::iceoryx2::Iceoryx2Link::open(options)?,
-            &s,
-            &opts,
-        ),
+        TransportKind::Iceoryx2 => role.run::<Iceoryx2>(s, run_id),
         #[cfg(feature = "zenoh")]
-        TransportKind::Zenoh => {
-            let z = cosim::zenoh_options(&s, &run_id, Participant::Net1d);
-            cosim::run_net1d(
-                hemocosim::transport::zenoh::ZenohLink::open(options, &z)?,
-                &s,
-                &opts,
-            )
-        }
+        TransportKind::Zenoh => role.run::<Zenoh>(s, run_id),
         other => bail!(
             "transport {} is not available to a participant process (in-process runs only \
              inside `hemocosim run`; iceoryx2 and zenoh need their cargo features)",
             other.as_str()
         ),
     }
-    .context("net1d")?;
-    println!("{}", summary.table());
-    Ok(())
+}
+
+struct Net1dRole<'a>(&'a Path);
+
+impl Role for Net1dRole<'_> {
+    fn run<O: Opener>(self, s: &Scenario, run_id: RunId) -> Result<()> {
+        let mut opts = Net1dOptions::new(self.0);
+        opts.stop = stop_flag();
+        let link = O::open(s, cosim::link_options(run_id, Participant::Net1d), true)?;
+        let heart = match s.inlet.process {
+            true => Some(O::open(
+                s,
+                cosim::heart_link_options(&run_id, Participant::Net1d)?,
+                false,
+            )?),
+            false => None,
+        };
+        let summary = cosim::run_net1d_with_heart(link, heart, s, &opts).context("net1d")?;
+        println!("{}", summary.table());
+        Ok(())
+    }
+}
+
+struct Local2dRole;
+
+impl Role for Local2dRole {
+    fn run<O: Opener>(self, s: &Scenario, run_id: RunId) -> Result<()> {
+        let link = O::open(s, cosim::link_options(run_id, Participant::Local2d), true)?;
+        let report = cosim::run_local2d(link, s, &stop_flag()).context("local2d")?;
+        tracing::info!(
+            "local2d: {} exchanges, {} 2D steps, {} restores, {} dofs",
+            report.exchanges,
+            report.solver_steps,
+            report.restores,
+            report.dofs
+        );
+        Ok(())
+    }
+}
+
+struct HeartRole;
+
+impl Role for HeartRole {
+    fn run<O: Opener>(self, s: &Scenario, run_id: RunId) -> Result<()> {
+        let options = cosim::heart_link_options(&run_id, Participant::Heart)?;
+        let link = O::open(s, options, false)?;
+        let report = cosim::run_heart(link, s, &stop_flag()).context("heart")?;
+        tracing::info!(
+            "heart: {} loads, {} commits, {} restores",
+            report.loads,
+            report.commits,
+            report.restores
+        );
+        Ok(())
+    }
+}
+
+/// `hemocosim net1d --couple RUN_ID`: the 1D side; writes `out/run.mcap`, `out/summary.json`.
+pub fn net1d(c: &CoupleArgs, out: &Path) -> Result<()> {
+    let (run_id, s) = participant_scenario(c)?;
+    dispatch(Net1dRole(out), &s, run_id)
 }
 
 /// `hemocosim local2d --couple RUN_ID`: the 2D side.
 pub fn local2d(c: &CoupleArgs) -> Result<()> {
     let (run_id, s) = participant_scenario(c)?;
-    let stop = stop_flag();
-    let options = cosim::link_options(run_id, Participant::Local2d);
-    let report = match s.transport.kind {
-        #[cfg(feature = "iceoryx2")]
-        TransportKind::Iceoryx2 => cosim::run_local2d(
-            hemocosim::transport::iceoryx2::Iceoryx2Link::open(options)?,
-            &s,
-            &stop,
-        ),
-        #[cfg(feature = "zenoh")]
-        TransportKind::Zenoh => {
-            let z = cosim::zenoh_options(&s, &run_id, Participant::Local2d);
-            cosim::run_local2d(
-                hemocosim::transport::zenoh::ZenohLink::open(options, &z)?,
-                &s,
-                &stop,
-            )
-        }
-        other => bail!(
-            "transport {} is not available to a participant process (in-process runs only \
-             inside `hemocosim run`; iceoryx2 and zenoh need their cargo features)",
-            other.as_str()
-        ),
+    dispatch(Local2dRole, &s, run_id)
+}
+
+/// `hemocosim heart --couple RUN_ID`: the heart participant of a run whose scenario has
+/// `[inlet] kind = "heart"` and `process = true`.
+pub fn heart(c: &CoupleArgs) -> Result<()> {
+    let (run_id, s) = participant_scenario(c)?;
+    if !s.inlet.process {
+        bail!(
+            "the scenario's heart is not a participant of its own: set [inlet] kind = \"heart\" \
+             and process = true (hemocosim run --inlet heart --heart-process)"
+        );
     }
-    .context("local2d")?;
-    tracing::info!(
-        "local2d: {} exchanges, {} 2D steps, {} restores, {} dofs",
-        report.exchanges,
-        report.solver_steps,
-        report.restores,
-        report.dofs
-    );
-    Ok(())
+    dispatch(HeartRole, &s, run_id)
 }
 
 /// Run the coupled 1D network / 2D lesion co-simulation: start `hemocosim net1d --couple` and
@@ -189,6 +255,13 @@ pub struct RunArgs {
     /// `[inlet.coupling]`.
     #[arg(long, value_name = "HEART.toml")]
     heart: Option<PathBuf>,
+    /// With `--inlet heart`: run the heart as a third participant process (`hemocosim heart
+    /// --couple RUN_ID`; with `--transport in-process` a third thread), coupled to the 1D
+    /// inlet every 1D step over the bus — the numbers are those of the heart inside the 1D
+    /// process, bit for bit (scenario key `[inlet] process = true`; the messages are in
+    /// docs/heart-protocol.md).
+    #[arg(long)]
+    heart_process: bool,
     /// Output folder.
     #[arg(long, value_name = "DIR", default_value = "out/run")]
     out: PathBuf,
@@ -239,6 +312,14 @@ pub fn run(args: RunArgs) -> Result<()> {
         s.inlet.heart = file.heart;
         s.inlet.coupling = file.inlet;
     }
+    if args.heart_process {
+        if s.inlet.kind != InletKind::Heart {
+            bail!(
+                "--heart-process needs --inlet heart (or [inlet] kind = \"heart\" in the scenario)"
+            );
+        }
+        s.inlet.process = true;
+    }
     s.validate()?;
     let id = args.run_id.clone().unwrap_or_else(|| {
         let t = std::time::SystemTime::now()
@@ -248,6 +329,11 @@ pub fn run(args: RunArgs) -> Result<()> {
         format!("run-{}-{t}", std::process::id())
     });
     let run_id = RunId::new(&id).map_err(|e| anyhow::anyhow!("--run-id {id:?}: {e}"))?;
+    if s.inlet.process {
+        run_id
+            .heart_link()
+            .map_err(|e| anyhow::anyhow!("--run-id {id:?}: {e}"))?;
+    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
     let scenario_path = args.out.join("scenario.toml");
@@ -260,7 +346,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         println!("{}", summary.table());
     } else {
         // The net1d child prints the table.
-        supervise(&id, &scenario_path, &args.out)?;
+        supervise(&id, &scenario_path, &args.out, s.inlet.process)?;
     }
     println!("-> {}", args.out.join("summary.json").display());
     Ok(())
@@ -304,15 +390,19 @@ fn spawn(who: Participant, id: &str, scenario: &Path, out: &Path) -> Result<Kid>
     })
 }
 
-/// Starts both participants and waits for them. The first one that fails is reported at once
-/// (polled every 20 ms); the other gets a grace period to notice the loss itself (it then
-/// finalises its recording), after which it is killed.
-fn supervise(id: &str, scenario: &Path, out: &Path) -> Result<Summary> {
+/// Starts the participants (net1d, local2d, and the heart when it is a participant of its
+/// own) and waits for them. The first one that fails is reported at once (polled every
+/// 20 ms); the others get a grace period to notice the loss themselves (net1d then finalises
+/// its recording), after which they are killed.
+fn supervise(id: &str, scenario: &Path, out: &Path, heart: bool) -> Result<Summary> {
     let stop = stop_flag();
-    let mut kids = [
+    let mut kids = vec![
         spawn(Participant::Net1d, id, scenario, out)?,
         spawn(Participant::Local2d, id, scenario, out)?,
     ];
+    if heart {
+        kids.push(spawn(Participant::Heart, id, scenario, out)?);
+    }
     let grace = Duration::from_secs(3);
     let mut failed: Option<(Participant, String, Instant)> = None;
     let mut interrupted: Option<Instant> = None;

@@ -10,8 +10,8 @@ use std::path::PathBuf;
 pub struct Args {
     /// Scenario file (TOML) with optional `[heart]`, `[windkessel]` and `[run]` tables, all SI;
     /// without it the literature defaults are used (75 bpm, ~120/80 mmHg, ~5 L/min).
-    #[arg(value_name = "SCENARIO.toml")]
-    scenario: Option<PathBuf>,
+    #[arg(value_name = "SCENARIO.toml", conflicts_with = "couple")]
+    heart_scenario: Option<PathBuf>,
 
     /// Maximum number of beats (overrides `run.max_beats`); the run stops earlier once periodic.
     #[arg(long, value_name = "N")]
@@ -20,6 +20,13 @@ pub struct Args {
     /// Output folder for `summary.json` and `waveforms.csv` (last beat).
     #[arg(long, value_name = "DIR", default_value = "heart-out")]
     out: PathBuf,
+
+    /// Coupled mode (`--couple RUN_ID`): be the heart participant of that run, coupled to the 1D
+    /// network's inlet every 1D step (its scenario needs `[inlet] kind = "heart"` and
+    /// `process = true`; the heart is its `[inlet.heart]`, started at `[inlet.coupling]
+    /// initial_volume`). The messages are documented in docs/heart-protocol.md.
+    #[command(flatten)]
+    couple: crate::cosim::CoupleArgs,
 }
 
 /// One line for a TOML error: where (line and its text) and what.
@@ -36,7 +43,10 @@ fn toml_error(text: &str, e: &toml::de::Error) -> String {
 
 /// Runs the scenario and writes the outputs.
 pub fn run(args: Args) -> Result<()> {
-    let mut sc: HeartScenario = match &args.scenario {
+    if args.couple.couple.is_some() {
+        return crate::cosim::heart(&args.couple);
+    }
+    let mut sc: HeartScenario = match &args.heart_scenario {
         None => HeartScenario::default(),
         Some(p) => {
             let text = std::fs::read_to_string(p)

@@ -549,6 +549,11 @@ pub fn drive(path: &Path, opts: &DriveOptions) -> Result<DriveReport, DriveError
             cosim::run_local2d(RecordingLink::new(link, recorder), &s, &stop).map(|_| ())
         }
         Driven::Net1d => {
+            // A heart participant of the recorded run is not replayed: the driven 1D side runs
+            // the same heart in its own process, which gives the heart participant's numbers
+            // bit for bit (`cosim::heart`).
+            let mut s = s.clone();
+            s.inlet.process = false;
             let r = cosim::run_net1d(link, &s, &Net1dOptions::new(&opts.out_dir)).map(|_| ());
             // The live 1D side's own summary (FFR, iFR, …) stays beside the drive report.
             let own = opts.out_dir.join("summary.json");
