@@ -433,3 +433,98 @@ fn heart_process_bad_input_is_refused() {
         .to_string();
     assert!(e.contains("inlet.process"), "{e}");
 }
+
+/// A heart model of one's own in place of the built-in one, written against the documented
+/// protocol only (docs/heart-protocol.md; `msgs` and a `transport::Link`, no `cosim` code): a
+/// flow-source "heart" that ejects Q(t) = Q_max·sin(πt'/T_s) for the first T_s of every beat
+/// (t' the time since the beat's start) and nothing after, whatever the load, and answers
+/// P_ao = p0 + z·Q. The coupled run (in process) completes, the 1D side's stroke volume is
+/// the waveform's 2·Q_max·T_s/π = 76.39 mL within 0.1 % (measured 76.396 mL), the aortic
+/// pressure is physiological, and every load got its answer.
+#[test]
+fn a_users_own_heart_takes_the_place_of_the_built_in_one() {
+    use hemocosim::cosim::{link_options, run_local2d, run_net1d_with_heart};
+    use hemocosim::transport::inproc::Bus;
+    use hemocosim::transport::{Link, LinkOptions};
+    use std::f64::consts::PI;
+    const Q_MAX: f64 = 400e-6; // m³/s
+    const T_S: f64 = 0.3; // s
+    let mut s = heart_scenario();
+    s.inlet.process = true;
+    s.transport.kind = hemocosim::cosim::TransportKind::InProcess;
+    let period = s.inlet.heart.period;
+    let run = RunId::new(&run_id("hu")).unwrap();
+    let bus = Bus::new();
+    let heart_link = bus
+        .open(LinkOptions::new(
+            run.heart_link().unwrap(),
+            Participant::Heart,
+            Participant::Net1d,
+        ))
+        .unwrap();
+    let net_heart = bus
+        .open(LinkOptions::new(
+            run.heart_link().unwrap(),
+            Participant::Net1d,
+            Participant::Heart,
+        ))
+        .unwrap();
+    let link2d = bus.open(link_options(run, Participant::Local2d)).unwrap();
+    let link1d = bus.open(link_options(run, Participant::Net1d)).unwrap();
+    let s2 = s.clone();
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let stop2 = stop.clone();
+    let lesion = std::thread::spawn(move || run_local2d(link2d, &s2, &stop2).map(|_| ()));
+    // The user's heart: handshake, then answer every load until FINAL.
+    let heart = std::thread::spawn(move || -> u64 {
+        let mut link = heart_link;
+        link.handshake(Duration::from_secs(30)).unwrap();
+        let mut answered = 0;
+        loop {
+            let load: HeartLoad = link.recv(Duration::from_secs(60)).unwrap();
+            let t = load.time_s % period;
+            let q = if load.flags & flags::FINAL != 0 || t >= T_S {
+                0.0
+            } else {
+                Q_MAX * (PI * t / T_S).sin()
+            };
+            let out = HeartOutput {
+                step: load.step,
+                time_s: load.time_s,
+                q_av_m3_s: q,
+                p_ao_pa: load.p0_pa + load.z_pa_s_m3 * q,
+                p_lv_pa: load.p0_pa + load.z_pa_s_m3 * q,
+                iteration: load.iteration,
+                flags: load.flags & flags::FINAL,
+                ..Default::default()
+            };
+            link.send(&out).unwrap();
+            answered += 1;
+            if load.flags & flags::FINAL != 0 {
+                link.close().unwrap();
+                return answered;
+            }
+        }
+    });
+    let dir = tmp_dir("bus-user-heart");
+    let sum = run_net1d_with_heart(link1d, Some(net_heart), &s, &Net1dOptions::new(&dir)).unwrap();
+    lesion.join().unwrap().unwrap();
+    let answered = heart.join().unwrap();
+    let sv = sum.stroke_volume_ml.unwrap();
+    let expect = 2.0 * Q_MAX * T_S / PI * 1e6;
+    assert!(
+        (sv / expect - 1.0).abs() < 1e-3,
+        "SV {sv} mL vs {expect} mL"
+    );
+    let (sys, dia) = (
+        sum.aortic_systolic_mmhg.unwrap(),
+        sum.aortic_diastolic_mmhg.unwrap(),
+    );
+    assert!(
+        (80.0..200.0).contains(&sys) && (20.0..sys).contains(&dia),
+        "{sys}/{dia}"
+    );
+    assert_eq!(sum.mcap_counts["heart_load"], answered);
+    assert_eq!(sum.mcap_counts["heart_output"], answered);
+    eprintln!("user heart: SV {sv:.3} mL (waveform {expect:.3}), {sys:.1}/{dia:.1} mmHg, {answered} loads");
+}
