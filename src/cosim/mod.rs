@@ -25,6 +25,10 @@
 //! 4. the 2D side ([`local2d::run_local2d`]): answers each state, checkpoints at iteration 0
 //!    of a new step, restores on `RESTORED`, subcycles at its own Δt with time interpolation,
 //!    sends its per-step [`StepTiming`](crate::msgs::StepTiming) over the bus.
+//! 5. with `[inlet] kind = "heart"` and `process = true`, the heart participant
+//!    ([`heart::run_heart`]) on a link of its own to the 1D side: a
+//!    [`HeartLoad`](crate::msgs::HeartLoad) / [`HeartOutput`](crate::msgs::HeartOutput)
+//!    exchange per heart trial step of every 1D step (module [`heart`]).
 //!
 //! Both sides are generic over the link, so two threads over the in-process bus run exactly
 //! the code that two processes run over iceoryx2 or zenoh — which is why the numbers are the

@@ -1,5 +1,6 @@
 //! The co-simulation on the command line: `hemocosim run` (the supervisor) and the
-//! `--couple RUN_ID` mode of `hemocosim net1d` and `hemocosim local2d` (the participants).
+//! `--couple RUN_ID` mode of `hemocosim net1d`, `hemocosim local2d` and `hemocosim heart` (the
+//! participants).
 
 use anyhow::{bail, Context, Result};
 use hemocosim::cosim::{
@@ -75,7 +76,8 @@ fn participant_scenario(c: &CoupleArgs) -> Result<(RunId, Scenario)> {
     Ok((run_id, s))
 }
 
-/// Opens a participant's links over one transport.
+/// Opens a participant's links over one transport (none without the transport features).
+#[cfg_attr(not(any(feature = "iceoryx2", feature = "zenoh")), allow(dead_code))]
 trait Opener {
     /// The link type.
     type Link: Link;
@@ -112,11 +114,16 @@ impl Opener for Zenoh {
 }
 
 /// A participant's loop, generic over the transport.
+#[cfg_attr(not(any(feature = "iceoryx2", feature = "zenoh")), allow(dead_code))]
 trait Role {
     fn run<O: Opener>(self, s: &Scenario, run_id: RunId) -> Result<()>;
 }
 
 /// Runs `role` over the scenario's transport.
+#[cfg_attr(
+    not(any(feature = "iceoryx2", feature = "zenoh")),
+    allow(unused_variables)
+)]
 fn dispatch<R: Role>(role: R, s: &Scenario, run_id: RunId) -> Result<()> {
     match s.transport.kind {
         #[cfg(feature = "iceoryx2")]
@@ -201,6 +208,12 @@ pub fn local2d(c: &CoupleArgs) -> Result<()> {
 /// `hemocosim heart --couple RUN_ID`: the heart participant of a run whose scenario has
 /// `[inlet] kind = "heart"` and `process = true`.
 pub fn heart(c: &CoupleArgs) -> Result<()> {
+    if !(c.zenoh_listen.is_empty() && c.zenoh_connect.is_empty()) {
+        bail!(
+            "--zenoh-listen / --zenoh-connect set the 1D–2D link's endpoints; the heart link \
+             uses the loopback default (docs/heart-protocol.md)"
+        );
+    }
     let (run_id, s) = participant_scenario(c)?;
     if !s.inlet.process {
         bail!(
@@ -219,8 +232,9 @@ pub fn heart(c: &CoupleArgs) -> Result<()> {
 /// exchanges, rtt_median_us, rtt_p99_us, wall_time_s, transport, coupling, …) and
 /// DIR/scenario.toml (the resolved scenario both participants ran). The default scenario is
 /// arterial61 with a 70 % area lesion in the proximal LAD, Carreau–Yasuda blood, explicit
-/// coupling over iceoryx2. If a participant dies, the other is stopped and the run fails
-/// naming it.
+/// coupling over iceoryx2. With `--inlet heart --heart-process` the heart is a third child,
+/// `hemocosim heart --couple`. If a participant dies, the others are stopped and the run
+/// fails naming it.
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
     /// Scenario file (TOML: [network] [lesion] [coupling] [run] [transport]; every key

@@ -35,7 +35,8 @@ struct Cli {
 enum Command {
     /// Print or write the JSON Schemas of the wire messages (for writing your own participant).
     Schema(schema::Args),
-    /// Run the lumped heart (elastance ventricle, valves) against a Windkessel to periodic state.
+    /// Run the lumped heart (elastance ventricle, valves) against a Windkessel to periodic state,
+    /// or (--couple RUN_ID) as the heart participant of a coupled run.
     Heart(heart::Args),
     /// Solve the 2D axisymmetric lesion model for one case file and write summary.json.
     Local2d(local2d::Args),
@@ -43,7 +44,8 @@ enum Command {
     Net1d(net1d::Args),
     /// Replay an MCAP recording on the bus, print its summary (--info) or export it as CSV.
     Replay(replay::Args),
-    /// Run the coupled 1D network / 2D lesion co-simulation (two supervised processes).
+    /// Run the coupled 1D network / 2D lesion co-simulation (two supervised processes, three
+    /// with --heart-process).
     Run(cosim::RunArgs),
     /// Run the FFR / iFR / pressure-drop study (severities × rheologies × smooth/irregular).
     Study(study::Args),
