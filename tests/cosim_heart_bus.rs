@@ -267,15 +267,26 @@ fn three_processes_over_zenoh_match_in_process() {
     three_processes_match_in_process("zenoh");
 }
 
-/// kill -9 of the heart process: the supervisor names it, the 1D process reports the lost
-/// partner heart, the run fails, and the recording is readable up to the loss (finalised).
-/// The time from the kill to the end of the run is printed.
+/// kill -9 of the heart process over iceoryx2: the supervisor names it, the 1D process reports
+/// the lost partner heart, the run fails, and the recording is readable up to the loss
+/// (finalised). The time from the kill to the end of the run is printed.
 #[cfg(feature = "iceoryx2")]
 #[test]
 fn killing_the_heart_is_reported() {
+    kill_the_heart("iceoryx2");
+}
+
+/// The same over zenoh (liveliness token and beacon of the heart link).
+#[cfg(feature = "zenoh")]
+#[test]
+fn killing_the_heart_is_reported_over_zenoh() {
+    kill_the_heart("zenoh");
+}
+
+fn kill_the_heart(transport: &str) {
     let mut s = heart_scenario();
     s.run.cycles = 30;
-    let dir = tmp_dir("bus-kill");
+    let dir = tmp_dir(&format!("bus-kill-{transport}"));
     let scenario = write_scenario(&dir, &s);
     let id = run_id("hk");
     let mut sup = spawn(&[
@@ -284,6 +295,8 @@ fn killing_the_heart_is_reported() {
         "--inlet",
         "heart",
         "--heart-process",
+        "--transport",
+        transport,
         "--run-id",
         &id,
         "--out",
@@ -333,7 +346,7 @@ fn killing_the_heart_is_reported() {
     let outputs: Vec<HeartOutput> = messages(&run);
     assert!(loads.len() >= outputs.len() && outputs.len() + 1 >= loads.len());
     eprintln!(
-        "iceoryx2: heart killed; run ended {took:?} later, {} heart loads recorded",
+        "{transport}: heart killed; run ended {took:?} later, {} heart loads recorded",
         loads.len()
     );
 }
