@@ -59,7 +59,7 @@ fn schema_document_lists_every_type() {
     let out = hemocosim(&["schema"]);
     assert!(out.status.success());
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(doc["schema_version"], 1);
+    assert_eq!(doc["schema_version"], hemocosim::msgs::SCHEMA_VERSION);
     let types = doc["types"].as_object().unwrap();
     for t in [
         "hemocosim::InterfaceState",
@@ -67,6 +67,8 @@ fn schema_document_lists_every_type() {
         "hemocosim::RunHeader",
         "hemocosim::CouplingIteration",
         "hemocosim::StepTiming",
+        "hemocosim::HeartLoad",
+        "hemocosim::HeartOutput",
     ] {
         assert!(types.contains_key(t), "{t}");
     }
