@@ -456,9 +456,8 @@ fn heart_process_bad_input_is_refused() {
 /// pressure is physiological, and every load got its answer.
 #[test]
 fn a_users_own_heart_takes_the_place_of_the_built_in_one() {
-    use hemocosim::cosim::{link_options, run_local2d, run_net1d_with_heart};
-    use hemocosim::transport::inproc::Bus;
-    use hemocosim::transport::{Link, LinkOptions};
+    use hemocosim::cosim::run_net1d_with_heart;
+    use hemocosim::transport::Link;
     use std::f64::consts::PI;
     const Q_MAX: f64 = 400e-6; // m³/s
     const T_S: f64 = 0.3; // s
@@ -466,28 +465,7 @@ fn a_users_own_heart_takes_the_place_of_the_built_in_one() {
     s.inlet.process = true;
     s.transport.kind = hemocosim::cosim::TransportKind::InProcess;
     let period = s.inlet.heart.period;
-    let run = RunId::new(&run_id("hu")).unwrap();
-    let bus = Bus::new();
-    let heart_link = bus
-        .open(LinkOptions::new(
-            run.heart_link().unwrap(),
-            Participant::Heart,
-            Participant::Net1d,
-        ))
-        .unwrap();
-    let net_heart = bus
-        .open(LinkOptions::new(
-            run.heart_link().unwrap(),
-            Participant::Net1d,
-            Participant::Heart,
-        ))
-        .unwrap();
-    let link2d = bus.open(link_options(run, Participant::Local2d)).unwrap();
-    let link1d = bus.open(link_options(run, Participant::Net1d)).unwrap();
-    let s2 = s.clone();
-    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let stop2 = stop.clone();
-    let lesion = std::thread::spawn(move || run_local2d(link2d, &s2, &stop2).map(|_| ()));
+    let (heart_link, net_heart, link1d, lesion) = with_own_heart(&s, "hu");
     // The user's heart: handshake, then answer every load until FINAL.
     let heart = std::thread::spawn(move || -> u64 {
         let mut link = heart_link;
@@ -540,4 +518,72 @@ fn a_users_own_heart_takes_the_place_of_the_built_in_one() {
     assert_eq!(sum.mcap_counts["heart_load"], answered);
     assert_eq!(sum.mcap_counts["heart_output"], answered);
     eprintln!("user heart: SV {sv:.3} mL (waveform {expect:.3}), {sys:.1}/{dia:.1} mmHg, {answered} loads");
+}
+
+/// A heart that meets the 1D side and then never answers: the 1D side's run fails after
+/// `[transport] exchange_timeout_s` with a time-out naming the awaited HeartOutput, the heart
+/// and the step; the recording is finalised.
+#[test]
+fn a_silent_heart_is_a_time_out_naming_it() {
+    use hemocosim::cosim::run_net1d_with_heart;
+    use hemocosim::transport::Link;
+    let mut s = heart_scenario();
+    s.inlet.process = true;
+    s.transport.kind = hemocosim::cosim::TransportKind::InProcess;
+    s.transport.exchange_timeout_s = 1.0;
+    let (mut silent, net_heart, link1d, lesion) = with_own_heart(&s, "hq");
+    let heart = std::thread::spawn(move || {
+        silent.handshake(Duration::from_secs(30)).unwrap();
+        // Hold the link open (alive, silent) until the 1D side has given up.
+        let start = Instant::now();
+        while silent.check_partner().is_ok() && start.elapsed() < Duration::from_secs(60) {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    });
+    let dir = tmp_dir("bus-silent");
+    let err = run_net1d_with_heart(link1d, Some(net_heart), &s, &Net1dOptions::new(&dir))
+        .unwrap_err()
+        .to_string();
+    heart.join().unwrap();
+    assert!(
+        lesion.join().unwrap().is_err(),
+        "the 2D side sees the 1D side leave"
+    );
+    assert!(
+        err.contains("timed out") && err.contains("the HeartOutput of heart to step 0 iteration 0"),
+        "{err}"
+    );
+    let rec = RecordedRun::open(dir.join("run.mcap")).unwrap();
+    assert!(rec.damage().is_none(), "{:?}", rec.damage());
+    assert_eq!(messages::<HeartLoad>(&rec).len(), 1);
+}
+
+/// The links of an in-process run whose heart is the test's own: (heart's link, the 1D side's
+/// heart link, the 1D side's 2D link), with the 2D side already running on a thread.
+type OwnHeartRun = (
+    hemocosim::transport::inproc::InProcLink,
+    hemocosim::transport::inproc::InProcLink,
+    hemocosim::transport::inproc::InProcLink,
+    std::thread::JoinHandle<Result<hemocosim::cosim::Local2dReport, hemocosim::cosim::CosimError>>,
+);
+
+fn with_own_heart(s: &Scenario, tag: &str) -> OwnHeartRun {
+    use hemocosim::cosim::{link_options, run_local2d};
+    use hemocosim::transport::LinkOptions;
+    let run = RunId::new(&run_id(tag)).unwrap();
+    let bus = hemocosim::transport::inproc::Bus::new();
+    let heart_options =
+        |local, partner| LinkOptions::new(run.heart_link().unwrap(), local, partner);
+    let heart = bus
+        .open(heart_options(Participant::Heart, Participant::Net1d))
+        .unwrap();
+    let net_heart = bus
+        .open(heart_options(Participant::Net1d, Participant::Heart))
+        .unwrap();
+    let link2d = bus.open(link_options(run, Participant::Local2d)).unwrap();
+    let link1d = bus.open(link_options(run, Participant::Net1d)).unwrap();
+    let s2 = s.clone();
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let lesion = std::thread::spawn(move || run_local2d(link2d, &s2, &stop));
+    (heart, net_heart, link1d, lesion)
 }
