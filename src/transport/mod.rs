@@ -180,6 +180,10 @@ pub enum Envelope {
     Iteration(crate::msgs::CouplingIteration),
     /// A [`StepTiming`](crate::msgs::StepTiming).
     Timing(crate::msgs::StepTiming),
+    /// A [`HeartLoad`](crate::msgs::HeartLoad).
+    HeartLoad(crate::msgs::HeartLoad),
+    /// A [`HeartOutput`](crate::msgs::HeartOutput).
+    HeartOutput(crate::msgs::HeartOutput),
 }
 
 impl Envelope {
@@ -193,6 +197,8 @@ impl Envelope {
             Topic::Header => any.downcast_ref().copied().map(Envelope::Header),
             Topic::Iteration => any.downcast_ref().copied().map(Envelope::Iteration),
             Topic::Timing => any.downcast_ref().copied().map(Envelope::Timing),
+            Topic::HeartLoad => any.downcast_ref().copied().map(Envelope::HeartLoad),
+            Topic::HeartOutput => any.downcast_ref().copied().map(Envelope::HeartOutput),
         };
         env.expect("a message type matches the type of its topic")
     }
@@ -205,6 +211,8 @@ impl Envelope {
             Envelope::Header(m) => m,
             Envelope::Iteration(m) => m,
             Envelope::Timing(m) => m,
+            Envelope::HeartLoad(m) => m,
+            Envelope::HeartOutput(m) => m,
         };
         any.downcast_ref::<M>().copied()
     }
@@ -217,6 +225,8 @@ impl Envelope {
             Envelope::Header(_) => Topic::Header,
             Envelope::Iteration(_) => Topic::Iteration,
             Envelope::Timing(_) => Topic::Timing,
+            Envelope::HeartLoad(_) => Topic::HeartLoad,
+            Envelope::HeartOutput(_) => Topic::HeartOutput,
         }
     }
 
@@ -235,6 +245,8 @@ impl Envelope {
             Topic::Header => Envelope::Header(de(bytes)?),
             Topic::Iteration => Envelope::Iteration(de(bytes)?),
             Topic::Timing => Envelope::Timing(de(bytes)?),
+            Topic::HeartLoad => Envelope::HeartLoad(de(bytes)?),
+            Topic::HeartOutput => Envelope::HeartOutput(de(bytes)?),
         })
     }
 }
@@ -247,13 +259,15 @@ pub(crate) const fn topic_index(topic: Topic) -> usize {
         Topic::Header => 2,
         Topic::Iteration => 3,
         Topic::Timing => 4,
+        Topic::HeartLoad => 5,
+        Topic::HeartOutput => 6,
     }
 }
 
 /// Per-topic receive queues for backends whose middleware delivers on a background thread.
 #[derive(Debug, Default)]
 pub(crate) struct Inbox {
-    queues: [std::collections::VecDeque<Envelope>; 5],
+    queues: [std::collections::VecDeque<Envelope>; Topic::ALL.len()],
 }
 
 impl Inbox {
@@ -262,8 +276,10 @@ impl Inbox {
 
     pub(crate) fn push(&mut self, env: Envelope) {
         let q = &mut self.queues[topic_index(env.topic())];
-        if !matches!(env.topic(), Topic::Interface | Topic::Response)
-            && q.len() >= Self::SIDE_CAPACITY
+        if !matches!(
+            env.topic(),
+            Topic::Interface | Topic::Response | Topic::HeartLoad | Topic::HeartOutput
+        ) && q.len() >= Self::SIDE_CAPACITY
         {
             q.pop_front();
         }
@@ -476,23 +492,42 @@ pub trait Link {
         state: &InterfaceState,
         timeout: Duration,
     ) -> Result<LesionResponse, LinkError> {
+        self.request(
+            state,
+            (state.step, state.iteration),
+            timeout,
+            |r: &LesionResponse| (r.step, r.iteration),
+        )
+    }
+
+    /// Sends `request` and waits at most `timeout` for the answer of type `R` whose
+    /// `(step, iteration)` — read with `key` — is `id`; other (stale) answers are skipped. A
+    /// time-out names the awaited type, the partner and `id`.
+    fn request<Q: Message, R: Message>(
+        &mut self,
+        request: &Q,
+        id: (u64, u32),
+        timeout: Duration,
+        key: impl Fn(&R) -> (u64, u32),
+    ) -> Result<R, LinkError> {
         let start = Instant::now();
-        self.send(state)?;
+        self.send(request)?;
         loop {
             let left = (start + timeout).saturating_duration_since(Instant::now());
-            let r = self.recv::<LesionResponse>(left).map_err(|e| match e {
+            let r = self.recv::<R>(left).map_err(|e| match e {
                 LinkError::Timeout { .. } => LinkError::Timeout {
                     what: format!(
-                        "the LesionResponse of {} to step {} iteration {}",
+                        "the {} of {} to step {} iteration {}",
+                        R::TYPE_NAME.trim_start_matches("hemocosim::"),
                         self.partner(),
-                        state.step,
-                        state.iteration
+                        id.0,
+                        id.1
                     ),
                     after: start.elapsed(),
                 },
                 e => e,
             })?;
-            if r.step == state.step && r.iteration == state.iteration {
+            if key(&r) == id {
                 return Ok(r);
             }
         }

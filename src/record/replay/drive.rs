@@ -22,8 +22,8 @@
 
 use crate::cosim::{self, CosimError, Net1dOptions, Scenario, ScenarioError};
 use crate::msgs::{
-    CouplingIteration, InterfaceState, LesionResponse, Message, Participant, RunHeader, RunId,
-    StepTiming, Topic,
+    CouplingIteration, HeartLoad, HeartOutput, InterfaceState, LesionResponse, Message,
+    Participant, RunHeader, RunId, StepTiming, Topic,
 };
 use crate::record::reader::{ReadError, RecordedRun};
 use crate::record::{RecordError, Recorder, RecorderOptions, RecordingLink, META_CONFIG};
@@ -377,6 +377,8 @@ fn topic_type_name(t: Topic) -> &'static str {
         Topic::Header => RunHeader::TYPE_NAME,
         Topic::Iteration => CouplingIteration::TYPE_NAME,
         Topic::Timing => StepTiming::TYPE_NAME,
+        Topic::HeartLoad => HeartLoad::TYPE_NAME,
+        Topic::HeartOutput => HeartOutput::TYPE_NAME,
     }
 }
 
@@ -405,8 +407,12 @@ impl Link for RecordedPartner {
                 log.compare(&i, self.expected.iterations.get(self.sent[2]));
                 self.sent[2] += 1;
             }
-            // Headers, heartbeats and timings depend on the wall clock: not compared.
-            Envelope::Header(_) | Envelope::Timing(_) => {}
+            // Headers, heartbeats and timings depend on the wall clock: not compared. The heart
+            // travels on a link of its own, never on this one.
+            Envelope::Header(_)
+            | Envelope::Timing(_)
+            | Envelope::HeartLoad(_)
+            | Envelope::HeartOutput(_) => {}
         }
         Ok(())
     }
@@ -415,7 +421,7 @@ impl Link for RecordedPartner {
         let env = match M::TOPIC {
             Topic::Header => self.served.header.take().map(Envelope::Header),
             Topic::Timing => self.served.timings.pop_front().map(Envelope::Timing),
-            Topic::Iteration => None,
+            Topic::Iteration | Topic::HeartLoad | Topic::HeartOutput => None,
             Topic::Interface => match self.served.states.pop_front() {
                 Some(s) => {
                     self.served_states += 1;
@@ -543,6 +549,11 @@ pub fn drive(path: &Path, opts: &DriveOptions) -> Result<DriveReport, DriveError
             cosim::run_local2d(RecordingLink::new(link, recorder), &s, &stop).map(|_| ())
         }
         Driven::Net1d => {
+            // A heart participant of the recorded run is not replayed: the driven 1D side runs
+            // the same heart in its own process, which gives the heart participant's numbers
+            // bit for bit (`cosim::heart`).
+            let mut s = s.clone();
+            s.inlet.process = false;
             let r = cosim::run_net1d(link, &s, &Net1dOptions::new(&opts.out_dir)).map(|_| ());
             // The live 1D side's own summary (FFR, iFR, …) stays beside the drive report.
             let own = opts.out_dir.join("summary.json");
