@@ -1,4 +1,4 @@
-//! zenoh transport: peer-to-peer TCP between processes on one host or on two hosts.
+//! zenoh transport: peer-to-peer TCP, TLS or QUIC between processes on one host or on two hosts.
 //!
 //! Layout of one run (key expressions from [`Topics`]):
 //! - one publisher and one subscriber per topic on `hemocosim/<run id>/<topic>`; messages travel
@@ -16,10 +16,12 @@
 //! The session runs in peer mode with multicast scouting off. By default it stays on the
 //! loopback interface: the 1D network listens on `tcp/127.0.0.1:<port of the run id>` and every
 //! other participant connects there (see [`ZenohOptions::loopback`]); two hosts give explicit
-//! `listen` / `connect` endpoints. Over TLS (`tls/` endpoints) the settings are handed to
-//! zenoh's `transport/link/tls` unchanged; [`ZenohOptions::validate`] checks that each side has
-//! the keys its endpoints need (the listener its certificate and key, with mutual TLS the
-//! connector too).
+//! `listen` / `connect` endpoints. Over TLS (`tls/` endpoints, TCP) or QUIC (`quic/` endpoints,
+//! UDP, TLS 1.3 inside) the settings are handed to zenoh's `transport/link/tls` unchanged (both
+//! links read the same keys); [`ZenohOptions::validate`] checks that each side has the keys its
+//! endpoints need (the listener its certificate and key, with mutual TLS the connector too).
+//! QUIC links run on one QUIC stream (`multistream=0`): zenoh 1.10's stream per priority drops
+//! links now and then.
 
 use super::{Envelope, Inbox, Link, LinkError, LinkOptions, PartnerStatus};
 use crate::msgs::{Message, Participant, RunId, Topic, Topics};
@@ -48,14 +50,16 @@ fn err(context: impl Into<String>, e: impl std::fmt::Display) -> LinkError {
 /// Session settings of a zenoh link.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ZenohOptions {
-    /// Endpoints to listen on, e.g. `tcp/127.0.0.1:7447` or `tcp/10.0.0.1:7447`.
+    /// Endpoints to listen on, e.g. `tcp/127.0.0.1:7447`, `tls/10.0.0.1:7447` or
+    /// `quic/10.0.0.1:7447`.
     pub listen: Vec<String>,
     /// Endpoints of peers to connect to; connection is retried in the background.
     pub connect: Vec<String>,
     /// Link lease [s]: a peer that is silent this long (cut cable, frozen host) is dropped,
     /// which the partner sees as loss. Keep-alives go out four times per lease. Range 0.1–60 s.
     pub lease: Duration,
-    /// TLS settings: a JSON object handed unchanged to zenoh's `transport/link/tls`. Its keys
+    /// TLS settings of `tls/` and `quic/` links: a JSON object handed unchanged to zenoh's
+    /// `transport/link/tls`, which both links read. Its keys
     /// (zenoh 1.10): `root_ca_certificate` (PEM file of the CA that signed the partner's
     /// certificate; the connector also trusts the public Web PKI roots), `listen_certificate`
     /// and `listen_private_key` (PEM files of the listening side), `enable_mtls` (bool: the
@@ -64,14 +68,15 @@ pub struct ZenohOptions {
     /// `verify_name_on_connect` (bool, default true: the listener's certificate must name the
     /// address dialled, IP or DNS name), `close_link_on_expiration` (bool); each file key also
     /// has a `…_base64` variant that holds the PEM text in base64 instead of a path. Given
-    /// exactly when every endpoint is a `tls/` one.
+    /// exactly when every endpoint is a `tls/` or `quic/` one.
     pub tls: Option<serde_json::Value>,
     /// zenoh's low-latency unicast transport (no batching queues, no QoS priorities). Both
-    /// ends of a link must agree. Default on. Not used over TLS: with zenoh 1.10 the
+    /// ends of a link must agree. Default on. Not used over TLS or QUIC: with zenoh 1.10 the
     /// low-latency transport loses its framing on a TLS link under traffic both ways (the
     /// receiver reads a message as a length, "Batch len is invalid", and drops the link; seen
     /// in about one in three runs of the TLS conformance tests), so TLS links keep zenoh's
-    /// batching transport.
+    /// batching transport; QUIC links keep it too, the configuration their reliability was
+    /// measured with.
     pub low_latency: bool,
 }
 
@@ -120,12 +125,13 @@ impl ZenohOptions {
         self.validate_tls()
     }
 
-    /// TLS settings given exactly with `tls/` endpoints, holding the keys those endpoints need.
+    /// TLS settings given exactly with `tls/` or `quic/` endpoints, holding the keys those
+    /// endpoints need.
     fn validate_tls(&self) -> Result<(), LinkError> {
         let bad = |field: &str, why: String| Err(err(format!("zenoh option {field}"), why));
         let mut endpoints = self.listen.iter().chain(&self.connect);
         let Some(tls) = &self.tls else {
-            return match endpoints.find(|e| is_tls(e)) {
+            return match endpoints.find(|e| is_secure(e)) {
                 Some(e) => bad(
                     "tls",
                     format!(
@@ -142,18 +148,24 @@ impl ZenohOptions {
                 format!("must be an object of zenoh's transport/link/tls keys, got {tls}"),
             );
         };
-        if let Some(e) = endpoints.find(|e| !is_tls(e)) {
+        if let Some(e) = endpoints.find(|e| !is_secure(e)) {
             return bad(
                 "tls",
-                format!("is given, so every endpoint must be a tls/ one, got {e:?}"),
+                format!("is given, so every endpoint must be a tls/ or quic/ one, got {e:?}"),
             );
         }
         let has = |key: &str| keys.contains_key(key) || keys.contains_key(&format!("{key}_base64"));
         let mtls = keys.get("enable_mtls") == Some(&serde_json::Value::Bool(true));
         let mut needed: Vec<(&str, &str)> = Vec::new();
         if !self.listen.is_empty() {
-            needed.push(("listen_certificate", "a tls/ endpoint to listen on"));
-            needed.push(("listen_private_key", "a tls/ endpoint to listen on"));
+            needed.push((
+                "listen_certificate",
+                "a tls/ or quic/ endpoint to listen on",
+            ));
+            needed.push((
+                "listen_private_key",
+                "a tls/ or quic/ endpoint to listen on",
+            ));
             if mtls {
                 needed.push(("root_ca_certificate", "enable_mtls on a listening side"));
             }
@@ -181,14 +193,12 @@ impl ZenohOptions {
         };
         set("mode", "\"peer\"".into())?;
         set("scouting/multicast/enabled", "false".into())?;
-        set(
-            "listen/endpoints",
-            serde_json::to_string(&self.listen).unwrap_or_default(),
-        )?;
-        set(
-            "connect/endpoints",
-            serde_json::to_string(&self.connect).unwrap_or_default(),
-        )?;
+        let endpoints = |e: &[String]| {
+            let e: Vec<String> = e.iter().map(|e| single_stream(e)).collect();
+            serde_json::to_string(&e).unwrap_or_default()
+        };
+        set("listen/endpoints", endpoints(&self.listen))?;
+        set("connect/endpoints", endpoints(&self.connect))?;
         set(
             "transport/link/tx/lease",
             (self.lease.as_millis() as u64).to_string(),
@@ -210,8 +220,23 @@ impl ZenohOptions {
     }
 }
 
-fn is_tls(endpoint: &str) -> bool {
-    endpoint.starts_with("tls/")
+/// `endpoint` as handed to zenoh: a `quic/` endpoint that does not choose its `multistream`
+/// mode gets `multistream=0`, one QUIC stream for every priority. zenoh 1.10's default (one
+/// QUIC stream per priority) loses the link now and then: in 7 of 10 runs of the QUIC
+/// conformance tests a response never arrived, a partner was reported lost or closing the
+/// session timed out; with one stream, none in 22 runs.
+fn single_stream(endpoint: &str) -> String {
+    if !endpoint.starts_with("quic/") || endpoint.contains("multistream=") {
+        return endpoint.to_string();
+    }
+    let (address, config) = endpoint.split_at(endpoint.find('#').unwrap_or(endpoint.len()));
+    let sep = if address.contains('?') { ';' } else { '?' };
+    format!("{address}{sep}multistream=0{config}")
+}
+
+/// A `tls/` (TCP) or `quic/` (UDP) endpoint: a link that takes the TLS settings.
+fn is_secure(endpoint: &str) -> bool {
+    endpoint.starts_with("tls/") || endpoint.starts_with("quic/")
 }
 
 /// The default loopback TCP port of a run: 20000–29999, derived from the run id (FNV-1a), so
@@ -534,6 +559,69 @@ mod tests {
         o.listen.pop();
         o.tls = Some(json!(["listen_certificate"]));
         assert!(refusal(&o).contains("must be an object"));
+    }
+
+    /// `quic/` endpoints take the TLS settings as `tls/` ones do: refused without them, or
+    /// beside a `tcp/` endpoint, or without the keys their side needs; they may sit beside
+    /// `tls/` endpoints; and the session keeps the batching transport.
+    #[test]
+    fn quic_endpoints_take_the_tls_settings() {
+        let mut l = options(Participant::Net1d, "quic/127.0.0.1:7447");
+        let e = refusal(&l);
+        assert!(
+            e.contains("zenoh option tls") && e.contains("quic/127.0.0.1:7447"),
+            "{e}"
+        );
+        l.tls = Some(json!({"listen_certificate": "c.pem"}));
+        let e = refusal(&l);
+        assert!(
+            e.contains("tls.listen_private_key") && e.contains("quic/"),
+            "{e}"
+        );
+        l.tls = Some(json!({"listen_certificate": "c.pem", "listen_private_key": "k.pem"}));
+        l.validate().unwrap();
+        l.listen.push("tls/127.0.0.1:7448".into());
+        l.validate().unwrap();
+        l.listen.push("tcp/127.0.0.1:7449".into());
+        let e = refusal(&l);
+        assert!(
+            e.contains("tls/ or quic/") && e.contains("tcp/127.0.0.1:7449"),
+            "{e}"
+        );
+
+        let mut c = options(Participant::Local2d, "quic/127.0.0.1:7447");
+        c.tls = Some(json!({"root_ca_certificate": "ca.pem", "enable_mtls": true}));
+        assert!(refusal(&c).contains("tls.connect_certificate"));
+        c.tls = Some(json!({"root_ca_certificate": "ca.pem"}));
+        let config = c.to_config().unwrap();
+        let connect = config.get_json("connect/endpoints").unwrap();
+        assert!(
+            connect.contains("quic/127.0.0.1:7447?multistream=0"),
+            "{connect}"
+        );
+        for (given, handed) in [
+            (
+                "quic/127.0.0.1:7448?mixed_rel=0#iface=lo",
+                "quic/127.0.0.1:7448?mixed_rel=0;multistream=0#iface=lo",
+            ),
+            (
+                "quic/127.0.0.1:7449?multistream=1",
+                "quic/127.0.0.1:7449?multistream=1",
+            ),
+            ("tls/127.0.0.1:7450", "tls/127.0.0.1:7450"),
+        ] {
+            assert_eq!(single_stream(given), handed);
+        }
+        assert_eq!(
+            config.get_json("transport/unicast/lowlatency").unwrap(),
+            "false"
+        );
+        assert_eq!(
+            config
+                .get_json("transport/link/tls/root_ca_certificate")
+                .unwrap(),
+            "\"ca.pem\""
+        );
     }
 
     /// Each side needs its own keys: the listener its certificate and key (as a path or
