@@ -39,7 +39,8 @@ pub mod summary;
 pub use local2d::{run_local2d, Local2dReport};
 pub use net1d::{run_net1d, Net1dOptions};
 pub use scenario::{
-    InletInput, InletKind, Scenario, ScenarioError, SchemeName, TransportKind, ZenohTlsInput,
+    InletInput, InletKind, Scenario, ScenarioError, SchemeName, SecureLink, TransportKind,
+    ZenohTlsInput,
 };
 pub use summary::Summary;
 
@@ -160,7 +161,8 @@ pub fn link_options(run_id: RunId, local: Participant) -> LinkOptions {
 /// The zenoh session settings of `local`: loopback by default (the 1D side listens on a port
 /// derived from the run id), or the scenario's endpoints — `listen` for the 1D side,
 /// `connect` for the 2D side — when given. With `[transport.zenoh_tls]` the loopback default
-/// is `tls/` too, and the certificate and key files must be readable PEM files.
+/// is encrypted too (`tls/` or `quic/`, its `loopback_protocol`), and the certificate and key
+/// files must be readable PEM files.
 #[cfg(feature = "zenoh")]
 pub fn zenoh_options(
     s: &Scenario,
@@ -171,8 +173,9 @@ pub fn zenoh_options(
     let t = &s.transport;
     if let Some(tls) = &t.zenoh_tls {
         tls.check_files()?;
+        let scheme = format!("{}/", tls.loopback_protocol.as_str());
         for e in z.listen.iter_mut().chain(z.connect.iter_mut()) {
-            *e = e.replacen("tcp/", "tls/", 1);
+            *e = e.replacen("tcp/", &scheme, 1);
         }
         z.tls = Some(tls.to_zenoh());
     }

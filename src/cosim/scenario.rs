@@ -44,6 +44,11 @@ fn bad(field: &'static str, constraint: impl Into<String>, value: impl ToString)
     }
 }
 
+/// A zenoh endpoint of an encrypted link, `tls/` or `quic/`: it needs `[transport.zenoh_tls]`.
+fn is_secure_endpoint(endpoint: &str) -> bool {
+    endpoint.starts_with("tls/") || endpoint.starts_with("quic/")
+}
+
 /// `[network]`: the 1D side.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -282,15 +287,40 @@ pub struct TransportInput {
     pub zenoh_listen: Vec<String>,
     /// zenoh endpoints the 2D side connects to (default: loopback, port from the run id).
     pub zenoh_connect: Vec<String>,
-    /// `[transport.zenoh_tls]`: zenoh over TLS. When given, every zenoh endpoint is a `tls/`
-    /// one (the loopback default too: `tls/127.0.0.1:<port>`); a `tls/` endpoint needs it.
+    /// `[transport.zenoh_tls]`: zenoh over TLS or QUIC. When given, every zenoh endpoint is a
+    /// `tls/` or `quic/` one (the loopback default too: `<loopback_protocol>/127.0.0.1:<port>`);
+    /// a `tls/` or `quic/` endpoint needs it.
     pub zenoh_tls: Option<ZenohTlsInput>,
 }
 
-/// `[transport.zenoh_tls]`: TLS 1.3 for zenoh. The keys are zenoh's `transport/link/tls` keys
-/// and reach it unchanged. Paths are PEM files, relative to the working directory; each side
-/// needs only its own: the listening side (the 1D network) its certificate and key, the
-/// connecting side (the 2D model) the CA, and with `enable_mtls` each side both.
+/// The encrypted zenoh link of the loopback default endpoints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SecureLink {
+    /// TLS 1.3 over TCP, `tls/` endpoints. zenoh 1.10's TLS link drops now and then under load
+    /// (eclipse-zenoh/zenoh#2557).
+    Tls,
+    /// QUIC over UDP (TLS 1.3 inside), `quic/` endpoints (default).
+    #[default]
+    Quic,
+}
+
+impl SecureLink {
+    /// The endpoint scheme, `tls` or `quic`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SecureLink::Tls => "tls",
+            SecureLink::Quic => "quic",
+        }
+    }
+}
+
+/// `[transport.zenoh_tls]`: TLS 1.3 for zenoh, over TCP (`tls/` endpoints) or QUIC (`quic/`
+/// endpoints). The keys but `loopback_protocol` are zenoh's `transport/link/tls` keys (both
+/// links read them) and reach it unchanged. Paths are PEM files, relative to the working
+/// directory; each side needs only its own: the listening side (the 1D network) its
+/// certificate and key, the connecting side (the 2D model) the CA, and with `enable_mtls` each
+/// side both.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ZenohTlsInput {
@@ -313,6 +343,10 @@ pub struct ZenohTlsInput {
     /// The connector checks that the listener's certificate names the address it dialled
     /// (default true).
     pub verify_name_on_connect: bool,
+    /// The link of a side that has no endpoints of its own and so uses the loopback default:
+    /// `quic` (default, `quic/127.0.0.1:<port>`, UDP) or `tls` (`tls/127.0.0.1:<port>`, TCP).
+    /// Explicit endpoints name their link themselves. Not a zenoh key.
+    pub loopback_protocol: SecureLink,
 }
 
 impl Default for ZenohTlsInput {
@@ -325,6 +359,7 @@ impl Default for ZenohTlsInput {
             connect_certificate: None,
             connect_private_key: None,
             verify_name_on_connect: true,
+            loopback_protocol: SecureLink::Quic,
         }
     }
 }
@@ -407,7 +442,8 @@ impl ZenohTlsInput {
         Ok(())
     }
 
-    /// zenoh's `transport/link/tls` object: the keys given, under their own names.
+    /// zenoh's `transport/link/tls` object: the keys given, under their own names
+    /// (`loopback_protocol` is not one).
     pub fn to_zenoh(&self) -> serde_json::Value {
         let mut keys = serde_json::Map::new();
         for (field, path) in self.files() {
@@ -662,20 +698,20 @@ impl Scenario {
         match &t.zenoh_tls {
             Some(tls) => {
                 tls.validate()?;
-                if let Some(e) = endpoints.find(|e| !e.starts_with("tls/")) {
+                if let Some(e) = endpoints.find(|e| !is_secure_endpoint(e)) {
                     return Err(bad(
                         "transport.zenoh_listen/zenoh_connect",
-                        "tls/ endpoints such as tls/127.0.0.1:7447 when [transport.zenoh_tls] \
-                         is given",
+                        "tls/ or quic/ endpoints such as tls/127.0.0.1:7447 when \
+                         [transport.zenoh_tls] is given",
                         format!("{e:?}"),
                     ));
                 }
             }
             None => {
-                if let Some(e) = endpoints.find(|e| e.starts_with("tls/")) {
+                if let Some(e) = endpoints.find(|e| is_secure_endpoint(e)) {
                     return Err(bad(
                         "transport.zenoh_tls",
-                        format!("given (certificates and keys) for the tls/ endpoint {e:?}"),
+                        format!("given (certificates and keys) for the endpoint {e:?}"),
                         "nothing",
                     ));
                 }
@@ -807,15 +843,19 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
-    /// With `[transport.zenoh_tls]` the loopback default speaks TLS, and each side gets the
-    /// settings; explicit endpoints still replace the default.
+    /// With `[transport.zenoh_tls]` and `loopback_protocol = "tls"` the loopback default
+    /// speaks TLS, and each side gets the settings; explicit endpoints still replace the
+    /// default.
     #[cfg(feature = "zenoh")]
     #[test]
-    fn zenoh_tls_loopback_default_is_tls() {
+    fn zenoh_tls_loopback_protocol_tls() {
         use crate::msgs::{Participant, RunId};
         let id = RunId::new("tls-loopback").unwrap();
         let mut s = Scenario::default();
-        s.transport.zenoh_tls = Some(ZenohTlsInput::default());
+        s.transport.zenoh_tls = Some(ZenohTlsInput {
+            loopback_protocol: SecureLink::Tls,
+            ..ZenohTlsInput::default()
+        });
         let port = crate::transport::zenoh::loopback_port(&id);
         let net = crate::cosim::zenoh_options(&s, &id, Participant::Net1d).unwrap();
         assert_eq!(net.listen, vec![format!("tls/127.0.0.1:{port}")]);
@@ -825,5 +865,74 @@ mod tests {
         s.transport.zenoh_connect = vec!["tls/10.0.0.1:7447".into()];
         let les = crate::cosim::zenoh_options(&s, &id, Participant::Local2d).unwrap();
         assert_eq!(les.connect, s.transport.zenoh_connect);
+    }
+
+    /// `quic/` endpoints take `[transport.zenoh_tls]` as `tls/` ones do, and may sit beside
+    /// them; without the table they are refused naming it, and `tcp/` beside the table stays
+    /// refused.
+    #[test]
+    fn zenoh_quic_endpoints_take_the_tls_table() {
+        let e = refusal("[transport]\nzenoh_connect = [\"quic/127.0.0.1:7447\"]\n");
+        assert!(
+            e.contains("transport.zenoh_tls ") && e.contains("quic/127.0.0.1"),
+            "{e}"
+        );
+        let tls = "[transport.zenoh_tls]\nroot_ca_certificate = \"ca.pem\"\n\
+                   loopback_protocol = \"tls\"\n";
+        let s = Scenario::parse(&format!(
+            "[transport]\nkind = \"zenoh\"\nzenoh_listen = [\"quic/0.0.0.0:7447\"]\n\
+             zenoh_connect = [\"tls/hosta:7447\", \"quic/hosta:7447\"]\n{tls}"
+        ))
+        .unwrap();
+        s.validate().unwrap();
+        assert_eq!(Scenario::parse(&s.to_toml()).unwrap(), s);
+        let t = s.transport.zenoh_tls.as_ref().unwrap();
+        assert_eq!(t.loopback_protocol, SecureLink::Tls);
+        assert_eq!(
+            t.to_zenoh(),
+            serde_json::json!({
+                "root_ca_certificate": "ca.pem",
+                "enable_mtls": false, "verify_name_on_connect": true
+            })
+        );
+        let e = refusal(&format!(
+            "[transport]\nzenoh_listen = [\"quic/0.0.0.0:7447\", \"tcp/0.0.0.0:7448\"]\n{tls}"
+        ));
+        assert!(
+            e.contains("transport.zenoh_listen/zenoh_connect") && e.contains("tcp/0.0.0.0:7448"),
+            "{e}"
+        );
+        let e = Scenario::parse("[transport.zenoh_tls]\nloopback_protocol = \"udp\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("udp") && e.contains("quic"), "{e}");
+    }
+
+    /// With `[transport.zenoh_tls]` the loopback default is QUIC, `quic/127.0.0.1:<port>` on
+    /// both sides; a side with endpoints of its own keeps them.
+    #[cfg(feature = "zenoh")]
+    #[test]
+    fn zenoh_tls_loopback_default_is_quic() {
+        use crate::msgs::{Participant, RunId};
+        let id = RunId::new("quic-loopback").unwrap();
+        let mut s = Scenario::default();
+        s.transport.zenoh_tls = Some(ZenohTlsInput::default());
+        assert_eq!(
+            Scenario::parse("[transport.zenoh_tls]\n")
+                .unwrap()
+                .transport
+                .zenoh_tls,
+            s.transport.zenoh_tls
+        );
+        let port = crate::transport::zenoh::loopback_port(&id);
+        let net = crate::cosim::zenoh_options(&s, &id, Participant::Net1d).unwrap();
+        assert_eq!(net.listen, vec![format!("quic/127.0.0.1:{port}")]);
+        net.validate().expect_err("the listener has no certificate");
+        let les = crate::cosim::zenoh_options(&s, &id, Participant::Local2d).unwrap();
+        assert_eq!(les.connect, vec![format!("quic/127.0.0.1:{port}")]);
+        les.validate().unwrap();
+        s.transport.zenoh_listen = vec!["tls/0.0.0.0:7447".into()];
+        let net = crate::cosim::zenoh_options(&s, &id, Participant::Net1d).unwrap();
+        assert_eq!(net.listen, s.transport.zenoh_listen);
     }
 }

@@ -2,7 +2,7 @@
 //! by it, a listener certificate naming `127.0.0.1` and `localhost` (zenoh checks the name it
 //! dialled) and a connector certificate for mutual TLS, written as PEM files.
 
-use hemocosim::cosim::ZenohTlsInput;
+use hemocosim::cosim::{SecureLink, ZenohTlsInput};
 use rcgen::{
     BasicConstraints, CertificateParams, DnType, ExtendedKeyUsagePurpose, IsCa, Issuer, KeyPair,
     KeyUsagePurpose,
@@ -87,7 +87,7 @@ impl Pki {
         pki
     }
 
-    /// The scenario's `[transport.zenoh_tls]` with every file of this PKI.
+    /// The scenario's `[transport.zenoh_tls]` with every file of this PKI (loopback over TLS).
     pub fn scenario_input(&self, enable_mtls: bool) -> ZenohTlsInput {
         ZenohTlsInput {
             root_ca_certificate: Some(self.root_ca_certificate.clone()),
@@ -97,6 +97,7 @@ impl Pki {
             connect_certificate: Some(self.connect_certificate.clone()),
             connect_private_key: Some(self.connect_private_key.clone()),
             verify_name_on_connect: true,
+            loopback_protocol: SecureLink::Tls,
         }
     }
 }
