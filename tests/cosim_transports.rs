@@ -1,5 +1,5 @@
-//! The coupled run over every transport: two real processes over iceoryx2, zenoh and zenoh
-//! over TLS give the numbers of the in-process run (two threads, the same participant code) bit
+//! The coupled run over every transport: two real processes over iceoryx2, zenoh, zenoh over
+//! TLS and zenoh over QUIC give the numbers of the in-process run (two threads, the same participant code) bit
 //! for bit, with 1001 exchanges each; the recording reads back with the Rust reader and the
 //! Python `mcap` reader.
 //!
@@ -125,8 +125,24 @@ fn zenoh_tls_processes_match_in_process_bit_for_bit() {
     two_processes_match_in_process("zenoh", "zenoh-tls", &s);
 }
 
+/// zenoh over QUIC on loopback (`[transport.zenoh_tls]` with `loopback_protocol = "quic"` and
+/// a CA and certificates the test makes; the loopback default endpoint is then
+/// `quic/127.0.0.1:<port>`): two processes, 1001 exchanges, bit-identical to the in-process run.
+#[cfg(feature = "zenoh")]
+#[test]
+fn zenoh_quic_processes_match_in_process_bit_for_bit() {
+    let pki = Pki::generate(&cert_dir("quic-run"), "quic-run");
+    let mut s = fast_scenario();
+    s.transport.zenoh_tls = Some(hemocosim::cosim::ZenohTlsInput {
+        loopback_protocol: hemocosim::cosim::SecureLink::Quic,
+        ..pki.scenario_input(false)
+    });
+    two_processes_match_in_process("zenoh", "zenoh-quic", &s);
+}
+
 /// `hemocosim run` refuses TLS settings it cannot use before starting anyone, naming the
-/// field: a certificate file that is not there, a tcp/ endpoint with TLS settings.
+/// field: a certificate file that is not there, a tcp/ endpoint with TLS settings, a quic/
+/// endpoint without them.
 #[cfg(feature = "zenoh")]
 #[test]
 fn zenoh_tls_bad_settings_are_refused_naming_the_field() {
@@ -139,9 +155,12 @@ fn zenoh_tls_bad_settings_are_refused_naming_the_field() {
     let mut tcp = s.clone();
     tcp.transport.zenoh_tls = Some(pki.scenario_input(false));
     tcp.transport.zenoh_listen = vec!["tcp/127.0.0.1:7447".into()];
+    let mut quic = fast_scenario();
+    quic.transport.zenoh_listen = vec!["quic/127.0.0.1:7447".into()];
     for (s, field) in [
         (s, "transport.zenoh_tls.listen_certificate"),
         (tcp, "transport.zenoh_listen/zenoh_connect"),
+        (quic, "transport.zenoh_tls"),
     ] {
         let scenario = write_scenario(&dir, &s);
         let out = run(

@@ -1,8 +1,9 @@
 //! One conformance suite for every transport: each test is written once, generic over the
-//! backend, and instantiated for in-process, iceoryx2, zenoh over TCP and zenoh over TLS by
-//! `conformance!` below. The TLS tests make their own CA and certificates (rcgen); after the
-//! suite, the ways a TLS link must be refused: a connector trusting another CA, and with
-//! mutual TLS a connector certificate from another CA. The TLS tests that exchange messages
+//! backend, and instantiated for in-process, iceoryx2, zenoh over TCP, zenoh over TLS and zenoh
+//! over QUIC by `conformance!` below. The TLS and QUIC tests make their own CA and certificates
+//! (rcgen); after the suite, the ways a TLS or QUIC link must be refused: a connector trusting
+//! another CA, and with mutual TLS a connector certificate from another CA. The TLS tests that
+//! exchange messages
 //! are ignored by default (run them with `--ignored`): zenoh 1.10's TLS link reads and writes
 //! one rustls stream from two tasks at once (eclipse-zenoh/zenoh#2557), and now and then a
 //! write fails ("handshake not complete") and the link drops, in about one run in eight of
@@ -289,15 +290,17 @@ conformance!(
     zenoh_tls,
     transport_support::ZenTls::shared()
 );
+#[cfg(feature = "zenoh")]
+conformance!(zenoh_quic, transport_support::ZenTls::shared_quic());
 
-// ---- zenoh over TLS: what must not connect -------------------------------------------------
+// ---- zenoh over TLS and QUIC: what must not connect ----------------------------------------
 
-/// How long the refused TLS tests wait for a partner that cannot come.
+/// How long the refused TLS and QUIC tests wait for a partner that cannot come.
 #[cfg(feature = "zenoh")]
 const REFUSED: Duration = Duration::from_secs(3);
 
-/// Both sides of `b` open, but no TLS link comes up: each handshake ends in a time-out naming
-/// the partner after `REFUSED`, and both links still close cleanly.
+/// Both sides of `b` open, but no TLS or QUIC link comes up: each handshake ends in a time-out
+/// naming the partner after `REFUSED`, and both links still close cleanly.
 #[cfg(feature = "zenoh")]
 fn tls_refused(b: transport_support::ZenTls) {
     let run = Run::new("tlsno");
@@ -332,40 +335,80 @@ fn tls_refused(b: transport_support::ZenTls) {
 
 /// A connector that trusts another CA refuses the listener's certificate: no link.
 #[cfg(feature = "zenoh")]
-#[test]
-fn zenoh_tls_connector_trusting_another_ca_does_not_connect() {
-    let other = Arc::new(Pki::generate(&cert_dir("other-ca"), "other"));
+fn connector_trusting_another_ca_does_not_connect(b: transport_support::ZenTls) {
+    let other = Arc::new(Pki::generate(
+        &cert_dir(&format!("{}-other-ca", b.protocol)),
+        "other",
+    ));
     tls_refused(transport_support::ZenTls {
         trusted: other,
-        ..transport_support::ZenTls::shared()
+        ..b
     });
 }
 
 /// Mutual TLS: a connector certificate signed by the listener's CA is accepted and the
 /// exchanges arrive exact, in order.
 #[cfg(feature = "zenoh")]
-#[test]
-#[ignore = "zenoh 1.10 TLS links race reads against writes (eclipse-zenoh/zenoh#2557) and now and then drop under load"]
-fn zenoh_mtls_exchanges_in_order_exact() {
-    let b = transport_support::ZenTls {
-        mtls: true,
-        ..transport_support::ZenTls::shared()
-    };
+fn mtls_exchanges_in_order_exact(b: transport_support::ZenTls, tag: f64) {
+    let b = transport_support::ZenTls { mtls: true, ..b };
     let run = Run::new("mtls");
-    let server = serve(b.clone(), run.clone(), 3.0);
-    drive(&b, &run, 100, 3.0).expect("1D side");
+    let server = serve(b.clone(), run.clone(), tag);
+    drive(&b, &run, 100, tag).expect("1D side");
     assert_eq!(server.join().expect("2D thread").expect("2D side"), 100);
 }
 
 /// Mutual TLS: the listener refuses a connector certificate signed by another CA, though the
 /// connector trusts the listener.
 #[cfg(feature = "zenoh")]
-#[test]
-fn zenoh_mtls_connector_certificate_of_another_ca_does_not_connect() {
-    let other = Arc::new(Pki::generate(&cert_dir("other-client"), "intruder"));
+fn mtls_connector_certificate_of_another_ca_does_not_connect(b: transport_support::ZenTls) {
+    let other = Arc::new(Pki::generate(
+        &cert_dir(&format!("{}-other-client", b.protocol)),
+        "intruder",
+    ));
     tls_refused(transport_support::ZenTls {
         shown: other,
         mtls: true,
-        ..transport_support::ZenTls::shared()
+        ..b
     });
+}
+
+#[cfg(feature = "zenoh")]
+#[test]
+fn zenoh_tls_connector_trusting_another_ca_does_not_connect() {
+    connector_trusting_another_ca_does_not_connect(transport_support::ZenTls::shared());
+}
+
+#[cfg(feature = "zenoh")]
+#[test]
+#[ignore = "zenoh 1.10 TLS links race reads against writes (eclipse-zenoh/zenoh#2557) and now and then drop under load"]
+fn zenoh_mtls_exchanges_in_order_exact() {
+    mtls_exchanges_in_order_exact(transport_support::ZenTls::shared(), 3.0);
+}
+
+#[cfg(feature = "zenoh")]
+#[test]
+fn zenoh_mtls_connector_certificate_of_another_ca_does_not_connect() {
+    mtls_connector_certificate_of_another_ca_does_not_connect(transport_support::ZenTls::shared());
+}
+
+// The same over QUIC: the certificates are checked in QUIC's own TLS 1.3 handshake.
+
+#[cfg(feature = "zenoh")]
+#[test]
+fn zenoh_quic_connector_trusting_another_ca_does_not_connect() {
+    connector_trusting_another_ca_does_not_connect(transport_support::ZenTls::shared_quic());
+}
+
+#[cfg(feature = "zenoh")]
+#[test]
+fn zenoh_quic_mtls_exchanges_in_order_exact() {
+    mtls_exchanges_in_order_exact(transport_support::ZenTls::shared_quic(), 3.5);
+}
+
+#[cfg(feature = "zenoh")]
+#[test]
+fn zenoh_quic_mtls_connector_certificate_of_another_ca_does_not_connect() {
+    mtls_connector_certificate_of_another_ca_does_not_connect(
+        transport_support::ZenTls::shared_quic(),
+    );
 }

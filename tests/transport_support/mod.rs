@@ -17,7 +17,7 @@ use std::sync::Arc;
 pub struct Run {
     /// Unique per test and process.
     pub id: RunId,
-    /// Loopback TCP port the 1D side listens on (zenoh).
+    /// Loopback port the 1D side listens on (zenoh; TCP, or UDP for QUIC).
     pub port: u16,
 }
 
@@ -35,10 +35,17 @@ impl Run {
     }
 }
 
-/// A loopback port nobody listens on right now.
+/// A loopback port nobody uses right now, over TCP nor over UDP (QUIC listens on UDP).
 pub fn free_port() -> u16 {
-    let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind an ephemeral loopback port");
-    l.local_addr().expect("local address").port()
+    for _ in 0..100 {
+        let l =
+            std::net::TcpListener::bind("127.0.0.1:0").expect("bind an ephemeral loopback port");
+        let port = l.local_addr().expect("local address").port();
+        if std::net::UdpSocket::bind(("127.0.0.1", port)).is_ok() {
+            return port;
+        }
+    }
+    panic!("no loopback port free over both TCP and UDP in 100 tries");
 }
 
 /// A transport under test. `open` is called on the thread that uses the link.
@@ -135,10 +142,10 @@ impl<Z: ZenohSetup> Backend for Z {
     }
 }
 
-/// zenoh over TLS on loopback (`tls/127.0.0.1:<port>`), multicast scouting off. The 1D side
-/// listens with `listener`'s certificate (and with `mtls` demands a connector certificate
-/// signed by `listener`'s CA); the 2D side trusts `trusted`'s CA and shows `shown`'s connector
-/// certificate.
+/// zenoh over TLS or QUIC on loopback (`tls/127.0.0.1:<port>` or `quic/127.0.0.1:<port>`),
+/// multicast scouting off. The 1D side listens with `listener`'s certificate (and with `mtls`
+/// demands a connector certificate signed by `listener`'s CA); the 2D side trusts `trusted`'s
+/// CA and shows `shown`'s connector certificate.
 #[cfg(feature = "zenoh")]
 #[derive(Debug, Clone)]
 pub struct ZenTls {
@@ -150,11 +157,13 @@ pub struct ZenTls {
     pub shown: Arc<tls::Pki>,
     /// Mutual TLS.
     pub mtls: bool,
+    /// The endpoint scheme: `tls` (TCP) or `quic` (UDP).
+    pub protocol: &'static str,
 }
 
 #[cfg(feature = "zenoh")]
 impl ZenTls {
-    /// One PKI for both sides, made once per test binary; mutual TLS off.
+    /// One PKI for both sides, made once per test binary; mutual TLS off; over TLS.
     pub fn shared() -> Self {
         static PKI: std::sync::OnceLock<Arc<tls::Pki>> = std::sync::OnceLock::new();
         let pki = PKI
@@ -165,6 +174,15 @@ impl ZenTls {
             trusted: pki.clone(),
             shown: pki,
             mtls: false,
+            protocol: "tls",
+        }
+    }
+
+    /// As [`ZenTls::shared`], over QUIC.
+    pub fn shared_quic() -> Self {
+        Self {
+            protocol: "quic",
+            ..Self::shared()
         }
     }
 }
@@ -173,8 +191,9 @@ impl ZenTls {
 impl ZenohSetup for ZenTls {
     fn options(&self, run: &Run, local: Participant) -> hemocosim::transport::zenoh::ZenohOptions {
         let mut o = zenoh_options(run, local);
+        let scheme = format!("{}/", self.protocol);
         for e in o.listen.iter_mut().chain(o.connect.iter_mut()) {
-            *e = e.replacen("tcp/", "tls/", 1);
+            *e = e.replacen("tcp/", &scheme, 1);
         }
         let tls = if local == Participant::Net1d {
             self.listener.scenario_input(self.mtls)
