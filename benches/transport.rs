@@ -1,8 +1,8 @@
 //! Transport and recorder benchmarks (`cargo bench --bench transport`).
 //!
 //! - round trip per coupling exchange (1D sends an `InterfaceState`, waits for the
-//!   `LesionResponse`), median and p99, per backend (zenoh also over TLS, with certificates
-//!   made here), the two participants in two threads;
+//!   `LesionResponse`), median and p99, per backend (zenoh also over TLS and over QUIC, with
+//!   certificates made here), the two participants in two threads;
 //! - partner-loss detection: time from the partner closing its link to `PartnerLost`;
 //! - MCAP recording cost per message.
 //!
@@ -14,7 +14,8 @@ use hemocosim::record::{Recorder, RecorderOptions};
 use hemocosim::transport::{Link, LinkError, LinkOptions};
 use std::time::{Duration, Instant};
 
-/// The test certificates (a CA, a listener certificate for 127.0.0.1) for zenoh over TLS.
+/// The test certificates (a CA, a listener certificate for 127.0.0.1) for zenoh over TLS and
+/// QUIC.
 #[cfg(feature = "zenoh")]
 #[path = "../tests/transport_support/tls.rs"]
 #[allow(dead_code)]
@@ -181,7 +182,7 @@ fn main() {
     if args.iter().any(|a| a == "--list") {
         return;
     }
-    // `--only NAME` runs one backend (in-process, iceoryx2, zenoh, zenoh-tls, mcap).
+    // `--only NAME` runs one backend (in-process, iceoryx2, zenoh, zenoh-tls, zenoh-quic, mcap).
     let only = args
         .iter()
         .position(|a| a == "--only")
@@ -222,50 +223,55 @@ fn main() {
     #[cfg(feature = "zenoh")]
     {
         use hemocosim::transport::zenoh::{ZenohLink, ZenohOptions};
-        // `tls`: zenoh's transport/link/tls settings, over tls/ endpoints.
-        let zopen = |id: RunId, low_latency: bool, tls: Option<serde_json::Value>| {
-            let port = std::net::TcpListener::bind("127.0.0.1:0")
-                .and_then(|l| l.local_addr())
+        // `tls`: zenoh's transport/link/tls settings, over `scheme` endpoints (tls or quic).
+        let zopen =
+            |id: RunId, low_latency: bool, scheme: &'static str, tls: Option<serde_json::Value>| {
+                // A free port of the link's own kind: QUIC listens on UDP, TCP and TLS on TCP.
+                let port = if scheme == "quic" {
+                    std::net::UdpSocket::bind("127.0.0.1:0").and_then(|l| l.local_addr())
+                } else {
+                    std::net::TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr())
+                }
                 .expect("free port")
                 .port();
-            move |l: Participant, p: Participant| {
-                let mut o = ZenohOptions::loopback(&id, l);
-                o.low_latency = low_latency;
-                let scheme = if tls.is_some() { "tls" } else { "tcp" };
-                o.tls = tls.clone();
-                let ep = format!("{scheme}/127.0.0.1:{port}");
-                if l == NET {
-                    o.listen = vec![ep];
-                } else {
-                    o.connect = vec![ep];
+                move |l: Participant, p: Participant| {
+                    let mut o = ZenohOptions::loopback(&id, l);
+                    o.low_latency = low_latency;
+                    o.tls = tls.clone();
+                    let ep = format!("{scheme}/127.0.0.1:{port}");
+                    if l == NET {
+                        o.listen = vec![ep];
+                    } else {
+                        o.connect = vec![ep];
+                    }
+                    ZenohLink::open(LinkOptions::new(id, l, p), &o)
                 }
-                ZenohLink::open(LinkOptions::new(id, l, p), &o)
-            }
-        };
+            };
         if want("zenoh") {
-            round_trip("zenoh", n.min(10_000), zopen(run_id("zen"), true, None)).expect("zenoh");
+            let tcp = |id| zopen(id, true, "tcp", None);
+            round_trip("zenoh", n.min(10_000), tcp(run_id("zen"))).expect("zenoh");
             round_trip(
                 "zenoh-queued",
                 n.min(10_000),
-                zopen(run_id("zenq"), false, None),
+                zopen(run_id("zenq"), false, "tcp", None),
             )
             .expect("zenoh without low-latency transport");
-            loss_detection("zenoh", zopen(run_id("zen-loss"), true, None)).expect("zenoh loss");
+            loss_detection("zenoh", tcp(run_id("zen-loss"))).expect("zenoh loss");
         }
-        if want("zenoh-tls") {
-            let dir =
-                std::env::temp_dir().join(format!("hemocosim-bench-tls-{}", std::process::id()));
+        for (name, scheme, tag) in [("zenoh-tls", "tls", "zent"), ("zenoh-quic", "quic", "zenu")] {
+            if !want(name) {
+                continue;
+            }
+            let dir = std::env::temp_dir()
+                .join(format!("hemocosim-bench-{scheme}-{}", std::process::id()));
             let tls = tls::Pki::generate(&dir, "bench")
                 .scenario_input(false)
                 .to_zenoh();
-            round_trip(
-                "zenoh-tls",
-                n.min(10_000),
-                zopen(run_id("zent"), true, Some(tls.clone())),
-            )
-            .expect("zenoh over TLS");
-            loss_detection("zenoh-tls", zopen(run_id("zent-loss"), true, Some(tls)))
-                .expect("zenoh over TLS loss");
+            let secure = |id| zopen(id, true, scheme, Some(tls.clone()));
+            round_trip(name, n.min(10_000), secure(run_id(tag)))
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            loss_detection(name, secure(run_id(&format!("{tag}-loss"))))
+                .unwrap_or_else(|e| panic!("{name} loss: {e}"));
             let _ = std::fs::remove_dir_all(&dir);
         }
     }
