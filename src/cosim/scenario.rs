@@ -600,6 +600,13 @@ impl Scenario {
                 true,
             ));
         }
+        if self.inlet.kind == InletKind::Heart && n.scheme == SchemeKind::Box {
+            return Err(bad(
+                "network.scheme",
+                "lcg or muscl with inlet.kind = \"heart\" (the heart couples through the inlet's outgoing characteristic, which the implicit box scheme has not)",
+                "box",
+            ));
+        }
         if self.inlet.kind == InletKind::Heart {
             // The heart's errors name the field as in a heart file; say where it is here.
             self.inlet.heart.validate().map_err(|mut e| {
@@ -769,6 +776,16 @@ mod tests {
                 .unwrap_err();
             assert!(e.to_string().contains("network.hyperaemia_factor"), "{e}");
         }
+        // the box scheme runs the network, but not with the heart at its inlet
+        Scenario::parse("[network]\nscheme = \"box\"\n")
+            .unwrap()
+            .validate()
+            .unwrap();
+        let e = Scenario::parse("[network]\nscheme = \"box\"\n[inlet]\nkind = \"heart\"\n")
+            .unwrap()
+            .validate()
+            .unwrap_err();
+        assert!(e.to_string().contains("network.scheme"), "{e}");
     }
 
     fn refusal(text: &str) -> String {

@@ -146,6 +146,7 @@ pub fn solver_options(s: &Scenario) -> SolverOptions {
         cfl: s.network.cfl,
         points: None,
         dx: Some(s.network.dx_mm * 1e-3),
+        ..Default::default()
     }
 }
 

@@ -25,6 +25,7 @@
 //! is the plain scheme: every vessel takes the one step Δt ≤ the smallest vessel's stable step.
 
 use super::boundary::{area_for_flow, outlet_resistance, Inlet, InletValue, Outlet};
+use super::implicit::{self, BoxScheme, BoxSettings, StepInputs};
 use super::junction::{solve_junction, solve_link, End, JunctionError, JunctionStats};
 use super::lumped::{ExternalLesion, PressureDrop};
 use super::network::{Network, NodeId, NodeKind, VesselId, MAX_JUNCTION_VESSELS};
@@ -49,6 +50,12 @@ pub struct SolverOptions {
     /// Target grid spacing Δx [m] for every vessel (points = ⌈L/Δx⌉ + 1, at least 3); used when
     /// `points` is `None`, before each vessel's own `points`.
     pub dx: Option<f64>,
+    /// Time step Δt [s] of the implicit box scheme ([`SchemeKind::Box`]), > 0 (default
+    /// [`implicit::DEFAULT_DT`], 2 ms); the explicit schemes ignore it (their step follows `cfl`).
+    pub dt: Option<f64>,
+    /// Time weight θ of the box scheme, in [0.5, 1] (default [`implicit::DEFAULT_THETA`], 0.5):
+    /// ½ is second order and undamped, larger values damp the modes the step does not resolve.
+    pub theta: Option<f64>,
 }
 
 impl Default for SolverOptions {
@@ -58,6 +65,8 @@ impl Default for SolverOptions {
             cfl: 0.9,
             points: None,
             dx: None,
+            dt: None,
+            theta: None,
         }
     }
 }
@@ -74,6 +83,12 @@ pub enum OptionsError {
     /// Non-positive target spacing.
     #[error("field `dx` must be > 0, is {0}")]
     Dx(f64),
+    /// Non-positive box-scheme step.
+    #[error("field `dt` must be > 0 s, is {0}")]
+    Dt(f64),
+    /// Box-scheme time weight outside [0.5, 1].
+    #[error("field `theta` must be in [0.5, 1], is {0}")]
+    Theta(f64),
 }
 
 impl SolverOptions {
@@ -90,6 +105,16 @@ impl SolverOptions {
         if let Some(dx) = self.dx {
             if !(dx.is_finite() && dx > 0.0) {
                 return Err(OptionsError::Dx(dx));
+            }
+        }
+        if let Some(dt) = self.dt {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(OptionsError::Dt(dt));
+            }
+        }
+        if let Some(th) = self.theta {
+            if !(0.5..=1.0).contains(&th) {
+                return Err(OptionsError::Theta(th));
             }
         }
         Ok(())
@@ -124,6 +149,21 @@ pub enum StepError {
     /// A junction or link failed.
     #[error(transparent)]
     Junction(#[from] JunctionError),
+    /// The implicit box scheme's Newton iteration did not converge; names the point with the
+    /// largest update.
+    #[error("vessel `{vessel}` point {point}: the box scheme's Newton iteration did not converge at t = {t:.6} s (largest scaled update {update:.3e} after {iterations} iterations; reduce `dt`)")]
+    NoConvergence {
+        /// Vessel name.
+        vessel: String,
+        /// Point index along the vessel.
+        point: usize,
+        /// Simulation time [s].
+        t: f64,
+        /// Largest scaled Newton update of the last iteration.
+        update: f64,
+        /// Iterations used.
+        iterations: u32,
+    },
 }
 
 /// The solution: areas and flows at every grid point (flat, vessel after vessel), the
@@ -260,7 +300,10 @@ pub enum TimeStepping {
 #[derive(Debug)]
 pub struct Solver {
     grids: Vec<VesselGrid>,
-    scheme: Box<dyn Scheme>,
+    /// The explicit interior scheme (`None` for the box scheme).
+    scheme: Option<Box<dyn Scheme>>,
+    /// The implicit box scheme's solver (`Some` for [`SchemeKind::Box`] only).
+    implicit: Option<Box<BoxScheme>>,
     kind: SchemeKind,
     cfl: f64,
     a_old: Vec<f64>,
@@ -391,8 +434,9 @@ impl Solver {
                     .unwrap_or(a0)
             })
             .collect();
-        Ok(Solver {
+        let mut solver = Solver {
             scheme: scheme::build(opts.scheme, max_n),
+            implicit: None,
             kind: opts.scheme,
             cfl: opts.cfl,
             a_old: vec![0.0; offset],
@@ -407,7 +451,22 @@ impl Solver {
             node_stride: vec![1; net.nodes.len()],
             a_ref_out,
             grids,
-        })
+        };
+        if opts.scheme == SchemeKind::Box {
+            let rest = solver.initial_state(net);
+            let settings = BoxSettings {
+                dt: opts.dt.unwrap_or(implicit::DEFAULT_DT),
+                theta: opts.theta.unwrap_or(implicit::DEFAULT_THETA),
+                tolerance: implicit::DEFAULT_TOLERANCE,
+            };
+            solver.implicit = Some(Box::new(BoxScheme::new(
+                net,
+                &solver.grids,
+                &rest,
+                settings,
+            )));
+        }
+        Ok(solver)
     }
 
     /// The scheme in use.
@@ -481,6 +540,9 @@ impl Solver {
     /// [`TimeStepping::Local`]: the largest vessel's stable step, so that the coarsest vessel
     /// takes one step per call and the others 2^k sub-steps.
     pub fn stable_dt(&self, net: &Network, st: &State) -> f64 {
+        if let Some(b) = &self.implicit {
+            return b.dt();
+        }
         let per_vessel =
             || (0..self.grids.len()).map(|v| self.vessel_stable_dt(net, st, VesselId(v as u32)));
         match self.stepping {
@@ -502,6 +564,9 @@ impl Solver {
     /// Sub-steps each vessel takes in a step of `dt` [s] from state `st` (1 for every vessel with
     /// [`TimeStepping::Global`]); index = vessel.
     pub fn substeps(&mut self, net: &Network, st: &State, dt: f64) -> Vec<usize> {
+        if self.implicit.is_some() {
+            return vec![1; self.grids.len()];
+        }
         let ticks = self.plan(net, st, dt);
         self.stride.iter().map(|s| ticks / s).collect()
     }
@@ -594,6 +659,9 @@ impl Solver {
     /// vessel takes the one step `dt`, which must then be at most [`Solver::stable_dt`]. Either
     /// way the whole network ends at `st.t + dt`.
     pub fn step(&mut self, net: &Network, st: &mut State, dt: f64) -> Result<StepStats, StepError> {
+        if self.implicit.is_some() {
+            return self.step_implicit(net, st, dt);
+        }
         let ticks = self.plan(net, st, dt);
         self.run_ticks(net, st, dt, ticks)
     }
@@ -607,6 +675,12 @@ impl Solver {
         st: &mut State,
         max_dt: f64,
     ) -> Result<StepStats, StepError> {
+        if let Some(b) = &self.implicit {
+            // equal steps of at most Δt up to `max_dt`
+            let n = (max_dt / b.dt() - 1e-9).ceil().max(1.0);
+            let dt = if n.is_finite() { max_dt / n } else { b.dt() };
+            return self.step_implicit(net, st, dt);
+        }
         if self.stepping == TimeStepping::Global {
             let dt = self.stable_dt(net, st).min(max_dt);
             return self.step(net, st, dt);
@@ -617,6 +691,24 @@ impl Solver {
         let dt = best_local_step(&self.grids, || self.vessel_dt.iter().copied()).min(max_dt);
         let ticks = self.plan_from_vessel_dt(net, dt);
         self.run_ticks(net, st, dt, ticks)
+    }
+
+    /// One step of the box scheme.
+    fn step_implicit(
+        &mut self,
+        net: &Network,
+        st: &mut State,
+        dt: f64,
+    ) -> Result<StepStats, StepError> {
+        let inputs = StepInputs {
+            grids: &self.grids,
+            inlet_override: self.inlet_override,
+            external: &self.external,
+            p_im_override: &self.p_im_override,
+            a_ref_out: &self.a_ref_out,
+        };
+        let b = self.implicit.as_mut().expect("box scheme");
+        b.step(net, &inputs, st, dt)
     }
 
     /// Runs the `ticks` ticks of a planned step of `dt` [s].
@@ -645,7 +737,8 @@ impl Solver {
                 self.a_old[r.clone()].copy_from_slice(&st.a[r.clone()]);
                 self.q_old[r.clone()].copy_from_slice(&st.q[r.clone()]);
                 let dtv = stride as f64 * h;
-                self.scheme.advance_interior(
+                let scheme = self.scheme.as_mut().expect("explicit scheme");
+                scheme.advance_interior(
                     g,
                     rho,
                     &self.a_old[r.clone()],

@@ -21,9 +21,19 @@ pub struct Args {
     #[arg(default_value = "arterial61")]
     network: String,
 
-    /// Interior scheme.
-    #[arg(long, default_value = "lcg", value_parser = ["lcg", "muscl"])]
+    /// Scheme: `lcg` (the seed's, explicit), `muscl` (explicit finite volume cross-check) or
+    /// `box` (implicit Preissmann box scheme: its step is --dt-ms, not limited by the CFL).
+    #[arg(long, default_value = "lcg", value_parser = ["lcg", "muscl", "box"])]
     scheme: String,
+
+    /// Time step of the box scheme [ms], > 0 (default 2); the explicit schemes use --cfl.
+    #[arg(long)]
+    dt_ms: Option<f64>,
+
+    /// Time weight θ of the box scheme, in [0.5, 1] (default 0.5: second order; larger values damp
+    /// what the step does not resolve).
+    #[arg(long)]
+    theta: Option<f64>,
 
     /// Largest number of cardiac cycles; stops earlier once periodic (see --tolerance-mmhg).
     #[arg(long, default_value_t = 10)]
@@ -207,8 +217,13 @@ pub fn run(args: Args) -> Result<()> {
         cfl: args.cfl,
         points: args.points,
         dx: args.dx_mm.map(|d| d * 1e-3),
+        dt: args.dt_ms.map(|d| d * 1e-3),
+        theta: args.theta,
     };
     if args.inlet == "heart" {
+        if scheme == SchemeKind::Box {
+            bail!("--inlet heart needs --scheme lcg or muscl: the heart couples through the inlet's outgoing characteristic, which the implicit box scheme has not");
+        }
         return heart_inlet(&args, net, &opts, probes, &names);
     }
     let segments = net.vessels.len();
@@ -389,6 +404,8 @@ fn grid_study(net: Network, scheme: SchemeKind, args: &Args, list: &[usize]) -> 
                 cfl: args.cfl,
                 points: Some(n),
                 dx: None,
+                dt: args.dt_ms.map(|d| d * 1e-3),
+                theta: args.theta,
             },
         )
         .context("solver options")?;

@@ -80,6 +80,9 @@ pub enum SchemeKind {
     Lcg,
     /// Second-order MUSCL finite volume (the independent cross-check).
     Muscl,
+    /// The implicit box scheme (Preissmann) for the whole network, time step by accuracy
+    /// ([`super::implicit`]); not an interior scheme behind [`Scheme`].
+    Box,
 }
 
 impl SchemeKind {
@@ -88,6 +91,7 @@ impl SchemeKind {
         match self {
             SchemeKind::Lcg => "lcg",
             SchemeKind::Muscl => "muscl",
+            SchemeKind::Box => "box",
         }
     }
 }
@@ -98,8 +102,9 @@ impl std::str::FromStr for SchemeKind {
         match s {
             "lcg" => Ok(SchemeKind::Lcg),
             "muscl" => Ok(SchemeKind::Muscl),
+            "box" => Ok(SchemeKind::Box),
             other => Err(format!(
-                "unknown scheme `{other}` (expected `lcg` or `muscl`)"
+                "unknown scheme `{other}` (expected `lcg`, `muscl` or `box`)"
             )),
         }
     }
@@ -121,11 +126,13 @@ pub trait Scheme: std::fmt::Debug + Send {
     );
 }
 
-/// Builds a scheme with scratch buffers for vessels of up to `max_points` points.
-pub fn build(kind: SchemeKind, max_points: usize) -> Box<dyn Scheme> {
+/// Builds an explicit scheme with scratch buffers for vessels of up to `max_points` points;
+/// `None` for the box scheme, which steps the whole network itself.
+pub fn build(kind: SchemeKind, max_points: usize) -> Option<Box<dyn Scheme>> {
     match kind {
-        SchemeKind::Lcg => Box::new(lcg::Lcg::new(max_points)),
-        SchemeKind::Muscl => Box::new(muscl::Muscl::new(max_points)),
+        SchemeKind::Lcg => Some(Box::new(lcg::Lcg::new(max_points))),
+        SchemeKind::Muscl => Some(Box::new(muscl::Muscl::new(max_points))),
+        SchemeKind::Box => None,
     }
 }
 
