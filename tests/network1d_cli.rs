@@ -219,3 +219,52 @@ fn net1d_stenosis_option_needs_kind_and_acts() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("FRACTION,KIND"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--scheme box` runs and says so in summary.json; a bad `--dt-ms` or `--theta` is one sentence
+/// naming the field, exit code 1; the heart inlet refuses the box scheme.
+#[test]
+fn net1d_box_scheme_and_its_errors() {
+    let out = tmp("box");
+    let st = bin()
+        .args([
+            "-q",
+            "net1d",
+            "boileau-aortic-bifurcation",
+            "--scheme",
+            "box",
+            "--dt-ms",
+            "1",
+            "--cycles",
+            "1",
+            "--samples",
+            "20",
+            "--out",
+        ])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["scheme"], "box");
+    for (args, needle) in [
+        (vec!["--dt-ms", "0"], "field `dt` must be > 0"),
+        (vec!["--theta", "0.3"], "field `theta` must be in [0.5, 1]"),
+        (
+            vec!["--inlet", "heart"],
+            "--inlet heart needs --scheme lcg or muscl",
+        ),
+    ] {
+        let o = bin()
+            .args(["-q", "net1d", "boileau-cca", "--scheme", "box", "--out"])
+            .arg(&out)
+            .args(&args)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        let err = String::from_utf8(o.stderr).unwrap();
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -6,10 +6,10 @@ use hemocosim::network1d::boundary::{Coronary, Inlet, Outlet, Waveform};
 use hemocosim::network1d::network::{Blood, NetworkSpec};
 use hemocosim::network1d::solver::StepStats;
 use hemocosim::network1d::vessel::VesselSpec;
-use hemocosim::network1d::{Network, Simulation, SolverOptions, VesselId};
+use hemocosim::network1d::{Network, SchemeKind, Simulation, SolverOptions, VesselId};
 
 /// Steady Q = 1 ml/s into R_a, R_am, R_v to p_v: end pressure p_v + Q (R_a + R_am + R_v) to 1e-6
-/// (analytic), P1 = p_v + Q (R_am + R_v), P2 = p_v + Q R_v.
+/// (analytic), P1 = p_v + Q (R_am + R_v), P2 = p_v + Q R_v; with LCG and the box scheme.
 #[test]
 fn coronary_outlet_reaches_analytic_steady_state() {
     let k = Coronary {
@@ -52,19 +52,25 @@ fn coronary_outlet_reaches_analytic_steady_state() {
         links: vec![],
     })
     .unwrap();
-    let mut sim = Simulation::new(net, &SolverOptions::default()).unwrap();
-    let mut acc = StepStats::default();
-    sim.advance_to(1.0, &mut acc).unwrap(); // time constants ≤ 0.02 s
-    let n = sim.solver.grid(VesselId(0)).n;
-    let p_end = sim.solver.pressure_at(&sim.state, VesselId(0), n - 1);
-    let q = 1e-6;
-    let expected = k.p_v + q * (k.ra + k.ram + k.rv);
-    assert!(
-        (p_end / expected - 1.0).abs() < 1e-6,
-        "{p_end} vs {expected}"
-    );
-    assert!((sim.state.pc[0] / (k.p_v + q * (k.ram + k.rv)) - 1.0).abs() < 1e-6);
-    assert!((sim.state.pc2[0] / (k.p_v + q * k.rv) - 1.0).abs() < 1e-6);
+    for scheme in [SchemeKind::Lcg, SchemeKind::Box] {
+        let opts = SolverOptions {
+            scheme,
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(net.clone(), &opts).unwrap();
+        let mut acc = StepStats::default();
+        sim.advance_to(1.0, &mut acc).unwrap(); // time constants ≤ 0.02 s
+        let n = sim.solver.grid(VesselId(0)).n;
+        let p_end = sim.solver.pressure_at(&sim.state, VesselId(0), n - 1);
+        let q = 1e-6;
+        let expected = k.p_v + q * (k.ra + k.ram + k.rv);
+        assert!(
+            (p_end / expected - 1.0).abs() < 1e-6,
+            "{scheme:?}: {p_end} vs {expected}"
+        );
+        assert!((sim.state.pc[0] / (k.p_v + q * (k.ram + k.rv)) - 1.0).abs() < 1e-6);
+        assert!((sim.state.pc2[0] / (k.p_v + q * k.rv) - 1.0).abs() < 1e-6);
+    }
 }
 
 /// Distal-LAD velocity of `arterial61-coronary-kim` over the last of `cycles` cycles (LCG, 41

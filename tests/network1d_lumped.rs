@@ -7,7 +7,7 @@ use hemocosim::network1d::lumped::{ExternalLesion, YoungTsai};
 use hemocosim::network1d::network::{Blood, LinkSpec, NetworkSpec};
 use hemocosim::network1d::solver::{RunConfig, StepStats};
 use hemocosim::network1d::vessel::VesselSpec;
-use hemocosim::network1d::{builtin, Network, Simulation, SolverOptions, VesselId};
+use hemocosim::network1d::{builtin, Network, SchemeKind, Simulation, SolverOptions, VesselId};
 use hemocosim::units::DYN_PER_CM2_PA;
 
 /// ADAN56 (77 segments, 40 junctions incl. the subclavian/axillary ones): every junction conserves
@@ -110,6 +110,18 @@ fn stenosis_tube(with_link: bool) -> Network {
     .unwrap()
 }
 
+/// Options for `scheme`; the box scheme with θ = 0.6: these tests wait for a steady state, and
+/// at θ = ½ the box scheme adds no damping to the start-up oscillation of this stiff, nearly
+/// inviscid tube (0.8 % of ΔP left after 1.5 s, 0.01 % after 6 s), where LCG's own dissipation
+/// settles it within 1.5 s. The steady state does not depend on θ.
+fn with(scheme: SchemeKind) -> SolverOptions {
+    SolverOptions {
+        scheme,
+        theta: (scheme == SchemeKind::Box).then_some(0.6),
+        ..Default::default()
+    }
+}
+
 fn steady(sim: &mut Simulation) {
     let mut acc = StepStats::default();
     // flow start-up transient (a slow mode decaying over ~1 s), then steady
@@ -117,29 +129,38 @@ fn steady(sim: &mut Simulation) {
 }
 
 /// Young–Tsai link in a network reproduces svOneDSolver's closed-form ΔP = 130.576 dyn/cm²
-/// (`tests/data/network1d/tube_stenosis_r.in`) at steady flow, to 0.01 %.
+/// (`tests/data/network1d/tube_stenosis_r.in`) at steady flow, to 0.01 %, with LCG and the box
+/// scheme.
 #[test]
 fn young_tsai_link_reproduces_svonedsolver_dp() {
     let input = include_str!("data/network1d/tube_stenosis_r.in");
     assert!(input.contains("STENOSIS") && input.contains("1.06 0.04"));
-    let mut sim = Simulation::new(stenosis_tube(true), &SolverOptions::default()).unwrap();
-    steady(&mut sim);
-    let s = sim.solver.interface_state(&sim.network, &sim.state, 0);
-    assert!((s.q_in_m3_s - 100e-6).abs() < 1e-9, "q {}", s.q_in_m3_s);
-    let dp = (s.p_proximal_pa - s.p_distal_pa) / DYN_PER_CM2_PA;
-    eprintln!(
-        "Young–Tsai link: Q = {:.6e} m³/s, ΔP = {dp:.4} dyn/cm²",
-        s.q_in_m3_s
-    );
-    assert!((dp - 130.576).abs() < 0.013, "{dp}");
+    for scheme in [SchemeKind::Lcg, SchemeKind::Box] {
+        let mut sim = Simulation::new(stenosis_tube(true), &with(scheme)).unwrap();
+        steady(&mut sim);
+        let s = sim.solver.interface_state(&sim.network, &sim.state, 0);
+        assert!((s.q_in_m3_s - 100e-6).abs() < 1e-9, "q {}", s.q_in_m3_s);
+        let dp = (s.p_proximal_pa - s.p_distal_pa) / DYN_PER_CM2_PA;
+        eprintln!(
+            "{scheme:?}: Young–Tsai link: Q = {:.6e} m³/s, ΔP = {dp:.4} dyn/cm²",
+            s.q_in_m3_s
+        );
+        assert!((dp - 130.576).abs() < 0.013, "{scheme:?}: {dp}");
+    }
 }
 
 /// The coupled interface: a link driven by an external linearised lesion
 /// ΔP = ΔP0 + dΔP/dQ (Q − Q0) gives exactly that drop at steady flow, and restoring the
-/// network's own model restores the Young–Tsai drop.
+/// network's own model restores the Young–Tsai drop (LCG and the box scheme).
 #[test]
 fn external_lesion_drives_the_link() {
-    let mut sim = Simulation::new(stenosis_tube(true), &SolverOptions::default()).unwrap();
+    for scheme in [SchemeKind::Lcg, SchemeKind::Box] {
+        external_lesion_case(scheme);
+    }
+}
+
+fn external_lesion_case(scheme: SchemeKind) {
+    let mut sim = Simulation::new(stenosis_tube(true), &with(scheme)).unwrap();
     let ext = ExternalLesion::from_response(
         &hemocosim::msgs::LesionResponse {
             dp_pa: 40.0,
@@ -177,11 +198,18 @@ fn plain_junction_has_no_drop() {
 }
 
 /// The coupled inlet: a flow set by a partner replaces the network's inlet from the next step,
-/// and restoring it brings the network's waveform back (mass: inlet flow equals the set value).
+/// and restoring it brings the network's waveform back (mass: inlet flow equals the set value);
+/// LCG and the box scheme.
 #[test]
 fn coupled_inlet_overrides_the_waveform() {
+    for scheme in [SchemeKind::Lcg, SchemeKind::Box] {
+        coupled_inlet_case(scheme);
+    }
+}
+
+fn coupled_inlet_case(scheme: SchemeKind) {
     use hemocosim::network1d::boundary::InletValue;
-    let mut sim = Simulation::new(stenosis_tube(false), &SolverOptions::default()).unwrap();
+    let mut sim = Simulation::new(stenosis_tube(false), &with(scheme)).unwrap();
     let mut acc = StepStats::default();
     sim.solver.set_inlet_override(Some(InletValue::Flow(40e-6)));
     sim.advance_to(0.01, &mut acc).unwrap();

@@ -6,7 +6,7 @@ use hemocosim::network1d::io::parse_toml;
 use hemocosim::network1d::network::{Blood, NetworkSpec};
 use hemocosim::network1d::solver::{Probe, Quantity, RunConfig, Site, StepStats};
 use hemocosim::network1d::vessel::VesselSpec;
-use hemocosim::network1d::{builtin, Network, Simulation, SolverOptions, VesselId};
+use hemocosim::network1d::{builtin, Network, SchemeKind, Simulation, SolverOptions, VesselId};
 
 fn peak_mid_p(text: &str, cycles: usize) -> Vec<f64> {
     let net = parse_toml(text, |_| unreachable!()).unwrap();
@@ -81,7 +81,7 @@ fn one_vessel(outlet: Outlet) -> Network {
 }
 
 /// Steady Q = 5 ml/s: the outlet pressure is p_out + R Q (resistance) and p_v + (R1 + R2) Q
-/// (Windkessel, capacitor charged), to 1e-6 relative (analytic).
+/// (Windkessel, capacitor charged), to 1e-6 relative (analytic), with LCG and the box scheme.
 #[test]
 fn resistance_and_windkessel_steady_states() {
     let q = 5e-6;
@@ -105,11 +105,20 @@ fn resistance_and_windkessel_steady_states() {
             3.0,
         ),
     ] {
-        let mut sim = Simulation::new(one_vessel(outlet), &SolverOptions::default()).unwrap();
-        let mut acc = StepStats::default();
-        sim.advance_to(t_end, &mut acc).unwrap();
-        let n = sim.solver.grid(VesselId(0)).n;
-        let p = sim.solver.pressure_at(&sim.state, VesselId(0), n - 1);
-        assert!((p / expected - 1.0).abs() < 1e-6, "{p} vs {expected}");
+        for scheme in [SchemeKind::Lcg, SchemeKind::Box] {
+            let opts = SolverOptions {
+                scheme,
+                ..Default::default()
+            };
+            let mut sim = Simulation::new(one_vessel(outlet.clone()), &opts).unwrap();
+            let mut acc = StepStats::default();
+            sim.advance_to(t_end, &mut acc).unwrap();
+            let n = sim.solver.grid(VesselId(0)).n;
+            let p = sim.solver.pressure_at(&sim.state, VesselId(0), n - 1);
+            assert!(
+                (p / expected - 1.0).abs() < 1e-6,
+                "{scheme:?}: {p} vs {expected}"
+            );
+        }
     }
 }

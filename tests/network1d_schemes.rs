@@ -160,9 +160,11 @@ fn both_schemes_converge_at_second_order() {
 /// while the pulse crosses the outlet, on 41, 81, 161, 321 points with Δt ∝ Δx (self-convergence):
 /// LCG order ≈ 2 (measured 2.03, 1.99; before the fix 1.42, 1.21). MUSCL stays ≈ 1 there
 /// (measured 1.31, 1.04: its second Runge–Kutta stage sees the end points at the old time), so
-/// only LCG is asserted.
+/// only LCG is asserted. The implicit box scheme (θ = ½, every boundary law implicit), at ten times
+/// LCG's steps (4, 2, 1, 0.5 ms, Courant number ≈ 2.4): order ≈ 2 (measured 2.01, 1.99; 1.99, 1.74
+/// before its backward-Euler start, when the inflow's jump at t = 0 excited θ = ½'s undamped mode).
 #[test]
-fn tapered_windkessel_outlet_is_second_order_lcg() {
+fn tapered_windkessel_outlet_is_second_order_lcg_and_box() {
     let net = smooth_network_with(
         0.5,
         Outlet::Windkessel3 {
@@ -172,34 +174,37 @@ fn tapered_windkessel_outlet_is_second_order_lcg() {
             p_v: 0.0,
         },
     );
-    let mut sols = Vec::new();
-    for (level, n) in [41usize, 81, 161, 321].into_iter().enumerate() {
-        let mut solver = Solver::new(
-            &net,
-            &SolverOptions {
-                scheme: SchemeKind::Lcg,
-                points: Some(n),
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        let mut st = solver.initial_state(&net);
-        let dt = 4e-4 / (1 << level) as f64;
-        for _ in 0..(0.16 / dt).round() as usize {
-            solver.step(&net, &mut st, dt).unwrap();
+    for (scheme, dt0) in [(SchemeKind::Lcg, 4e-4), (SchemeKind::Box, 4e-3)] {
+        let mut sols = Vec::new();
+        for (level, n) in [41usize, 81, 161, 321].into_iter().enumerate() {
+            let mut solver = Solver::new(
+                &net,
+                &SolverOptions {
+                    scheme,
+                    points: Some(n),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let mut st = solver.initial_state(&net);
+            let dt = dt0 / (1 << level) as f64;
+            for _ in 0..(0.16 / dt).round() as usize {
+                solver.step(&net, &mut st, dt).unwrap();
+            }
+            let stride = (n - 1) / 40;
+            sols.push((0..41).map(|i| st.q[i * stride]).collect::<Vec<f64>>());
         }
-        let stride = (n - 1) / 40;
-        sols.push((0..41).map(|i| st.q[i * stride]).collect::<Vec<f64>>());
+        let err = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let e: Vec<f64> = (0..3).map(|k| err(&sols[k], &sols[k + 1])).collect();
+        let (p1, p2) = ((e[0] / e[1]).log2(), (e[1] / e[2]).log2());
+        eprintln!("tapered RCR outlet, {scheme:?}: differences {e:?}, orders {p1:.2}, {p2:.2}");
+        assert!(p1 > 1.7 && p2 > 1.7, "{scheme:?}: orders {p1} {p2}");
+        assert!(p1 < 2.5 && p2 < 2.5, "{scheme:?}: orders {p1} {p2}");
     }
-    let err = |a: &[f64], b: &[f64]| {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).powi(2))
-            .sum::<f64>()
-            .sqrt()
-    };
-    let e: Vec<f64> = (0..3).map(|k| err(&sols[k], &sols[k + 1])).collect();
-    let (p1, p2) = ((e[0] / e[1]).log2(), (e[1] / e[2]).log2());
-    eprintln!("tapered RCR outlet, LCG: differences {e:?}, orders {p1:.2}, {p2:.2}");
-    assert!(p1 > 1.7 && p2 > 1.7, "orders {p1} {p2}");
 }

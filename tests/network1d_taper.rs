@@ -71,6 +71,37 @@ fn tapered_vessel_at_rest_stays_at_rest() {
     }
 }
 
+/// The box scheme keeps the same vessel at rest to round-off (|Q| < 1e-15 m³/s, |ΔA/A| < 1e-12
+/// after 1 s at 11 and 41 points): the rest-state residual is part of its cell equations.
+#[test]
+fn box_scheme_keeps_a_tapered_vessel_exactly_at_rest() {
+    for n in [11usize, 41] {
+        let net = tapered(10_000.0);
+        let mut solver = Solver::new(
+            &net,
+            &SolverOptions {
+                scheme: SchemeKind::Box,
+                points: Some(n),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let mut st = solver.initial_state(&net);
+        let a0 = st.a.clone();
+        while st.t < 1.0 - 1e-9 {
+            let dt = solver.stable_dt(&net, &st);
+            solver.step(&net, &mut st, dt).unwrap();
+        }
+        let qmax = st.q.iter().fold(0.0f64, |m, q| m.max(q.abs()));
+        let da =
+            st.a.iter()
+                .zip(&a0)
+                .fold(0.0f64, |m, (a, b)| m.max((a / b - 1.0).abs()));
+        eprintln!("box, {n} points: |Q| ≤ {qmax:e} m³/s, |ΔA/A| ≤ {da:e}");
+        assert!(qmax < 1e-15 && da < 1e-12, "{qmax} {da}");
+    }
+}
+
 /// A 50 % (area) cosine stenosis in a tapered 15 mm proximal-LAD-like segment, driven by the
 /// default sigmoid pressure into a non-reflecting outlet: at 81 points the two independent schemes
 /// agree on the cycle-mean outlet flow (< 1 %) and the mean and peak throat velocity (< 3 %).
