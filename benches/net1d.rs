@@ -4,6 +4,7 @@
 //! comparison, runs the first 0.1 s (the rate is the same figure: simulated over wall seconds).
 //! First, the budget that local time stepping works with: per vessel the stable step and the
 //! point updates per simulated second, n/Δt_v, against N/Δt_min of one global step.
+//! The implicit box scheme (`SchemeKind::Box`) at Δt = 1 ms (the default) and 2 ms on both.
 //! Run with `cargo bench --bench net1d` (set `NET1D_BENCH_POINTS` to change the arterial61
 //! resolution, `NET1D_BENCH_GLOBAL=0` to skip the global-step runs).
 
@@ -81,23 +82,9 @@ fn budget(name: &str, points: Option<usize>) {
     );
 }
 
-fn bench(
-    label: &str,
-    name: &str,
-    scheme: SchemeKind,
-    points: Option<usize>,
-    stepping: TimeStepping,
-) {
+fn bench(label: &str, name: &str, opts: SolverOptions, stepping: TimeStepping) {
     let net = builtin::by_name(name).expect("built-in network");
-    let mut sim = Simulation::new(
-        net,
-        &SolverOptions {
-            scheme,
-            points,
-            ..Default::default()
-        },
-    )
-    .expect("options");
+    let mut sim = Simulation::new(net, &opts).expect("options");
     sim.solver.set_time_stepping(stepping);
     let period = sim.period();
     let t_end = match stepping {
@@ -129,28 +116,46 @@ fn main() {
     let global = std::env::var("NET1D_BENCH_GLOBAL").map_or(true, |v| v != "0");
     budget("arterial61", Some(points));
     budget("adan56", None);
+    let opts = |scheme, points, dt| SolverOptions {
+        scheme,
+        points,
+        dt,
+        ..Default::default()
+    };
     for (scheme, s) in [(SchemeKind::Lcg, "lcg"), (SchemeKind::Muscl, "muscl")] {
         bench(
             &format!("arterial61 {s}, {points}/segment, local"),
             "arterial61",
-            scheme,
-            Some(points),
+            opts(scheme, Some(points), None),
             TimeStepping::Local,
         );
         if global {
             bench(
                 &format!("arterial61 {s}, {points}/segment, global"),
                 "arterial61",
-                scheme,
-                Some(points),
+                opts(scheme, Some(points), None),
                 TimeStepping::Global,
             );
         }
         bench(
             &format!("adan56 {s}, openBF M, local"),
             "adan56",
-            scheme,
-            None,
+            opts(scheme, None, None),
+            TimeStepping::Local,
+        );
+    }
+    // the implicit box scheme: its step is set, not limited by the CFL
+    for (dt, s) in [(1e-3, "1 ms"), (2e-3, "2 ms")] {
+        bench(
+            &format!("arterial61 box dt {s}, {points}/segment"),
+            "arterial61",
+            opts(SchemeKind::Box, Some(points), Some(dt)),
+            TimeStepping::Local,
+        );
+        bench(
+            &format!("adan56 box dt {s}, openBF M"),
+            "adan56",
+            opts(SchemeKind::Box, None, Some(dt)),
             TimeStepping::Local,
         );
     }
