@@ -59,7 +59,7 @@ use super::study_output::{
 use super::{ffr, ifr, pressure_drop, ClinicalError, Record, WaveFreeWindow};
 use crate::network1d::builtin::{arterial61, CoronaryOutlets};
 use crate::network1d::lumped::{PressureDrop as _, YoungTsai};
-use crate::network1d::network::{Blood, NetworkSpec};
+use crate::network1d::network::Blood;
 use crate::network1d::solver::{Probe, Quantity, RunConfig, Site, StepError};
 use crate::network1d::{Network, Simulation, SolverOptions};
 use crate::stenosis2d::case::{
@@ -1222,10 +1222,9 @@ pub fn study_network(
     dx: f64,
     lesion_dx: f64,
 ) -> Network {
-    let net = arterial61(severity, kind, CoronaryOutlets::Windkessel);
-    let mut vessels = net.vessels;
-    crate::network1d::boundary::dilate(&mut vessels, divisor);
-    for v in vessels.iter_mut() {
+    let mut spec = arterial61(severity, kind, CoronaryOutlets::Windkessel).into_spec();
+    crate::network1d::boundary::dilate(&mut spec.vessels, divisor);
+    for v in spec.vessels.iter_mut() {
         let h = if v.name == "lad_proximal" {
             lesion_dx
         } else {
@@ -1233,15 +1232,7 @@ pub fn study_network(
         };
         v.points = Some(((v.length / h).ceil() as usize + 1).max(3));
     }
-    Network::new(NetworkSpec {
-        name: net.name,
-        blood: net.blood,
-        initial_pressure: net.initial_pressure,
-        inlet: net.inlet,
-        vessels,
-        links: net.links,
-    })
-    .expect("arterial61 with scaled coronary resistances is valid")
+    Network::new(spec).expect("arterial61 with scaled coronary resistances is valid")
 }
 
 /// One 1D run to periodic convergence; the lesion waveforms of the last cycle.

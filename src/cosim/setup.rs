@@ -4,7 +4,7 @@
 use super::scenario::{LesionGeometry, Scenario};
 use super::CosimError;
 use crate::network1d::lumped::{PressureDrop, YoungTsai};
-use crate::network1d::network::{LinkSpec, NetworkSpec};
+use crate::network1d::network::LinkSpec;
 use crate::network1d::{builtin, io, Network, SolverOptions};
 use crate::stenosis2d::case::{self, CaseFile, ShapeName};
 use crate::stenosis2d::{LesionModel, LesionSolver};
@@ -95,10 +95,11 @@ pub fn coupled_network(s: &Scenario) -> Result<(Network, LesionSite), CosimError
     after.radius_in = v.tapered_radius(zb);
     after.stenosis = None;
     after.points = None;
-    let mut vessels = net.vessels.clone();
-    vessels.splice(vi..=vi, [before, after]);
+    let mut spec = net.clone().into_spec();
+    spec.name = format!("{}+2d:{}", net.name, v.name);
+    spec.vessels.splice(vi..=vi, [before, after]);
     if let Some(factor) = s.network.hyperaemia_factor {
-        if crate::network1d::boundary::dilate(&mut vessels, factor) == 0 {
+        if crate::network1d::boundary::dilate(&mut spec.vessels, factor) == 0 {
             return Err(CosimError::Setup {
                 field: "network.hyperaemia_factor",
                 detail: format!(
@@ -110,21 +111,12 @@ pub fn coupled_network(s: &Scenario) -> Result<(Network, LesionSite), CosimError
             });
         }
     }
-    let mut links = net.links.clone();
-    links.push(LinkSpec {
+    spec.links.push(LinkSpec {
         node,
         model: young_tsai,
     });
-    let link = links.len() - 1;
-    let coupled = Network::new(NetworkSpec {
-        name: format!("{}+2d:{}", net.name, v.name),
-        blood: net.blood,
-        initial_pressure: net.initial_pressure,
-        inlet: net.inlet.clone(),
-        vessels,
-        links,
-    })
-    .map_err(|e| CosimError::Setup {
+    let link = spec.links.len() - 1;
+    let coupled = Network::new(spec).map_err(|e| CosimError::Setup {
         field: "network.vessel",
         detail: format!("splitting {:?} at its stenosis: {e}", v.name),
     })?;

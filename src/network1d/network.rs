@@ -602,6 +602,19 @@ impl Network {
         })
     }
 
+    /// The specification of this network (flow-file inlets resolved), to change and validate
+    /// again with [`Network::new`].
+    pub fn into_spec(self) -> NetworkSpec {
+        NetworkSpec {
+            name: self.name,
+            blood: self.blood,
+            initial_pressure: self.initial_pressure,
+            inlet: self.inlet,
+            vessels: self.vessels,
+            links: self.links,
+        }
+    }
+
     /// Looks a vessel up by name.
     pub fn vessel_id(&self, name: &str) -> Option<VesselId> {
         self.vessels

@@ -143,7 +143,6 @@ fn progress(cycles: usize) -> indicatif::ProgressBar {
 
 /// Sets the severity and kind of every stenosis of the network (validated again).
 fn set_stenosis(net: Network, spec: &str) -> Result<Network> {
-    use hemocosim::network1d::network::NetworkSpec;
     use hemocosim::network1d::vessel::SeverityKind;
     let Some((sev, kind)) = spec.split_once(',') else {
         bail!("--stenosis `{spec}` is not `FRACTION,KIND` (e.g. `0.5,area`)");
@@ -157,9 +156,9 @@ fn set_stenosis(net: Network, spec: &str) -> Result<Network> {
         "diameter" => SeverityKind::Diameter,
         other => bail!("--stenosis kind `{other}` must be `area` or `diameter`"),
     };
-    let mut vessels = net.vessels;
+    let mut spec = net.into_spec();
     let mut any = false;
-    for v in vessels.iter_mut() {
+    for v in spec.vessels.iter_mut() {
         if let Some(s) = v.stenosis.as_mut() {
             s.severity = severity;
             s.kind = kind;
@@ -167,16 +166,8 @@ fn set_stenosis(net: Network, spec: &str) -> Result<Network> {
         }
     }
     if !any {
-        bail!("--stenosis: network `{}` has no stenosed vessel", net.name);
+        bail!("--stenosis: network `{}` has no stenosed vessel", spec.name);
     }
-    let spec = NetworkSpec {
-        name: net.name,
-        blood: net.blood,
-        initial_pressure: net.initial_pressure,
-        inlet: net.inlet,
-        vessels,
-        links: net.links,
-    };
     Network::new(spec).context("--stenosis")
 }
 
