@@ -183,12 +183,7 @@ impl<H: Link> Net1dSide<H> {
             h.beat.p_sys = h.beat.p_sys.max(r.p_inlet);
             h.beat.p_dia = h.beat.p_dia.min(r.p_inlet);
             h.beat.stroke_volume += r.heart.aortic_flow * dt;
-            acc.max_junction_iterations = acc
-                .max_junction_iterations
-                .max(r.stats.max_junction_iterations);
-            acc.max_junction_mass_error = acc
-                .max_junction_mass_error
-                .max(r.stats.max_junction_mass_error);
+            acc.fold(&r.stats);
             steps += 1;
         }
         Ok(steps)

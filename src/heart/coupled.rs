@@ -560,12 +560,7 @@ pub fn run_heart_driven(
                 rec.max_iterations = rec.max_iterations.max(r.iterations);
                 rec.steps += 1;
                 max_newton = max_newton.max(h.iterations);
-                acc.max_junction_iterations = acc
-                    .max_junction_iterations
-                    .max(r.stats.max_junction_iterations);
-                acc.max_junction_mass_error = acc
-                    .max_junction_mass_error
-                    .max(r.stats.max_junction_mass_error);
+                acc.fold(&r.stats);
             }
             // land exactly on the sample time (the sum of the equal steps may miss it by ulps)
             sim.state.t = tk;

@@ -187,17 +187,32 @@ pub struct State {
     pub p_im: Vec<f64>,
 }
 
-/// Statistics of one step.
+/// Statistics of one step (or, folded with [`StepStats::fold`], of many).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StepStats {
     /// The step size used [s].
     pub dt: f64,
-    /// Largest Newton iteration count over junctions and links.
+    /// Largest Newton iteration count over junctions and links (box scheme: the Newton
+    /// iterations of the whole network's step).
     pub max_junction_iterations: u32,
-    /// Largest final junction residual (scaled).
+    /// Largest final junction residual (scaled; box scheme: the last scaled Newton update).
     pub max_junction_residual: f64,
     /// Largest mass imbalance |Σ s Q| at any junction relative to the largest flow there.
     pub max_junction_mass_error: f64,
+}
+
+impl StepStats {
+    /// Folds one step's statistics into this running total: the largest of each (`dt` is left
+    /// as it is).
+    pub fn fold(&mut self, step: &StepStats) {
+        self.max_junction_iterations = self
+            .max_junction_iterations
+            .max(step.max_junction_iterations);
+        self.max_junction_residual = self.max_junction_residual.max(step.max_junction_residual);
+        self.max_junction_mass_error = self
+            .max_junction_mass_error
+            .max(step.max_junction_mass_error);
+    }
 }
 
 /// Where on a vessel a probe sits.
@@ -1226,11 +1241,7 @@ impl Simulation {
             let s = self
                 .solver
                 .step_stable(&self.network, &mut self.state, max_dt)?;
-            acc.max_junction_iterations =
-                acc.max_junction_iterations.max(s.max_junction_iterations);
-            acc.max_junction_mass_error =
-                acc.max_junction_mass_error.max(s.max_junction_mass_error);
-            acc.max_junction_residual = acc.max_junction_residual.max(s.max_junction_residual);
+            acc.fold(&s);
             steps += 1;
         }
         Ok(steps)
