@@ -660,11 +660,7 @@ impl LesionSolver {
                 self.factored_a0 = a0;
                 stats.factorizations += 1;
             }
-            let mut dx = std::mem::take(&mut self.dx);
-            for (d, r) in dx.iter_mut().zip(&self.res) {
-                *d = -r;
-            }
-            self.solve_in_place(&mut dx);
+            let dx = self.newton_direction();
             let mut umax: f64 = 0.0;
             let mut dmax: f64 = 0.0;
             let mut finite = true;
@@ -691,12 +687,7 @@ impl LesionSolver {
                     iterations: it,
                 });
             }
-            let tol = if a0 != 0.0 {
-                self.newton.step_tol.max(self.newton.tol)
-            } else {
-                self.newton.tol
-            };
-            if update <= tol {
+            if update <= self.update_tolerance(a0) {
                 return Ok(stats);
             }
             // modified Newton: keep the factorisation while it contracts well
@@ -712,6 +703,28 @@ impl LesionSolver {
             residual: stats.residual,
             iterations: stats.iterations,
         })
+    }
+
+    /// The Newton convergence tolerance on the relative velocity update: `tol` for steady solves
+    /// (`a0` = 0), at least `step_tol` for time steps. Shared by [`LesionSolver::newton`] and
+    /// [`LesionSolver::newton_damped`].
+    fn update_tolerance(&self, a0: f64) -> f64 {
+        if a0 != 0.0 {
+            self.newton.step_tol.max(self.newton.tol)
+        } else {
+            self.newton.tol
+        }
+    }
+
+    /// The Newton step −J⁻¹ r with the current factorisation and residual, in the solver's `dx`
+    /// buffer (taken; give it back with `self.dx = dx`).
+    fn newton_direction(&mut self) -> Vec<f64> {
+        let mut dx = std::mem::take(&mut self.dx);
+        for (d, r) in dx.iter_mut().zip(&self.res) {
+            *d = -r;
+        }
+        self.solve_in_place(&mut dx);
+        dx
     }
 
     /// Assembles the residual at `x` (and the Jacobian if `with_jac`) into the solver's buffers,
@@ -785,22 +798,14 @@ impl LesionSolver {
         model.set_dirichlet(x, q, t);
         let nvel = 2 * model.mesh.nodes.len();
         let mut stats = SolveStats::default();
-        let tol = if a0 != 0.0 {
-            self.newton.step_tol.max(self.newton.tol)
-        } else {
-            self.newton.tol
-        };
+        let tol = self.update_tolerance(a0);
         for it in 1..=4 * self.newton.max_iter {
             self.assemble_system(model, x, p_out, a0, true);
             let r0 = self.res.iter().fold(0.0f64, |m, r| m.max(r.abs()));
             self.factor(model, t)?;
             self.factored_a0 = a0;
             stats.factorizations += 1;
-            let mut dx = std::mem::take(&mut self.dx);
-            for (d, r) in dx.iter_mut().zip(&self.res) {
-                *d = -r;
-            }
-            self.solve_in_place(&mut dx);
+            let dx = self.newton_direction();
             // converged when the full Newton step is small (then it is taken undamped)
             let (mut umax, mut dmax) = (0.0f64, 0.0f64);
             for i in 0..nvel {
