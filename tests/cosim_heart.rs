@@ -102,19 +102,19 @@ fn cli_run_inlet_heart() {
     // The default heart at 60 /min (same activation times in seconds, a longer diastole).
     std::fs::write(&heart, "[heart]\nperiod = 1.0\n").unwrap();
     let out = dir.join("out");
-    let o = wait_with_timeout(
-        spawn(&[
-            "run",
-            scenario.to_str().unwrap(),
-            "--inlet",
-            "heart",
+    // `hemocosim run SCENARIO [extra] --heart HEART --out OUT`
+    let run = |extra: &[&str], limit: u64| {
+        let mut args = vec!["run", scenario.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        args.extend([
             "--heart",
             heart.to_str().unwrap(),
             "--out",
             out.to_str().unwrap(),
-        ]),
-        Duration::from_secs(600),
-    );
+        ]);
+        wait_with_timeout(spawn(&args), Duration::from_secs(limit))
+    };
+    let o = run(&["--inlet", "heart"], 600);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(stdout.contains("heart (aortic root)"), "{stdout}");
@@ -126,33 +126,11 @@ fn cli_run_inlet_heart() {
     );
     assert!((co - sv * 60.0 / 1000.0).abs() < 1e-9, "{sum:?}");
 
-    let o = wait_with_timeout(
-        spawn(&[
-            "run",
-            scenario.to_str().unwrap(),
-            "--heart",
-            heart.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]),
-        Duration::from_secs(60),
-    );
+    let o = run(&[], 60);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--heart needs --inlet heart"));
     std::fs::write(&heart, "[heart]\nperiod = -1.0\n").unwrap();
-    let o = wait_with_timeout(
-        spawn(&[
-            "run",
-            scenario.to_str().unwrap(),
-            "--inlet",
-            "heart",
-            "--heart",
-            heart.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]),
-        Duration::from_secs(60),
-    );
+    let o = run(&["--inlet", "heart"], 60);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
     assert!(

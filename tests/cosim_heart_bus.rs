@@ -15,6 +15,29 @@ use hemocosim::record::RecordedRun;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+/// The arguments of `hemocosim run SCENARIO --inlet heart --heart-process --transport T
+/// --run-id ID --out DIR`: the heart as a third process.
+fn heart_process_run<'a>(
+    scenario: &'a str,
+    transport: &'a str,
+    id: &'a str,
+    out: &'a str,
+) -> [&'a str; 11] {
+    [
+        "run",
+        scenario,
+        "--inlet",
+        "heart",
+        "--heart-process",
+        "--transport",
+        transport,
+        "--run-id",
+        id,
+        "--out",
+        out,
+    ]
+}
+
 /// The cheap heart-driven coupled scenario: 10 ms windows and 2D steps (80 per 0.8 s beat), one
 /// warm-up and one coupled beat.
 fn heart_scenario() -> Scenario {
@@ -98,6 +121,7 @@ fn check_heart_channels(mcap: &Path) -> usize {
 /// bus gives the in-process heart's summary and every 1D ↔ 2D message bit for bit; implicit
 /// coupling repeats windows, so the heart's checkpoint and restore are exercised (the
 /// recording shows RESTORED loads); `replay --drive net1d` of the run is exact.
+
 #[test]
 fn heart_participant_in_process_is_bit_identical() {
     for scheme in [SchemeName::Explicit, SchemeName::Implicit] {
@@ -167,19 +191,12 @@ fn three_processes(transport: &str, s: &Scenario) -> (std::path::PathBuf, Summar
     let out = dir.join("out");
     let id = run_id("h3");
     let o = run(
-        &[
-            "run",
+        &heart_process_run(
             scenario.to_str().unwrap(),
-            "--inlet",
-            "heart",
-            "--heart-process",
-            "--transport",
             transport,
-            "--run-id",
             &id,
-            "--out",
             out.to_str().unwrap(),
-        ],
+        ),
         Duration::from_secs(600),
     );
     assert!(o.status.success(), "{}", text(&o));
@@ -289,19 +306,12 @@ fn kill_the_heart(transport: &str) {
     let dir = tmp_dir(&format!("bus-kill-{transport}"));
     let scenario = write_scenario(&dir, &s);
     let id = run_id("hk");
-    let mut sup = spawn(&[
-        "run",
+    let mut sup = spawn(&heart_process_run(
         scenario.to_str().unwrap(),
-        "--inlet",
-        "heart",
-        "--heart-process",
-        "--transport",
         transport,
-        "--run-id",
         &id,
-        "--out",
         dir.to_str().unwrap(),
-    ]);
+    ));
     let mcap = dir.join("run.mcap");
     let start = Instant::now();
     let heart = loop {
