@@ -59,7 +59,8 @@ pub struct NetworkInput {
     pub name: String,
     /// The vessel whose cosine stenosis the 2D model replaces (default `lad_proximal`).
     pub vessel: String,
-    /// Interior scheme (default `lcg`).
+    /// 1D scheme (default `lcg`; `muscl`; or `box`, the implicit box scheme at its 2 ms step, at
+    /// most the coupling window; not with the heart inlet).
     pub scheme: SchemeKind,
     /// Target grid spacing [mm], > 0 (default 2).
     pub dx_mm: f64,
