@@ -553,7 +553,8 @@ impl Solver {
     /// The step for [`Solver::step`] at the configured CFL [s]. [`TimeStepping::Global`]: the
     /// smallest vessel's stable step (the largest stable global step).
     /// [`TimeStepping::Local`]: the largest vessel's stable step, so that the coarsest vessel
-    /// takes one step per call and the others 2^k sub-steps.
+    /// takes one step per call and the others 2^k sub-steps. The box scheme: its configured Δt
+    /// (`SolverOptions::dt`), which any step may exceed.
     pub fn stable_dt(&self, net: &Network, st: &State) -> f64 {
         if let Some(b) = &self.implicit {
             return b.dt();
@@ -566,7 +567,8 @@ impl Solver {
         }
     }
 
-    /// Selects global or local time stepping for the following steps (default: local).
+    /// Selects global or local time stepping for the following steps (default: local); no effect
+    /// with the box scheme, which steps the whole network at its own Δt.
     pub fn set_time_stepping(&mut self, stepping: TimeStepping) {
         self.stepping = stepping;
     }
@@ -597,7 +599,8 @@ impl Solver {
     /// friction and taper source terms): W₂ = u − 4c at the inlet end (`outlet_end = false`),
     /// W₁ = u + 4c at the outlet end. What a model coupled at that end (a heart at the inlet)
     /// needs to know the 1D side's pressure–flow relation before the step. `dt` must be the
-    /// step the vessel itself takes (at most its [`Solver::vessel_stable_dt`]).
+    /// step the vessel itself takes (at most its [`Solver::vessel_stable_dt`]). Explicit schemes
+    /// only: the box scheme has no outgoing characteristic (its coupled heart inlet is refused).
     pub fn end_characteristic(
         &self,
         net: &Network,
