@@ -50,8 +50,8 @@
 //! Against LCG at 100 points per segment, relative L2 of mid-vessel pressure / flow over the last
 //! cycle: Boileau cases 2–4 ≤ 0.04 % / 0.25 % (Δt = 2 ms); `arterial61` (3 cycles) ≤ 0.46 % /
 //! 0.81 % at 2 ms and 0.46 % / 0.48 % at 1 ms, where LCG and MUSCL differ by 0.88 % / 2.7 %.
-//! One core: `arterial61` at 100 points 0.105 s per 1 s cycle at 2 ms (9.5× real time), 0.21 s at
-//! 1 ms (4.8×); ADAN56 0.15 s (6.7×). About 16 ns per point and Newton iteration.
+//! One core (CPU time): `arterial61` at 100 points 0.11 s per 1 s cycle at 2 ms (9.1× real time), 0.21 s at
+//! 1 ms (4.8×); ADAN56 0.15 s (6.7×). About 34 ns per point and step, all included.
 
 use super::boundary::{InletValue, Outlet};
 use super::lumped::{ExternalLesion, PressureDrop};
