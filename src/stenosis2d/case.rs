@@ -7,10 +7,9 @@
 use super::assembly::Physics;
 use super::geometry::{GeometryError, LesionShape, SeverityKind, Vessel};
 use super::mesh::{Mesh, MeshError, MeshSpec};
+use super::model::{InletProfile, LesionModel, LesionState};
 use super::rheology::{Rheology, RheologyError};
-use super::solver::{
-    InletProfile, LesionModel, LesionSolver, LesionState, NewtonParams, SolveError,
-};
+use super::solver::{LesionSolver, NewtonParams, SolveError};
 use super::womersley::Womersley;
 use crate::units::{ML_M3, MM_M};
 use serde::{Deserialize, Serialize};

@@ -2,9 +2,9 @@
 //! rheologies, smooth and irregular lesions, steady and pulsatile (seed paper, section 2.2).
 //!
 //! Stages: a [`geometry::Vessel`] gives R(z) → [`mesh::Mesh`] builds a wall-fitted P2 mesh →
-//! [`solver::LesionModel`] sets up the Taylor–Hood pattern and boundary data →
+//! [`model::LesionModel`] sets up the Taylor–Hood pattern and boundary data →
 //! [`solver::LesionSolver`] solves steady (Newton with flow continuation) or advances a
-//! [`solver::LesionState`] one BDF2 step at a time (the coupling and FMU use this) →
+//! [`model::LesionState`] one BDF2 step at a time (the coupling and FMU use this) →
 //! [`output`] writes `summary.json` and VTK files. [`case`] reads the TOML case file.
 //!
 //! Stepping API for coupling and co-simulation (state, stepper and parameters apart):
@@ -27,6 +27,7 @@ pub mod assembly;
 pub mod case;
 pub mod geometry;
 pub mod mesh;
+pub mod model;
 pub mod output;
 pub mod rheology;
 pub mod solver;
@@ -34,7 +35,6 @@ pub mod womersley;
 
 pub use geometry::{LesionShape, SeverityKind, Vessel};
 pub use mesh::{Mesh, MeshSpec};
+pub use model::{InletProfile, LesionModel, LesionState, Outputs};
 pub use rheology::Rheology;
-pub use solver::{
-    InletProfile, LesionModel, LesionSolver, LesionState, NewtonParams, Outputs, StepReport,
-};
+pub use solver::{LesionSolver, NewtonParams, StepReport};

@@ -4,7 +4,7 @@
 //! (u_z, u_r, 0) [m/s], `pressure` [Pa], `viscosity` [Pa·s], `shear_rate` [1/s].
 
 use super::case::{Summary, TimeSample};
-use super::solver::LesionModel;
+use super::model::LesionModel;
 use std::fmt::Write as _;
 use std::path::Path;
 
