@@ -64,10 +64,11 @@ use crate::network1d::solver::{Probe, Quantity, RunConfig, Site, StepError};
 use crate::network1d::{Network, Simulation, SolverOptions};
 use crate::stenosis2d::case::{
     BloodInput, Case, CaseError, CaseFile, Flow, LesionInput, MeshInput, OutputInput, ShapeName,
-    VesselInput, Waveform,
+    VesselInput,
 };
 use crate::stenosis2d::solver::SolveError;
 use crate::stenosis2d::LesionSolver;
+use crate::stenosis2d::Waveform;
 use crate::units::{pa_to_mmhg, ML_M3, MMHG_PA, MM_M};
 
 /// Bumped whenever the runner changes what a saved job means, so old saves are redone.

@@ -10,6 +10,8 @@ use super::mesh::{Mesh, MeshError, MeshSpec};
 use super::model::{InletProfile, LesionModel, LesionState};
 use super::rheology::{Rheology, RheologyError};
 use super::solver::{LesionSolver, NewtonParams, SolveError};
+use super::summary::{Summary, TimeSample};
+use super::waveform::Waveform;
 use super::womersley::Womersley;
 use crate::units::{ML_M3, MM_M};
 use serde::{Deserialize, Serialize};
@@ -269,35 +271,6 @@ pub struct CaseFile {
     pub solver: SolverInput,
     /// `[output]`.
     pub output: OutputInput,
-}
-
-/// A periodic waveform: t [s], Q [m³/s], P_out [Pa].
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Waveform {
-    /// Sample times [s], from 0, increasing.
-    pub t: Vec<f64>,
-    /// Flow [m³/s].
-    pub q: Vec<f64>,
-    /// Outlet pressure [Pa].
-    pub p_out: Vec<f64>,
-    /// Period [s] (the last time; the waveform is periodic).
-    pub period: f64,
-}
-
-impl Waveform {
-    /// Linear interpolation at time t (periodic), (Q, P_out).
-    pub fn at(&self, t: f64) -> (f64, f64) {
-        let t = t.rem_euclid(self.period);
-        let k = self
-            .t
-            .partition_point(|&x| x <= t)
-            .clamp(1, self.t.len() - 1);
-        let s = ((t - self.t[k - 1]) / (self.t[k] - self.t[k - 1])).clamp(0.0, 1.0);
-        (
-            self.q[k - 1] + s * (self.q[k] - self.q[k - 1]),
-            self.p_out[k - 1] + s * (self.p_out[k] - self.p_out[k - 1]),
-        )
-    }
 }
 
 /// The flow of a validated case.
@@ -662,137 +635,14 @@ impl CaseFile {
 
 /// Reads a waveform CSV (t [s], Q [m³/s], P_out [Pa]; a header line is skipped).
 pub fn read_waveform(path: &Path) -> Result<Waveform, CaseError> {
-    let err = |what: String| CaseError::Waveform {
-        path: path.into(),
-        what,
-    };
     let text = std::fs::read_to_string(path).map_err(|source| CaseError::Io {
         path: path.into(),
         source,
     })?;
-    let (mut t, mut q, mut p) = (Vec::new(), Vec::new(), Vec::new());
-    for (k, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let vals: Vec<Option<f64>> = line.split(',').map(|s| s.trim().parse().ok()).collect();
-        match vals.as_slice() {
-            [Some(a), Some(b), Some(c)] => {
-                t.push(*a);
-                q.push(*b);
-                p.push(*c);
-            }
-            _ if t.is_empty() && k == 0 => continue,
-            _ => {
-                return Err(err(format!(
-                    "line {} is not three numbers t, Q, P_out",
-                    k + 1
-                )))
-            }
-        }
-    }
-    if t.len() < 4 {
-        return Err(err("needs at least 4 rows".into()));
-    }
-    if t[0] != 0.0 {
-        return Err(err(format!("the first time must be 0, got {}", t[0])));
-    }
-    if let Some(k) = t.windows(2).position(|w| !(w[1] > w[0])) {
-        return Err(err(format!("time must increase (row {})", k + 2)));
-    }
-    let period = t[t.len() - 1];
-    Ok(Waveform {
-        t,
-        q,
-        p_out: p,
-        period,
+    Waveform::parse_csv(&text).map_err(|e| CaseError::Waveform {
+        path: path.into(),
+        what: e.to_string(),
     })
-}
-
-/// Figures of a solved case, written as summary.json.
-#[derive(Debug, Clone, Serialize)]
-pub struct Summary {
-    /// Inlet minus outlet pressure, area-averaged [Pa] (pulsatile: at the end of the run).
-    pub dp_pa: f64,
-    /// Triangles.
-    pub cells: usize,
-    /// Unknowns.
-    pub dofs: usize,
-    /// Wall time of the solve [s].
-    pub wall_time_s: f64,
-    /// Reattachment point past the lesion centre / D (pulsatile: at the last cycle's peak
-    /// inflow; null without separation).
-    pub reattachment_z_over_d: Option<f64>,
-    /// Separation point past the lesion centre / D (pulsatile: at the last cycle's peak inflow).
-    pub separation_z_over_d: Option<f64>,
-    /// Largest |WSS| along the wall [Pa] (pulsatile: over the last cycle).
-    pub wss_max_pa: f64,
-    /// WSS at the throat [Pa].
-    pub wss_throat_pa: f64,
-    /// Area-averaged inlet pressure [Pa].
-    pub p_in_pa: f64,
-    /// Area-averaged outlet pressure [Pa].
-    pub p_out_pa: f64,
-    /// Area-averaged pressure at the distal probe [Pa].
-    pub p_probe_pa: f64,
-    /// Distal probe position past the lesion centre / D.
-    pub probe_z_over_d: f64,
-    /// Largest axial velocity on the axis [m/s].
-    pub u_axis_max_m_s: f64,
-    /// Largest velocity magnitude [m/s].
-    pub u_max_m_s: f64,
-    /// ∂ΔP/∂Q [Pa·s/m³].
-    pub ddp_dq_pa_s_m3: f64,
-    /// Reynolds number ρ U D / μ_ref at the inlet (mean flow; μ_ref the high-shear viscosity).
-    pub reynolds: f64,
-    /// Newton iterations (total).
-    pub newton_iterations: u64,
-    /// Numeric LU factorisations (total).
-    pub factorizations: u64,
-    /// Severity kind as given, echoed.
-    pub severity_kind: SeverityKind,
-    /// The same severity as an area fraction.
-    pub severity_area: f64,
-    /// The same severity as a diameter fraction.
-    pub severity_diameter: f64,
-    /// Mesh quality: smallest angle [degrees].
-    pub mesh_min_angle_deg: f64,
-    /// Pulsatile: mean ΔP over the last cycle [Pa].
-    pub dp_mean_pa: Option<f64>,
-    /// Pulsatile: peak ΔP over the last cycle [Pa].
-    pub dp_peak_pa: Option<f64>,
-    /// Pulsatile: mean inlet pressure over the last cycle [Pa].
-    pub p_in_mean_pa: Option<f64>,
-    /// Pulsatile: mean outlet pressure over the last cycle [Pa].
-    pub p_out_mean_pa: Option<f64>,
-    /// Pulsatile: mean probe pressure over the last cycle [Pa].
-    pub p_probe_mean_pa: Option<f64>,
-    /// The inputs with all defaults filled in.
-    pub inputs: CaseFile,
-    /// The resolved rheology parameters.
-    pub rheology: Rheology,
-}
-
-/// One time sample of a pulsatile run.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct TimeSample {
-    /// Time [s].
-    pub t: f64,
-    /// Q [m³/s].
-    pub q: f64,
-    /// Area-averaged inlet pressure [Pa].
-    pub p_in: f64,
-    /// Area-averaged outlet pressure [Pa].
-    pub p_out: f64,
-    /// ΔP [Pa].
-    pub dp: f64,
-    /// Probe pressure [Pa].
-    pub p_probe: f64,
-    /// Max WSS [Pa].
-    pub wss_max: f64,
-    /// Newton iterations.
-    pub iterations: u32,
 }
 
 /// Result of a case run.

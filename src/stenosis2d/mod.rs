@@ -31,6 +31,8 @@ pub mod model;
 pub mod output;
 pub mod rheology;
 pub mod solver;
+pub mod summary;
+pub mod waveform;
 pub mod womersley;
 
 pub use geometry::{LesionShape, SeverityKind, Vessel};
@@ -38,3 +40,5 @@ pub use mesh::{Mesh, MeshSpec};
 pub use model::{InletProfile, LesionModel, LesionState, Outputs};
 pub use rheology::Rheology;
 pub use solver::{LesionSolver, NewtonParams, StepReport};
+pub use summary::{Summary, TimeSample};
+pub use waveform::{Waveform, WaveformError};

@@ -3,8 +3,8 @@
 //! `triangle6`). Points are (z, r, 0) so x is the vessel axis; point data: `velocity`
 //! (u_z, u_r, 0) [m/s], `pressure` [Pa], `viscosity` [Pa·s], `shear_rate` [1/s].
 
-use super::case::{Summary, TimeSample};
 use super::model::LesionModel;
+use super::summary::{Summary, TimeSample};
 use std::fmt::Write as _;
 use std::path::Path;
 
