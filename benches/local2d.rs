@@ -8,7 +8,6 @@
 //! default 100), `LOCAL2D_THREADS` (LU threads, default 1), `LOCAL2D_SKIP` (comma list of 1,2,3).
 
 use hemocosim::stenosis2d::assembly::Physics;
-use hemocosim::stenosis2d::case::CaseFile;
 use hemocosim::stenosis2d::*;
 use std::path::Path;
 use std::time::Instant;
@@ -71,8 +70,8 @@ fn main() {
         .unwrap();
     if !skip.contains('1') {
         let t0 = Instant::now();
-        let model = case.model(&case.mesh).unwrap();
-        let mut solver = LesionSolver::new(&model, 0.0, case.newton, par).unwrap();
+        let model = case.spec.model(&case.spec.mesh).unwrap();
+        let mut solver = LesionSolver::new(&model, 0.0, case.spec.newton, par).unwrap();
         let (_, stats) = solver.solve_steady(&model, 2e-6, 0.0, 0.0).unwrap();
         let wall = t0.elapsed().as_secs_f64();
         let f = format!(
@@ -145,18 +144,19 @@ fn main() {
             "[lesion]\nseverity = 0.5\n[blood]\nrheology = \"carreau-yasuda\"\n[flow]\nmode = \"waveform\"\nwaveform_csv = \"wave.csv\"\ninlet_profile = \"womersley\"\ncycles = 1\nsteps_per_cycle = {steps}\n[mesh]\nlevel = {level}\n"
         );
         let case = CaseFile::parse(&text).unwrap().validate(&dir).unwrap();
-        let model = case.model(&case.mesh).unwrap();
-        let mut solver = LesionSolver::new(&model, 0.8 / steps as f64, case.newton, par).unwrap();
+        let model = case.spec.model(&case.spec.mesh).unwrap();
+        let mut solver =
+            LesionSolver::new(&model, 0.8 / steps as f64, case.spec.newton, par).unwrap();
         let (mut state, s0) = solver
             .solve_steady(&model, 1.5e-6 * 1.2, 12000.0, 0.0)
             .unwrap();
         let t0 = Instant::now();
         let (mut it, mut fac) = (0u64, 0u64);
-        let wave = case.flow.clone();
+        let wave = case.spec.flow.clone();
         for k in 1..=steps {
             let t = k as f64 * 0.8 / steps as f64;
             let (q, p) = match &wave {
-                hemocosim::stenosis2d::case::Flow::Waveform(w) => w.at(t),
+                Flow::Waveform(w) => w.at(t),
                 _ => unreachable!(),
             };
             let rep = solver.step(&model, &mut state, q, p).unwrap();

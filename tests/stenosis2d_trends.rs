@@ -1,7 +1,7 @@
 //! Physical trends and regularisation independence on a coronary-sized lesion (D = 3 mm,
 //! 2 ml/s), mesh level 0 for speed; the grid-convergence check is `#[ignore]`d.
 
-use hemocosim::stenosis2d::case::{Case, CaseFile};
+use hemocosim::stenosis2d::{Case, CaseFile};
 use std::path::Path;
 
 fn case(extra_lesion: &str, blood: &str, level: u32) -> Case {

@@ -12,7 +12,6 @@ use hemocosim_fmu::fmi2;
 use hemocosim_fmu::instance::Instance;
 use hemocosim_fmu::vars;
 use std::ffi::CString;
-use std::path::Path;
 use std::time::Instant;
 
 fn env<T: std::str::FromStr>(k: &str, d: T) -> T {
@@ -30,9 +29,10 @@ fn direct(level: u32, steps: usize, dt: f64) -> f64 {
     let mut inst = Instance::new();
     inst.set(vars::VR_MESH_LEVEL, vars::Kind::Integer, f64::from(level))
         .unwrap();
-    let case = inst.case_file().validate(Path::new(".")).unwrap();
-    let model = case.model(&case.mesh).unwrap();
-    let mut solver = LesionSolver::new(&model, dt, case.newton, faer::Par::Seq).unwrap();
+    let spec = inst.lesion_spec();
+    spec.validate().unwrap();
+    let model = spec.model(&spec.mesh).unwrap();
+    let mut solver = LesionSolver::new(&model, dt, spec.newton, faer::Par::Seq).unwrap();
     let (mut state, _) = solver.solve_steady(&model, 1e-6, 1e4, 0.0).unwrap();
     let t0 = Instant::now();
     for k in 0..steps {

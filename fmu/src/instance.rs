@@ -8,11 +8,11 @@
 //! values set for the end of the step → update the outputs and the running FFR integrals.
 
 use crate::vars::{self, Causality, Kind, Var, VARS};
-use hemocosim::stenosis2d::case::{CaseFile, ShapeName};
 use hemocosim::stenosis2d::{
-    LesionModel, LesionSolver, LesionState, NewtonParams, Outputs, SeverityKind,
+    LesionModel, LesionShape, LesionSolver, LesionSpec, LesionState, MeshSpec, NewtonParams,
+    Outputs, Rheology, SeverityKind, Vessel,
 };
-use std::path::Path;
+use hemocosim::units::MM_M;
 
 /// Where an instance is in the FMI life cycle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -372,42 +372,61 @@ impl Instance {
         Ok(())
     }
 
-    /// The case file equivalent of the parameters (the same one `hemocosim local2d` reads).
-    pub fn case_file(&self) -> CaseFile {
-        let mut c = CaseFile::default();
+    /// The 2D case of the parameters (the defaults of a `hemocosim local2d` case file for
+    /// everything the FMU does not expose).
+    pub fn lesion_spec(&self) -> LesionSpec {
         let r = self.value(vars::VR_RADIUS);
-        c.vessel.radius_mm = r * 1e3;
-        c.vessel.lesion_length_d = self.value(vars::VR_LESION_LENGTH) / (2.0 * r);
-        c.lesion.severity = Some(self.value(vars::VR_SEVERITY));
-        c.lesion.severity_kind = Some(if self.value(vars::VR_SEVERITY_KIND) == 0.0 {
-            SeverityKind::Area
-        } else {
-            SeverityKind::Diameter
-        });
-        if self.value(vars::VR_IRREGULAR) != 0.0 {
-            c.lesion.shape = ShapeName::Irregular;
+        // R0 = (r·10³)·10⁻³ and Ls = (L / 2r)·2R0, through millimetres and diameters as in a
+        // case file: not always r and L bit for bit, and the FMU's results are defined with these.
+        let radius = r * 1e3 * MM_M;
+        let d = 2.0 * radius;
+        let default = LesionSpec::default();
+        LesionSpec {
+            vessel: Vessel {
+                radius,
+                outlet_radius: radius,
+                upstream: 5.0 * d,
+                lesion_length: self.value(vars::VR_LESION_LENGTH) / (2.0 * r) * d,
+                downstream: 15.0 * d,
+                severity: self.value(vars::VR_SEVERITY),
+                severity_kind: if self.value(vars::VR_SEVERITY_KIND) == 0.0 {
+                    SeverityKind::Area
+                } else {
+                    SeverityKind::Diameter
+                },
+                shape: if self.value(vars::VR_IRREGULAR) != 0.0 {
+                    LesionShape::Irregular {
+                        amplitude: 0.05,
+                        ripples: 6,
+                    }
+                } else {
+                    LesionShape::Cosine
+                },
+            },
+            rheology: [
+                Rheology::newtonian(),
+                Rheology::power_law(),
+                Rheology::carreau_yasuda(),
+                Rheology::casson(),
+            ][(self.value(vars::VR_RHEOLOGY) as usize).min(3)],
+            mesh: MeshSpec::level(self.value(vars::VR_MESH_LEVEL) as u32),
+            threads: 1,
+            ..default
         }
-        let rheology = ["newtonian", "power-law", "carreau-yasuda", "casson"]
-            [(self.value(vars::VR_RHEOLOGY) as usize).min(3)];
-        c.blood.rheology = Some(rheology.to_string());
-        c.mesh.level = self.value(vars::VR_MESH_LEVEL) as u32;
-        c.solver.threads = 1;
-        c
     }
 
     /// `ExitInitializationMode`: builds the mesh and solver and solves the steady flow at the
     /// current inputs (the initial condition).
     pub fn exit_initialization(&mut self) -> Result<(), FmuError> {
         self.check_phase("ExitInitializationMode", &[Phase::Initialization])?;
-        let case = self
-            .case_file()
-            .validate(Path::new("."))
+        let spec = self.lesion_spec();
+        spec.validate()
             .map_err(|e| FmuError::Setup(e.to_string()))?;
-        let model = case
-            .model(&case.mesh)
+        let model = spec
+            .model(&spec.mesh)
             .map_err(|e| FmuError::Setup(e.to_string()))?;
         let dt = self.value(vars::VR_MAX_STEP);
-        let mut solver = LesionSolver::new(&model, dt, case.newton, faer::Par::Seq)
+        let mut solver = LesionSolver::new(&model, dt, spec.newton, faer::Par::Seq)
             .map_err(|e| FmuError::Setup(e.to_string()))?;
         let (q, p) = (self.value(vars::VR_Q_IN), self.value(vars::VR_P_OUT));
         let (state, _) = solver
@@ -418,7 +437,7 @@ impl Instance {
             model,
             solver,
             state,
-            newton: case.newton,
+            newton: spec.newton,
         });
         self.means = Means::default();
         self.set_outputs(&out);
@@ -602,18 +621,53 @@ mod tests {
     fn outputs_equal_the_solver_called_directly() {
         let mut inst = initialised();
         let fmu = stepped(&mut inst, 6, 5e-3);
-        let case = Instance::new()
-            .case_file()
-            .validate(Path::new("."))
-            .unwrap();
-        let model = case.model(&case.mesh).unwrap();
-        let mut solver = LesionSolver::new(&model, 5e-3, case.newton, faer::Par::Seq).unwrap();
+        let spec = Instance::new().lesion_spec();
+        spec.validate().unwrap();
+        let model = spec.model(&spec.mesh).unwrap();
+        let mut solver = LesionSolver::new(&model, 5e-3, spec.newton, faer::Par::Seq).unwrap();
         let (mut state, _) = solver.solve_steady(&model, 1e-6, 10000.0, 0.0).unwrap();
         for (k, row) in fmu.iter().enumerate() {
             let q = 1e-6 * (1.0 + 0.5 * (k as f64 * 0.7).sin());
             let rep = solver.step(&model, &mut state, q, 10000.0).unwrap();
             assert_eq!(row[1].to_bits(), rep.outputs.dp.to_bits(), "step {k}");
             assert_eq!(row[2].to_bits(), rep.outputs.p_probe.to_bits(), "step {k}");
+        }
+    }
+
+    /// The 2D spec of the parameters, built in SI, equals the one of the `local2d` case file
+    /// they describe (radius in millimetres, lesion length in diameters, converted by
+    /// `CaseFile::validate`), bit for bit, for the start values and other radii and lengths.
+    #[test]
+    fn lesion_spec_equals_the_case_file_of_the_parameters() {
+        use hemocosim::stenosis2d::file::ShapeName;
+        use hemocosim::stenosis2d::CaseFile;
+        for (r, l, irregular, rheology) in [
+            (1.5e-3, 6e-3, 0.0, 0.0),
+            (1.7e-3, 9.1e-3, 1.0, 2.0),
+            (0.33e-3, 1.234e-3, 0.0, 3.0),
+        ] {
+            let mut inst = Instance::new();
+            inst.set(vars::VR_RADIUS, Kind::Real, r).unwrap();
+            inst.set(vars::VR_LESION_LENGTH, Kind::Real, l).unwrap();
+            inst.set(vars::VR_IRREGULAR, Kind::Boolean, irregular)
+                .unwrap();
+            inst.set(vars::VR_RHEOLOGY, Kind::Integer, rheology)
+                .unwrap();
+            let mut c = CaseFile::default();
+            c.vessel.radius_mm = r * 1e3;
+            c.vessel.lesion_length_d = l / (2.0 * r);
+            c.lesion.severity = Some(0.5);
+            c.lesion.severity_kind = Some(SeverityKind::Area);
+            if irregular != 0.0 {
+                c.lesion.shape = ShapeName::Irregular;
+            }
+            c.blood.rheology = Some(
+                ["newtonian", "power-law", "carreau-yasuda", "casson"][rheology as usize]
+                    .to_string(),
+            );
+            c.mesh.level = 0;
+            let via_file = c.validate(std::path::Path::new(".")).unwrap().spec;
+            assert_eq!(inst.lesion_spec(), via_file, "r = {r}, L = {l}");
         }
     }
 

@@ -62,13 +62,10 @@ use crate::network1d::lumped::{PressureDrop as _, YoungTsai};
 use crate::network1d::network::Blood;
 use crate::network1d::solver::{Probe, Quantity, RunConfig, Site, StepError};
 use crate::network1d::{Network, Simulation, SolverOptions};
-use crate::stenosis2d::case::{
-    BloodInput, Case, CaseError, CaseFile, Flow, LesionInput, MeshInput, OutputInput, ShapeName,
-    VesselInput,
+use crate::stenosis2d::{
+    self, Flow, LesionShape, LesionSolver, LesionSpec, MeshSpec, SolveError, SpecError, Vessel,
+    Waveform,
 };
-use crate::stenosis2d::solver::SolveError;
-use crate::stenosis2d::LesionSolver;
-use crate::stenosis2d::Waveform;
 use crate::units::{pa_to_mmhg, ML_M3, MMHG_PA, MM_M};
 
 /// Bumped whenever the runner changes what a saved job means, so old saves are redone.
@@ -231,7 +228,7 @@ pub enum StudyError {
         /// The case id.
         case: String,
         /// The cause.
-        cause: CaseError,
+        cause: SpecError,
     },
     /// A 1D run failed.
     #[error("1D run {run}: {cause}")]
@@ -494,7 +491,7 @@ impl Study {
         }
         // Every case's 2D set-up must be valid too (geometry of the most severe irregular lesion).
         for c in self.cases()? {
-            self.lesion_case(&c)?;
+            self.lesion_spec(&c)?;
         }
         coupled::validate(self)
     }
@@ -529,52 +526,47 @@ impl Study {
     }
 
     /// The validated 2D case of `c` (steady flow placeholder replaced by the waveforms later).
-    fn lesion_case(&self, c: &CaseSpec) -> Result<Case, StudyError> {
+    fn lesion_spec(&self, c: &CaseSpec) -> Result<LesionSpec, StudyError> {
         let l = &self.lesion2d;
-        let file = CaseFile {
-            vessel: VesselInput {
-                radius_mm: l.radius_mm,
-                outlet_radius_mm: None,
-                upstream_d: l.upstream_d,
-                lesion_length_d: l.lesion_length_mm / (2.0 * l.radius_mm),
-                downstream_d: l.downstream_d,
-            },
-            lesion: LesionInput {
-                severity: Some(c.severity),
-                severity_kind: Some(c.severity_kind),
+        let radius = l.radius_mm * MM_M;
+        let d = 2.0 * radius;
+        let spec = LesionSpec {
+            vessel: Vessel {
+                radius,
+                outlet_radius: radius,
+                upstream: l.upstream_d * d,
+                // (Ls / D)·D, not always Ls bit for bit: the study's figures are defined with it
+                lesion_length: l.lesion_length_mm / (2.0 * l.radius_mm) * d,
+                downstream: l.downstream_d * d,
+                severity: c.severity,
+                severity_kind: c.severity_kind,
                 shape: match c.geometry {
-                    Geometry::Smooth => ShapeName::Cosine,
-                    Geometry::Irregular => ShapeName::Irregular,
+                    Geometry::Smooth => LesionShape::Cosine,
+                    Geometry::Irregular => LesionShape::Irregular {
+                        amplitude: l.irregularity_amplitude,
+                        ripples: l.irregularity_ripples,
+                    },
                 },
-                irregularity_amplitude: l.irregularity_amplitude,
-                irregularity_ripples: l.irregularity_ripples,
-                profile_csv: None,
             },
-            blood: BloodInput {
-                rheology: Some(c.rheology.name().to_owned()),
-                density: Some(BLOOD_DENSITY),
-                ..BloodInput::default()
+            rheology: match c.rheology {
+                Rheology::Newtonian => stenosis2d::Rheology::newtonian(),
+                Rheology::PowerLaw => stenosis2d::Rheology::power_law(),
+                Rheology::CarreauYasuda => stenosis2d::Rheology::carreau_yasuda(),
+                Rheology::Casson => stenosis2d::Rheology::casson(),
             },
-            flow: crate::stenosis2d::case::FlowInput {
-                cycles: l.cycles,
-                steps_per_cycle: l.steps_per_cycle,
-                ..Default::default()
-            },
-            mesh: MeshInput {
-                level: l.mesh_level,
-                ..MeshInput::default()
-            },
-            solver: Default::default(),
-            output: OutputInput {
-                probe_d: l.probe_d,
-                vtk: false,
-            },
+            density: BLOOD_DENSITY,
+            cycles: l.cycles,
+            steps_per_cycle: l.steps_per_cycle,
+            mesh: MeshSpec::level(l.mesh_level),
+            probe_d: l.probe_d,
+            vtk: false,
+            ..LesionSpec::default()
         };
-        file.validate(Path::new("."))
-            .map_err(|cause| StudyError::Case2d {
-                case: c.id(),
-                cause,
-            })
+        spec.validate().map_err(|cause| StudyError::Case2d {
+            case: c.id(),
+            cause,
+        })?;
+        Ok(spec)
     }
 }
 
@@ -1377,7 +1369,7 @@ pub const MAX_STEP_DOUBLINGS: u32 = 2;
 /// steps used are saved with the result. Other failures are returned at once.
 fn run_state(
     study: &Study,
-    case: &Case,
+    case: &LesionSpec,
     id: &str,
     state: CardiacState,
     w: &Waveform,
@@ -1405,7 +1397,7 @@ fn run_state(
 
 fn run_state_steps(
     study: &Study,
-    case: &Case,
+    case: &LesionSpec,
     id: &str,
     state: CardiacState,
     w: &Waveform,
@@ -1421,7 +1413,9 @@ fn run_state_steps(
         state: state.name(),
         cause,
     };
-    let model = case.model(&case.mesh).map_err(case_err)?;
+    let model = case
+        .model(&case.mesh)
+        .map_err(|e| case_err(SpecError::Mesh(e)))?;
     let n = steps_per_cycle as usize;
     let dt = w.period / n as f64;
     let mut solver =
@@ -1526,7 +1520,7 @@ pub fn run_case(
     let t0 = Instant::now();
     let c = &inp.case;
     let id = c.id();
-    let mut case = study.lesion_case(c)?;
+    let mut case = study.lesion_spec(c)?;
     let w_rest = rest_1d.waveform();
     let w_hyper = hyper_1d.waveform();
     case.flow = Flow::Waveform(w_rest.clone());
@@ -1659,5 +1653,67 @@ mod tests {
             }
         }
         assert_eq!(seen, 3);
+    }
+
+    /// Each case's 2D spec, built in SI, equals the one the `local2d` case file of the same
+    /// inputs gives (radius and lengths in millimetres and diameters, converted by
+    /// `CaseFile::validate`), bit for bit — here for the default cases and a longer, thinner
+    /// vessel.
+    #[test]
+    fn lesion_spec_equals_the_case_file_of_its_inputs() {
+        use crate::stenosis2d::file::{
+            BloodInput, FlowInput, LesionInput, MeshInput, OutputInput, ShapeName, VesselInput,
+        };
+        use crate::stenosis2d::CaseFile;
+        let mut thin = Study::default();
+        thin.lesion2d.radius_mm = 1.1234567;
+        thin.lesion2d.lesion_length_mm = 7.654321;
+        thin.lesion2d.downstream_d = 23.0;
+        for study in [Study::default(), thin] {
+            for c in study.cases().unwrap() {
+                let l = &study.lesion2d;
+                let file = CaseFile {
+                    vessel: VesselInput {
+                        radius_mm: l.radius_mm,
+                        outlet_radius_mm: None,
+                        upstream_d: l.upstream_d,
+                        lesion_length_d: l.lesion_length_mm / (2.0 * l.radius_mm),
+                        downstream_d: l.downstream_d,
+                    },
+                    lesion: LesionInput {
+                        severity: Some(c.severity),
+                        severity_kind: Some(c.severity_kind),
+                        shape: match c.geometry {
+                            Geometry::Smooth => ShapeName::Cosine,
+                            Geometry::Irregular => ShapeName::Irregular,
+                        },
+                        irregularity_amplitude: l.irregularity_amplitude,
+                        irregularity_ripples: l.irregularity_ripples,
+                        profile_csv: None,
+                    },
+                    blood: BloodInput {
+                        rheology: Some(c.rheology.name().to_owned()),
+                        density: Some(BLOOD_DENSITY),
+                        ..BloodInput::default()
+                    },
+                    flow: FlowInput {
+                        cycles: l.cycles,
+                        steps_per_cycle: l.steps_per_cycle,
+                        ..FlowInput::default()
+                    },
+                    mesh: MeshInput {
+                        level: l.mesh_level,
+                        ..MeshInput::default()
+                    },
+                    solver: Default::default(),
+                    output: OutputInput {
+                        probe_d: l.probe_d,
+                        vtk: false,
+                    },
+                };
+                let via_file = file.validate(Path::new(".")).unwrap().spec;
+                assert_eq!(study.lesion_spec(&c).unwrap(), via_file, "{}", c.id());
+            }
+        }
     }
 }

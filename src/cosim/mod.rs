@@ -70,7 +70,7 @@ pub enum CosimError {
     },
     /// The 2D case built from the scenario is invalid.
     #[error("2D lesion: {0}")]
-    Case(#[source] crate::stenosis2d::case::CaseError),
+    Case(#[source] crate::stenosis2d::SpecError),
     /// The 2D solver failed.
     #[error("{source}")]
     Solve2d {

@@ -6,8 +6,10 @@ use super::CosimError;
 use crate::network1d::lumped::{PressureDrop, YoungTsai};
 use crate::network1d::network::LinkSpec;
 use crate::network1d::{builtin, io, Network, SolverOptions};
-use crate::stenosis2d::case::{self, CaseFile, ShapeName};
-use crate::stenosis2d::{LesionModel, LesionSolver};
+use crate::stenosis2d::{
+    LesionModel, LesionShape, LesionSolver, LesionSpec, MeshSpec, NewtonParams, Rheology, Vessel,
+};
+use crate::units::MM_M;
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -144,59 +146,66 @@ pub fn solver_options(s: &Scenario) -> SolverOptions {
 
 /// The 2D case of a scenario: radius and lesion length from the 1D vessel ([`LesionSite`]),
 /// severity, rheology, outline and mesh from `[lesion]`, density from the network's blood.
-pub fn lesion_case(
+pub fn lesion_spec(
     s: &Scenario,
     site: &LesionSite,
     density: f64,
-) -> Result<case::Case, CosimError> {
+) -> Result<LesionSpec, CosimError> {
     let l = &s.lesion;
-    let d = 2.0 * site.radius;
-    let file = CaseFile {
-        vessel: case::VesselInput {
-            radius_mm: site.radius * 1e3,
-            outlet_radius_mm: None,
-            upstream_d: l.upstream_d,
-            lesion_length_d: site.length / d,
-            downstream_d: l.downstream_d,
-        },
-        lesion: case::LesionInput {
-            severity: Some(l.severity),
-            severity_kind: Some(s.severity_kind()),
+    // R0 = (r·10³)·10⁻³ and Ls = (L / 2r)·2R0, through millimetres and diameters as in a case
+    // file: not always r and L bit for bit, and the coupled results are defined with these.
+    let radius = site.radius * 1e3 * MM_M;
+    let d = 2.0 * radius;
+    let rheology = Rheology::by_name(&l.rheology).ok_or_else(|| CosimError::Setup {
+        field: "lesion.rheology",
+        detail: format!("{:?} is no rheology", l.rheology),
+    })?;
+    let mut mesh = MeshSpec::level(l.mesh_level);
+    if let Some(c) = l.cells_per_d {
+        mesh.cells_per_d = c;
+    }
+    if let Some(c) = l.radial_cells {
+        mesh.radial_cells = c;
+    }
+    let spec = LesionSpec {
+        vessel: Vessel {
+            radius,
+            outlet_radius: radius,
+            upstream: l.upstream_d * d,
+            lesion_length: site.length / (2.0 * site.radius) * d,
+            downstream: l.downstream_d * d,
+            severity: l.severity,
+            severity_kind: s.severity_kind(),
             shape: match l.geometry {
-                LesionGeometry::Smooth => ShapeName::Cosine,
-                LesionGeometry::Irregular => ShapeName::Irregular,
+                LesionGeometry::Smooth => LesionShape::Cosine,
+                LesionGeometry::Irregular => LesionShape::Irregular {
+                    amplitude: 0.05,
+                    ripples: 6,
+                },
             },
-            ..Default::default()
         },
-        blood: case::BloodInput {
-            rheology: Some(l.rheology.clone()),
-            density: Some(density),
-            ..Default::default()
-        },
-        mesh: case::MeshInput {
-            level: l.mesh_level,
-            cells_per_d: l.cells_per_d,
-            radial_cells: l.radial_cells,
-        },
-        solver: case::SolverInput {
+        rheology,
+        density,
+        mesh,
+        newton: NewtonParams {
             tol: l.newton_tol,
-            ..Default::default()
+            ..NewtonParams::default()
         },
-        output: case::OutputInput {
-            vtk: false,
-            ..Default::default()
-        },
-        ..Default::default()
+        vtk: false,
+        ..LesionSpec::default()
     };
-    file.validate(Path::new(".")).map_err(CosimError::Case)
+    spec.validate().map_err(CosimError::Case)?;
+    Ok(spec)
 }
 
 /// The 2D model and its stepper at the scenario's 2D time step.
 pub fn lesion_model(s: &Scenario) -> Result<(LesionModel, LesionSolver), CosimError> {
     let (net, site) = coupled_network(s)?;
-    let case = lesion_case(s, &site, net.blood.density)?;
-    let model = case.model(&case.mesh).map_err(CosimError::Case)?;
-    let solver = LesionSolver::new(&model, s.lesion.dt_s, case.newton, faer::Par::Seq)
+    let spec = lesion_spec(s, &site, net.blood.density)?;
+    let model = spec
+        .model(&spec.mesh)
+        .map_err(|e| CosimError::Case(e.into()))?;
+    let solver = LesionSolver::new(&model, s.lesion.dt_s, spec.newton, faer::Par::Seq)
         .map_err(|source| CosimError::Solve2d { source })?;
     Ok((model, solver))
 }

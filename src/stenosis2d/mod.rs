@@ -1,16 +1,18 @@
 //! The 2D axisymmetric lesion model: incompressible Navier–Stokes in (r, z) with four blood
 //! rheologies, smooth and irregular lesions, steady and pulsatile (seed paper, section 2.2).
 //!
-//! Stages: a [`geometry::Vessel`] gives R(z) → [`mesh::Mesh`] builds a wall-fitted P2 mesh →
-//! [`model::LesionModel`] sets up the Taylor–Hood pattern and boundary data →
-//! [`solver::LesionSolver`] solves steady (Newton with flow continuation) or advances a
-//! [`model::LesionState`] one BDF2 step at a time (the coupling and FMU use this) →
-//! [`output`] writes `summary.json` and VTK files. [`case`] reads the TOML case file.
+//! Stages: a [`LesionSpec`] (validated SI: geometry, blood, flow, mesh, solver, outputs; read
+//! from a TOML case file by [`CaseFile`] or built directly) → [`LesionSpec::model`]: the
+//! [`geometry::Vessel`] gives R(z), [`mesh::Mesh`] builds a wall-fitted P2 mesh and
+//! [`LesionModel`] sets up the Taylor–Hood pattern and boundary data → [`LesionSolver`] solves
+//! steady (Newton with flow continuation) or advances a [`LesionState`] one BDF2 step at a time
+//! (the coupling and FMU use this) → [`output`] writes `summary.json` ([`Summary`]), the series
+//! and VTK files. [`Case`] is the `hemocosim local2d` runner over these.
 //!
 //! Stepping API for coupling and co-simulation (state, stepper and parameters apart):
 //! ```text
-//! let model = case.model(&case.mesh)?;                       // or LesionModel::new(..)
-//! let mut solver = LesionSolver::new(&model, dt, newton, Par::Seq)?;
+//! let model = spec.model(&spec.mesh)?;                       // or LesionModel::new(..)
+//! let mut solver = LesionSolver::new(&model, dt, spec.newton, Par::Seq)?;
 //! let (mut state, _) = solver.solve_steady(&model, q0, p_out0, t0)?;   // initial condition
 //! let saved = state.clone();                                 // checkpoint (FMU get state)
 //! let rep = solver.step(&model, &mut state, q, p_out)?;      // one BDF2 step to t + dt
@@ -25,20 +27,25 @@
 
 pub mod assembly;
 pub mod case;
+pub mod file;
 pub mod geometry;
 pub mod mesh;
 pub mod model;
 pub mod output;
 pub mod rheology;
 pub mod solver;
+pub mod spec;
 pub mod summary;
 pub mod waveform;
 pub mod womersley;
 
+pub use case::{Case, CaseResult, RunError};
+pub use file::{CaseError, CaseFile};
 pub use geometry::{LesionShape, SeverityKind, Vessel};
 pub use mesh::{Mesh, MeshSpec};
 pub use model::{InletProfile, LesionModel, LesionState, Outputs};
 pub use rheology::Rheology;
-pub use solver::{LesionSolver, NewtonParams, StepReport};
+pub use solver::{LesionSolver, NewtonParams, SolveError, StepReport};
+pub use spec::{Flow, InletSpec, LesionSpec, SpecError};
 pub use summary::{Summary, TimeSample};
 pub use waveform::{Waveform, WaveformError};

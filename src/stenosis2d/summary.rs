@@ -1,7 +1,7 @@
 //! The figures of a solved case: [`Summary`] (written as `summary.json`) and the [`TimeSample`]s
 //! of a pulsatile run (written as `series.csv`), both serialised as they are.
 
-use super::case::CaseFile;
+use super::file::CaseFile;
 use super::geometry::SeverityKind;
 use super::model::Outputs;
 use super::rheology::Rheology;

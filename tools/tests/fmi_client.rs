@@ -74,9 +74,10 @@ fn fmu_dir() -> &'static Path {
 /// The reference: the solver called directly, outputs after each communication step.
 fn direct() -> Vec<[f64; 5]> {
     let inst = Instance::new();
-    let case = inst.case_file().validate(Path::new(".")).unwrap();
-    let model = case.model(&case.mesh).unwrap();
-    let mut solver = LesionSolver::new(&model, H, case.newton, faer::Par::Seq).unwrap();
+    let spec = inst.lesion_spec();
+    spec.validate().unwrap();
+    let model = spec.model(&spec.mesh).unwrap();
+    let mut solver = LesionSolver::new(&model, H, spec.newton, faer::Par::Seq).unwrap();
     let (mut state, _) = solver.solve_steady(&model, q_in(0), P_OUT, 0.0).unwrap();
     let (mut int_in, mut int_distal) = (0.0, 0.0);
     (1..=STEPS)

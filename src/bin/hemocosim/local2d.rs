@@ -2,8 +2,8 @@
 //! `summary.json` (plus `solution.vtu`, `wall.csv` and, for waveforms, `series.csv`).
 
 use anyhow::{Context, Result};
-use hemocosim::stenosis2d::case::CaseFile;
 use hemocosim::stenosis2d::output;
+use hemocosim::stenosis2d::CaseFile;
 use hemocosim::stenosis2d::MeshSpec;
 use std::path::PathBuf;
 
@@ -41,7 +41,7 @@ pub fn run(args: Args) -> Result<()> {
         for level in 0..=top {
             let mut spec = MeshSpec::level(level);
             if level == top {
-                spec = case.mesh;
+                spec = case.spec.mesh;
             }
             tracing::info!("grid study: level {level}");
             let r = case.run_at(&spec)?;
