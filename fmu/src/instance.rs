@@ -9,8 +9,8 @@
 
 use crate::vars::{self, Causality, Kind, Var, VARS};
 use hemocosim::stenosis2d::{
-    LesionModel, LesionShape, LesionSolver, LesionSpec, LesionState, MeshSpec, NewtonParams,
-    Outputs, Rheology, SeverityKind, Vessel,
+    LesionShape, LesionSpec, LesionState, MeshSpec, Outputs, Rheology, SeverityKind, Simulation,
+    Vessel,
 };
 use hemocosim::units::MM_M;
 
@@ -107,23 +107,6 @@ struct Means {
     p_distal: f64,
     /// ∫ dt [s].
     time: f64,
-}
-
-struct Sim {
-    model: LesionModel,
-    solver: LesionSolver,
-    state: LesionState,
-    newton: NewtonParams,
-}
-
-impl std::fmt::Debug for Sim {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Sim")
-            .field("dofs", &self.model.dofs())
-            .field("t", &self.state.t)
-            .field("dt", &self.solver.dt)
-            .finish_non_exhaustive()
-    }
 }
 
 /// A snapshot of everything that determines the future of an instance (FMU state).
@@ -252,7 +235,7 @@ pub struct Instance {
     values: Vec<f64>,
     means: Means,
     t_start: f64,
-    sim: Option<Sim>,
+    sim: Option<Simulation>,
 }
 
 impl Default for Instance {
@@ -295,12 +278,12 @@ impl Instance {
 
     /// Current simulation time [s].
     pub fn time(&self) -> f64 {
-        self.sim.as_ref().map_or(self.t_start, |s| s.state.t)
+        self.sim.as_ref().map_or(self.t_start, |s| s.time())
     }
 
     /// Degrees of freedom of the 2D model (0 before initialisation).
     pub fn dofs(&self) -> usize {
-        self.sim.as_ref().map_or(0, |s| s.model.dofs())
+        self.sim.as_ref().map_or(0, |s| s.model().dofs())
     }
 
     fn value(&self, vr: u32) -> f64 {
@@ -426,19 +409,13 @@ impl Instance {
             .model(&spec.mesh)
             .map_err(|e| FmuError::Setup(e.to_string()))?;
         let dt = self.value(vars::VR_MAX_STEP);
-        let mut solver = LesionSolver::new(&model, dt, spec.newton, faer::Par::Seq)
+        let mut sim = Simulation::new(model, dt, spec.newton, faer::Par::Seq)
             .map_err(|e| FmuError::Setup(e.to_string()))?;
         let (q, p) = (self.value(vars::VR_Q_IN), self.value(vars::VR_P_OUT));
-        let (state, _) = solver
-            .solve_steady(&model, q, p, self.t_start)
+        sim.start_steady(q, p, self.t_start)
             .map_err(|e| FmuError::Solve(e.to_string()))?;
-        let out = model.outputs(&state.x);
-        self.sim = Some(Sim {
-            model,
-            solver,
-            state,
-            newton: spec.newton,
-        });
+        let out = sim.outputs();
+        self.sim = Some(sim);
         self.means = Means::default();
         self.set_outputs(&out);
         self.phase = Phase::StepMode;
@@ -478,13 +455,11 @@ impl Instance {
                 phase: self.phase,
             });
         };
-        if sim.solver.dt != sub {
-            sim.solver.dt = sub;
-            sim.state.steps = 0;
-        }
+        // a step size other than the last restarts the integrator (BDF1 first)
+        sim.set_dt(sub);
         let mut out = None;
         for _ in 0..n {
-            match sim.solver.step(&sim.model, &mut sim.state, q, p) {
+            match sim.step(q, p) {
                 Ok(rep) => {
                     let o = rep.outputs;
                     self.means.p_in += o.p_in * sub;
@@ -499,7 +474,7 @@ impl Instance {
             }
         }
         // the last substep lands on t + h up to rounding; pin the time to the importer's value
-        sim.state.t = t + h;
+        sim.set_time(t + h);
         if let Some(o) = out {
             self.set_outputs(&o);
         }
@@ -533,9 +508,9 @@ impl Instance {
                 Phase::Terminated,
             ],
         )?;
-        let dt = self.sim.as_ref().map_or(0.0, |s| s.solver.dt);
+        let dt = self.sim.as_ref().map_or(0.0, |s| s.dt());
         if let Some(sim) = self.sim.as_mut() {
-            sim.solver = LesionSolver::new(&sim.model, dt, sim.newton, faer::Par::Seq)
+            sim.reset_solver(dt)
                 .map_err(|e| FmuError::Solve(e.to_string()))?;
         }
         Ok(Snapshot {
@@ -543,7 +518,7 @@ impl Instance {
             values: self.values.clone(),
             means: self.means,
             dt,
-            state: self.sim.as_ref().map(|s| s.state.clone()),
+            state: self.sim.as_ref().map(|s| s.checkpoint()),
         })
     }
 
@@ -562,15 +537,17 @@ impl Instance {
                     .iter()
                     .zip(snap.values.iter().zip(&self.values))
                     .all(|(v, (a, b))| v.causality != Causality::Parameter || a == b);
-                if !params_equal || st.x.len() != sim.model.dofs() || st.x_prev.len() != st.x.len()
+                if !params_equal
+                    || st.x.len() != sim.model().dofs()
+                    || st.x_prev.len() != st.x.len()
                 {
                     return Err(FmuError::BadState(
                         "taken with other parameters than this instance's",
                     ));
                 }
-                sim.solver = LesionSolver::new(&sim.model, snap.dt, sim.newton, faer::Par::Seq)
+                sim.reset_solver(snap.dt)
                     .map_err(|e| FmuError::Solve(e.to_string()))?;
-                sim.state.clone_from(st);
+                sim.restore(st);
             }
             (Some(_), None) => {
                 return Err(FmuError::BadState(
@@ -588,6 +565,7 @@ impl Instance {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use hemocosim::stenosis2d::LesionSolver;
 
     fn stepped(inst: &mut Instance, n: usize, h: f64) -> Vec<[f64; 5]> {
         let mut out = Vec::new();

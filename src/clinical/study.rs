@@ -63,8 +63,8 @@ use crate::network1d::network::Blood;
 use crate::network1d::solver::{Probe, Quantity, RunConfig, Site, StepError};
 use crate::network1d::{Network, Simulation, SolverOptions};
 use crate::stenosis2d::{
-    self, Flow, LesionShape, LesionSolver, LesionSpec, MeshSpec, SolveError, SpecError, Vessel,
-    Waveform,
+    self, Flow, LesionShape, LesionSpec, MeshSpec, PeriodicRun, SolveError, SpecError, TimeSample,
+    Vessel, Waveform,
 };
 use crate::units::{pa_to_mmhg, ML_M3, MMHG_PA, MM_M};
 
@@ -1359,6 +1359,18 @@ struct Cycle {
     q: Vec<f64>,
 }
 
+impl Cycle {
+    /// P_a is the inlet pressure, P_d the probe's.
+    fn from_samples(samples: &[TimeSample]) -> Cycle {
+        Cycle {
+            t: samples.iter().map(|s| s.t).collect(),
+            p_a: samples.iter().map(|s| s.p_in).collect(),
+            p_d: samples.iter().map(|s| s.p_probe).collect(),
+            q: samples.iter().map(|s| s.q).collect(),
+        }
+    }
+}
+
 /// Times the 2D step count per cycle may be doubled when a run diverges (100 → 200 → 400 with
 /// the default settings).
 pub const MAX_STEP_DOUBLINGS: u32 = 2;
@@ -1418,8 +1430,8 @@ fn run_state_steps(
         .map_err(|e| case_err(SpecError::Mesh(e)))?;
     let n = steps_per_cycle as usize;
     let dt = w.period / n as f64;
-    let mut solver =
-        LesionSolver::new(&model, dt, case.newton, faer::Par::Seq).map_err(solve_err)?;
+    let mut sim =
+        stenosis2d::Simulation::new(model, dt, case.newton, faer::Par::Seq).map_err(solve_err)?;
     // Start at the waveform sample whose flow is closest to the mean (and positive), from the
     // steady solution there: no jump in flow at the first step, no steady solve of backflow.
     let q_bar = w.q[1..].iter().sum::<f64>() / (w.q.len() - 1) as f64;
@@ -1427,50 +1439,30 @@ fn run_state_steps(
         .filter(|&i| w.q[i] > 0.0)
         .min_by(|&a, &b| (w.q[a] - q_bar).abs().total_cmp(&(w.q[b] - q_bar).abs()))
         .map_or(0.0, |i| w.t[i]);
-    let (q0, p0) = w.at(t_start);
-    let (mut st, stats) = solver
-        .solve_steady(&model, q0, p0, t_start)
-        .map_err(solve_err)?;
-    let mut iterations = stats.iterations as u64;
-    let out0 = model.outputs(&st.x);
-    // Two cycle buffers, the current and the previous, sized once.
-    let mut cur = Cycle {
-        t: vec![0.0; n + 1],
-        p_a: vec![0.0; n + 1],
-        p_d: vec![0.0; n + 1],
-        q: vec![0.0; n + 1],
-    };
-    let mut prev = Cycle {
-        t: vec![0.0; n + 1],
-        p_a: vec![0.0; n + 1],
-        p_d: vec![0.0; n + 1],
-        q: vec![0.0; n + 1],
-    };
-    (cur.t[n], cur.p_a[n], cur.p_d[n], cur.q[n]) = (t_start, out0.p_in, out0.p_probe, q0);
+    // The reattachment is read at the step of the cycle with the largest inflow.
     let k_peak = (1..=n)
         .max_by(|a, b| {
             let q = |k: usize| w.at(t_start + k as f64 * dt).0;
             q(*a).total_cmp(&q(*b))
         })
         .unwrap_or(n);
-    let mut reattachment = None;
-    let cycles = l.cycles as usize;
-    for cycle in 0..cycles {
-        std::mem::swap(&mut cur, &mut prev);
-        (cur.t[0], cur.p_a[0], cur.p_d[0], cur.q[0]) =
-            (prev.t[n], prev.p_a[n], prev.p_d[n], prev.q[n]);
-        for k in 1..=n {
-            let t = t_start + (cycle * n + k) as f64 * dt;
-            let (q, p) = w.at(t);
-            let rep = solver.step(&model, &mut st, q, p).map_err(solve_err)?;
-            iterations += rep.stats.iterations as u64;
-            (cur.t[k], cur.p_a[k], cur.p_d[k], cur.q[k]) =
-                (t, rep.outputs.p_in, rep.outputs.p_probe, q);
-            if cycle + 1 == cycles && k == k_peak {
-                reattachment = model.separation(&st.x).1;
-            }
-        }
-    }
+    let run = sim
+        .run_periodic(
+            w,
+            &PeriodicRun {
+                t_start,
+                cycles: l.cycles,
+                steps_per_cycle,
+                separation_step: Some(k_peak as u32),
+            },
+        )
+        .map_err(solve_err)?;
+    let reattachment = run.separation.and_then(|s| s.1);
+    // P_a − P_d over the last two cycles (lesion2d.cycles ≥ 2 is validated)
+    let dp = run
+        .periodicity(|s| s.p_in - s.p_probe)
+        .ok_or_else(|| field_err("lesion2d.cycles", "≥ 2", l.cycles))?;
+    let cur = Cycle::from_samples(&run.last_cycle);
     let index_err = |cause| StudyError::Index {
         case: id.to_owned(),
         state: state.name(),
@@ -1478,13 +1470,9 @@ fn run_state_steps(
     };
     let rec = Record::new(&cur.t, &cur.p_a, &cur.p_d, w.period).map_err(index_err)?;
     let f = ffr(&rec).map_err(index_err)?;
-    let dp = |c: &Cycle, k: usize| c.p_a[k] - c.p_d[k];
-    let cycle_change_dp = (0..=n)
-        .map(|k| (dp(&cur, k) - dp(&prev, k)).abs())
-        .fold(0.0, f64::max);
-    let mean_dp = |c: &Cycle| (1..=n).map(|k| dp(c, k)).sum::<f64>() / n as f64;
-    let (m_cur, m_prev) = (mean_dp(&cur), mean_dp(&prev));
-    let peak = (0..=n).map(|k| dp(&cur, k)).fold(f64::MIN, f64::max);
+    let peak = (0..=n)
+        .map(|k| cur.p_a[k] - cur.p_d[k])
+        .fold(f64::MIN, f64::max);
     let q_mean = cur.q[1..].iter().sum::<f64>() / n as f64;
     let d = 2.0 * l.radius_mm * MM_M;
     let zc = case.vessel.lesion_centre();
@@ -1494,8 +1482,8 @@ fn run_state_steps(
         dp_mean_mmhg: pa_to_mmhg(f.p_a_mean_pa - f.p_d_mean_pa),
         dp_peak_mmhg: pa_to_mmhg(peak),
         q_mean_ml_s: q_mean / ML_M3,
-        cycle_change_dp_mmhg: pa_to_mmhg(cycle_change_dp),
-        cycle_change_dp_mean_rel: ((m_cur - m_prev) / m_cur).abs(),
+        cycle_change_dp_mmhg: pa_to_mmhg(dp.max_change),
+        cycle_change_dp_mean_rel: dp.mean_change_rel,
         reattachment_z_over_d: reattachment.map(|z| (z - zc) / d),
         young_tsai_dp_mmhg: pa_to_mmhg(young_tsai_dp(
             l,
@@ -1504,7 +1492,7 @@ fn run_state_steps(
             q_mean,
             case.rheology.mu_reference(),
         )),
-        newton_iterations: iterations,
+        newton_iterations: run.iterations,
         steps_per_cycle,
     };
     Ok((cur, result, f.value))

@@ -17,7 +17,6 @@ use super::scenario::Scenario;
 use super::setup;
 use super::CosimError;
 use crate::msgs::{flags, InterfaceState, LesionResponse, Participant, StepTiming};
-use crate::stenosis2d::LesionState;
 use crate::transport::Link;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -55,7 +54,7 @@ fn serve<L: Link>(
     // Handshake first so that the 1D side learns early that we exist; then build the model
     // while it warms up.
     link.handshake(s.transport.handshake_timeout())?;
-    let (model, mut solver) = setup::lesion_model(s)?;
+    let mut sim = setup::lesion_simulation(s)?;
     let substeps = s.substeps_2d();
     let timeout = s.transport.exchange_timeout();
     let mut report = Local2dReport {
@@ -63,10 +62,10 @@ fn serve<L: Link>(
         steps: 0,
         solver_steps: 0,
         restores: 0,
-        dofs: model.dofs(),
+        dofs: sim.model().dofs(),
     };
-    let mut state: Option<LesionState> = None;
-    let mut checkpoint = model.zero_state(0.0);
+    let mut started = false;
+    let mut checkpoint = sim.checkpoint();
     // (Q, P_out) at the window start and at the end of the last state received.
     let mut start = (0.0, 0.0);
     let mut last_end = (0.0, 0.0);
@@ -99,17 +98,13 @@ fn serve<L: Link>(
             return Ok(report);
         }
         let solve = Instant::now();
-        let st = match &mut state {
-            Some(st) => st,
-            None => {
-                let t0 = msg.time_s - msg.dt_s;
-                let (st, _) = solver
-                    .solve_steady(&model, msg.q_in_m3_s, msg.p_distal_pa, t0)
-                    .map_err(|source| CosimError::Solve2d { source })?;
-                last_end = (msg.q_in_m3_s, msg.p_distal_pa);
-                state.insert(st)
-            }
-        };
+        if !started {
+            let t0 = msg.time_s - msg.dt_s;
+            sim.start_steady(msg.q_in_m3_s, msg.p_distal_pa, t0)
+                .map_err(|source| CosimError::Solve2d { source })?;
+            last_end = (msg.q_in_m3_s, msg.p_distal_pa);
+            started = true;
+        }
         if msg.iteration == 0 && current_step != Some(msg.step) {
             if current_step.is_some() {
                 link.send(&timing)?;
@@ -121,10 +116,10 @@ fn serve<L: Link>(
                 ..Default::default()
             };
             current_step = Some(msg.step);
-            checkpoint.clone_from(st);
+            sim.checkpoint_into(&mut checkpoint);
             start = last_end;
         } else if msg.flags & flags::RESTORED != 0 {
-            st.clone_from(&checkpoint);
+            sim.restore(&checkpoint);
             report.restores += 1;
         }
         timing.exchange_ns += waited;
@@ -136,8 +131,7 @@ fn serve<L: Link>(
             let q = start.0 + w * (end.0 - start.0);
             let p = start.1 + w * (end.1 - start.1);
             rep = Some(
-                solver
-                    .step(&model, st, q, p)
+                sim.step(q, p)
                     .map_err(|source| CosimError::Solve2d { source })?,
             );
             report.solver_steps += 1;

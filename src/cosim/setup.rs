@@ -7,7 +7,7 @@ use crate::network1d::lumped::{PressureDrop, YoungTsai};
 use crate::network1d::network::LinkSpec;
 use crate::network1d::{builtin, io, Network, SolverOptions};
 use crate::stenosis2d::{
-    LesionModel, LesionShape, LesionSolver, LesionSpec, MeshSpec, NewtonParams, Rheology, Vessel,
+    LesionShape, LesionSpec, MeshSpec, NewtonParams, Rheology, Simulation, Vessel,
 };
 use crate::units::MM_M;
 use std::f64::consts::PI;
@@ -198,16 +198,15 @@ pub fn lesion_spec(
     Ok(spec)
 }
 
-/// The 2D model and its stepper at the scenario's 2D time step.
-pub fn lesion_model(s: &Scenario) -> Result<(LesionModel, LesionSolver), CosimError> {
+/// The 2D simulation of a scenario at its 2D time step.
+pub fn lesion_simulation(s: &Scenario) -> Result<Simulation, CosimError> {
     let (net, site) = coupled_network(s)?;
     let spec = lesion_spec(s, &site, net.blood.density)?;
     let model = spec
         .model(&spec.mesh)
         .map_err(|e| CosimError::Case(e.into()))?;
-    let solver = LesionSolver::new(&model, s.lesion.dt_s, spec.newton, faer::Par::Seq)
-        .map_err(|source| CosimError::Solve2d { source })?;
-    Ok((model, solver))
+    Simulation::new(model, s.lesion.dt_s, spec.newton, faer::Par::Seq)
+        .map_err(|source| CosimError::Solve2d { source })
 }
 
 /// The Young–Tsai linearisation at flow `q` [m³/s] in the coupling vector's units

@@ -1,10 +1,16 @@
 //! A case of `hemocosim local2d`: the validated [`LesionSpec`] of a case file with the inputs it
 //! came from, and the runner that solves it and fills a [`Summary`].
+//!
+//! Stages of [`Case::run_at`]: build the model at the requested resolution → a [`Simulation`] →
+//! steady flow: one steady solve; waveform: [`Simulation::run_periodic`] from the steady
+//! solution at t = 0, separation and reattachment at the last cycle's peak inflow → the summary
+//! figures of the final state and of the last cycle.
 
 use super::file::CaseFile;
 use super::mesh::{MeshError, MeshSpec};
 use super::model::{LesionModel, LesionState};
-use super::solver::{LesionSolver, SolveError};
+use super::simulation::{PeriodicRun, Simulation};
+use super::solver::SolveError;
 use super::spec::{Flow, LesionSpec};
 use super::summary::{Summary, TimeSample};
 
@@ -52,7 +58,6 @@ impl Case {
         let t0 = std::time::Instant::now();
         let spec = &self.spec;
         let model = spec.model(mesh)?;
-        let par = spec.par();
         let d = spec.vessel.diameter();
         let zc = spec.vessel.lesion_centre();
         let (q_mean, dt) = match &spec.flow {
@@ -62,56 +67,45 @@ impl Case {
                 w.period / spec.steps_per_cycle as f64,
             ),
         };
-        let mut solver = LesionSolver::new(&model, dt, spec.newton, par)?;
-        let (q0, p0) = match &spec.flow {
-            Flow::Steady { q, p_out } => (*q, *p_out),
-            Flow::Waveform(w) => w.at(0.0),
-        };
-        let (mut state, stats) = solver.solve_steady(&model, q0, p0, 0.0)?;
-        let mut iterations = stats.iterations as u64;
-        let mut factorizations = stats.factorizations as u64;
-        let mut ddp_dq = solver.ddp_dq(&model);
-        let mut series = Vec::new();
-        let mut wss_max_cycle: f64 = 0.0;
-        let mut peak_separation = (None, None);
-        if let Flow::Waveform(w) = &spec.flow {
-            let n = spec.steps_per_cycle as u64;
-            let total = n * spec.cycles as u64;
-            // Separation and reattachment are reported at the last cycle's peak inflow.
-            let k_peak = (total - n + 1..=total)
-                .max_by(|a, b| w.at(*a as f64 * dt).0.total_cmp(&w.at(*b as f64 * dt).0));
-            for k in 1..=total {
-                let t = k as f64 * dt;
-                let (q, p) = w.at(t);
-                let rep = solver.step(&model, &mut state, q, p)?;
-                if Some(k) == k_peak {
-                    peak_separation = model.separation(&state.x);
-                }
-                iterations += rep.stats.iterations as u64;
-                factorizations += rep.stats.factorizations as u64;
-                ddp_dq = rep.ddp_dq;
-                if k > total - n {
-                    let o = rep.outputs;
-                    wss_max_cycle = wss_max_cycle.max(o.wss_max);
-                    series.push(TimeSample {
-                        t,
-                        q,
-                        p_in: o.p_in,
-                        p_out: o.p_out,
-                        dp: o.dp,
-                        p_probe: o.p_probe,
-                        wss_max: o.wss_max,
-                        iterations: rep.stats.iterations,
-                    });
-                }
+        let mut sim = Simulation::new(model, dt, spec.newton, spec.par())?;
+        let (iterations, factorizations, ddp_dq, series, separation) = match &spec.flow {
+            Flow::Steady { q, p_out } => {
+                let stats = sim.start_steady(*q, *p_out, 0.0)?;
+                let separation = sim.model().separation(&sim.state().x);
+                (
+                    u64::from(stats.iterations),
+                    u64::from(stats.factorizations),
+                    sim.ddp_dq(),
+                    Vec::new(),
+                    separation,
+                )
             }
-        }
-        let out = model.outputs(&state.x);
-        let (sep, reat) = if series.is_empty() {
-            model.separation(&state.x)
-        } else {
-            peak_separation
+            Flow::Waveform(w) => {
+                let n = u64::from(spec.steps_per_cycle);
+                let total = n * u64::from(spec.cycles);
+                // Separation and reattachment are reported at the last cycle's peak inflow.
+                let k_peak = (total - n + 1..=total)
+                    .max_by(|a, b| w.at(*a as f64 * dt).0.total_cmp(&w.at(*b as f64 * dt).0));
+                let run = sim.run_periodic(
+                    w,
+                    &PeriodicRun {
+                        t_start: 0.0,
+                        cycles: spec.cycles,
+                        steps_per_cycle: spec.steps_per_cycle,
+                        separation_step: k_peak.map(|k| (k - (total - n)) as u32),
+                    },
+                )?;
+                (
+                    run.iterations,
+                    run.factorizations,
+                    run.ddp_dq,
+                    run.steps().to_vec(),
+                    run.separation.unwrap_or((None, None)),
+                )
+            }
         };
+        let out = sim.outputs();
+        let (sep, reat) = separation;
         let mean = |f: fn(&TimeSample) -> f64| {
             if series.is_empty() {
                 None
@@ -126,6 +120,7 @@ impl Case {
         let mu_ref = spec.rheology.mu_reference();
         let r_in = spec.vessel.wall_radius(0.0);
         let u_mean = q_mean / (std::f64::consts::PI * r_in * r_in);
+        let (model, state) = sim.into_parts();
         let summary = Summary {
             dp_pa: out.dp,
             cells: model.mesh.cells(),
@@ -136,7 +131,7 @@ impl Case {
             wss_max_pa: if series.is_empty() {
                 out.wss_max
             } else {
-                wss_max_cycle
+                series.iter().fold(0.0, |m: f64, s| m.max(s.wss_max))
             },
             wss_throat_pa: out.wss_throat,
             p_in_pa: out.p_in,

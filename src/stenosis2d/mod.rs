@@ -4,20 +4,23 @@
 //! Stages: a [`LesionSpec`] (validated SI: geometry, blood, flow, mesh, solver, outputs; read
 //! from a TOML case file by [`CaseFile`] or built directly) → [`LesionSpec::model`]: the
 //! [`geometry::Vessel`] gives R(z), [`mesh::Mesh`] builds a wall-fitted P2 mesh and
-//! [`LesionModel`] sets up the Taylor–Hood pattern and boundary data → [`LesionSolver`] solves
-//! steady (Newton with flow continuation) or advances a [`LesionState`] one BDF2 step at a time
-//! (the coupling and FMU use this) → [`output`] writes `summary.json` ([`Summary`]), the series
-//! and VTK files. [`Case`] is the `hemocosim local2d` runner over these.
+//! [`LesionModel`] sets up the Taylor–Hood pattern and boundary data → a [`Simulation`] (model,
+//! [`LesionSolver`] and [`LesionState`]) solves the steady flow (Newton with flow continuation)
+//! and advances one BDF2 step at a time, or runs a periodic waveform → [`output`] writes
+//! `summary.json` ([`Summary`]), the series and VTK files. [`Case`] is the `hemocosim local2d`
+//! runner over these.
 //!
-//! Stepping API for coupling and co-simulation (state, stepper and parameters apart):
+//! Stepping, as the coupling and the FMU use it:
 //! ```text
-//! let model = spec.model(&spec.mesh)?;                       // or LesionModel::new(..)
-//! let mut solver = LesionSolver::new(&model, dt, spec.newton, Par::Seq)?;
-//! let (mut state, _) = solver.solve_steady(&model, q0, p_out0, t0)?;   // initial condition
-//! let saved = state.clone();                                 // checkpoint (FMU get state)
-//! let rep = solver.step(&model, &mut state, q, p_out)?;      // one BDF2 step to t + dt
+//! let spec = LesionSpec { vessel, rheology, ..LesionSpec::default() };
+//! spec.validate()?;
+//! let model = spec.model(&spec.mesh)?;
+//! let mut sim = Simulation::new(model, dt, spec.newton, spec.par())?;
+//! sim.start_steady(q0, p_out0, t0)?;                 // the initial condition
+//! sim.checkpoint_into(&mut saved);                   // checkpoint (FMU get state)
+//! let rep = sim.step(q, p_out)?;                      // one BDF2 step to t + dt
 //! rep.outputs.dp; rep.ddp_dq; rep.to_response(step, iteration); // msgs::LesionResponse
-//! state.clone_from(&saved);                                  // restore (implicit iteration)
+//! sim.restore(&saved);                               // restore (implicit iteration)
 //! ```
 //! A failed step leaves the state unchanged and reports time and residual.
 
@@ -33,6 +36,7 @@ pub mod mesh;
 pub mod model;
 pub mod output;
 pub mod rheology;
+pub mod simulation;
 pub mod solver;
 pub mod spec;
 pub mod summary;
@@ -45,6 +49,7 @@ pub use geometry::{LesionShape, SeverityKind, Vessel};
 pub use mesh::{Mesh, MeshSpec};
 pub use model::{InletProfile, LesionModel, LesionState, Outputs};
 pub use rheology::Rheology;
+pub use simulation::{PeriodicResult, PeriodicRun, Periodicity, Simulation};
 pub use solver::{LesionSolver, NewtonParams, SolveError, StepReport};
 pub use spec::{Flow, InletSpec, LesionSpec, SpecError};
 pub use summary::{Summary, TimeSample};
