@@ -5,13 +5,14 @@
 //! The library is organised by concern (see the README's architecture section):
 //! - [`network1d`]: the 1D arterial network solver (LCG and MUSCL schemes, junctions, outlets);
 //! - [`stenosis2d`]: the 2D axisymmetric lesion model (Navier–Stokes, four rheologies);
-//! - [`clinical`]: FFR, iFR (wave-free window) and pressure drop from pressure waveforms, and the
-//!   study's tables and figures;
+//! - [`clinical`]: FFR, iFR (wave-free window) and pressure drop from pressure waveforms;
 //! - [`coupling`]: explicit and implicit (Aitken, IQN-ILS) coupling windows, subcycling;
 //! - [`cosim`]: the co-simulation — 1D and 2D participants over a transport, recorded to MCAP;
 //! - [`transport`]: the bus between participants, one [`transport::Link`] trait over in-process,
 //!   iceoryx2 and zenoh backends;
 //! - [`record`]: MCAP recording of every channel of a run, and the reader replay builds on;
+//! - [`study`]: the seed's study (1D network → 2D lesion → indices; resumable job queue, one-way
+//!   and two-way) and its tables, figures and summary;
 //! - [`heart`]: lumped heart (time-varying elastance ventricle, valves) and its Windkessel load;
 //! - [`severity`]: what a stenosis severity number means (area or diameter reduction);
 //! - [`units`]: unit conversions at the edges (everything inside is SI);
@@ -31,5 +32,6 @@ pub mod network1d;
 pub mod record;
 pub mod severity;
 pub mod stenosis2d;
+pub mod study;
 pub mod transport;
 pub mod units;

@@ -12,8 +12,8 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use hemocosim::clinical::study::{run_study, CaseRecord, Study, StudyReport};
-use hemocosim::clinical::study_output::{
+use hemocosim::study::{run_study, CaseRecord, Study, StudyReport};
+use hemocosim::study::output::{
     read_study_csv, Geometry, Rheology, StudyCase, STUDY_COLUMNS, TABLE1_COLUMNS,
 };
 use hemocosim::network1d::lumped::{PressureDrop, YoungTsai};

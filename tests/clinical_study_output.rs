@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use hemocosim::clinical::study_output::{
+use hemocosim::study::output::{
     fig10_dp, fig5_waveforms, fig8_ffr, fig9_ifr, parse_study_csv, read_study_csv, read_table1_csv,
     study_csv, summary_table, write_study_csv, write_study_outputs, write_table1_csv, Figure,
     Geometry, Rheology, SeverityKind, StudyCase, StudyOutputError, Table1Row, FIGURE_HEIGHT,

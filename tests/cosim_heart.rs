@@ -7,7 +7,7 @@ use cosim_util::*;
 use hemocosim::cosim::{run_in_process, InletKind, Net1dOptions, Scenario, Summary};
 use hemocosim::heart::DEFAULT_PERIOD;
 use hemocosim::msgs::RunId;
-use hemocosim::record::replay::drive::{drive, DriveOptions, Driven};
+use hemocosim::cosim::drive::{drive, DriveOptions, Driven};
 use std::time::Duration;
 
 /// The cheap coupled scenario with the heart at the inlet: 10 ms windows and 2D steps (80 per

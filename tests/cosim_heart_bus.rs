@@ -10,7 +10,7 @@ use hemocosim::cosim::{run_in_process, InletKind, Net1dOptions, Scenario, Scheme
 use hemocosim::msgs::{
     flags, HeartLoad, HeartOutput, InterfaceState, Participant, RunHeader, RunId,
 };
-use hemocosim::record::replay::drive::{drive, DriveOptions, Driven};
+use hemocosim::cosim::drive::{drive, DriveOptions, Driven};
 use hemocosim::record::RecordedRun;
 use std::path::Path;
 use std::time::{Duration, Instant};

@@ -14,15 +14,10 @@
 //!    ([`wave_free`]);
 //! 4. average with the trapezoidal rule, interpolating linearly at window edges.
 //!
-//! [`study`] runs the seed's study (1D network → pulsatile 2D lesion → indices, resumable, in
-//! parallel); [`study_output`] writes its result tables, figures and summary.
-//!
 //! All pressures are absolute or gauge, in Pa, as long as both waveforms use the same reference.
 
 mod indices;
 mod record;
-pub mod study;
-pub mod study_output;
 mod wave_free;
 
 pub use indices::{ffr, ifr, pressure_drop, Ffr, Ifr, PressureDrop, FFR_CUTOFF, IFR_CUTOFF};

@@ -19,7 +19,7 @@
 //! [`RemoteHeart`] is the 1D side's end, an [`AorticHeart`] like the local heart, so the 1D
 //! numbers are the same bit for bit; [`run_heart`] is the heart participant's loop.
 
-use super::net1d::HEARTBEAT;
+use super::pacing::Heartbeat;
 use super::scenario::Scenario;
 use super::CosimError;
 use crate::heart::{AorticHeart, CoupledError, HeartSolver, HeartState, HeartStep, LinearLoad};
@@ -224,8 +224,7 @@ fn serve<L: Link>(
         restores: 0,
         state,
     };
-    let mut beat = 1u64;
-    let mut last_beat = Instant::now();
+    let mut heartbeat = Heartbeat::new();
     loop {
         if stop.load(Ordering::Relaxed) {
             return Err(CosimError::Interrupted);
@@ -282,10 +281,6 @@ fn serve<L: Link>(
         };
         link.send(&out)?;
         answer = Some((trial, out));
-        if last_beat.elapsed() >= HEARTBEAT {
-            link.heartbeat(beat)?;
-            beat += 1;
-            last_beat = Instant::now();
-        }
+        heartbeat.tick(link)?;
     }
 }

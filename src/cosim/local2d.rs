@@ -8,14 +8,17 @@
 //! 3. iteration 0 of a new step: the previous step is accepted — send its timing, checkpoint the
 //!    state, and take the previous state's values as this window's start;
 //!    [`flags::RESTORED`]: restore the checkpoint (another implicit iteration of the window);
-//! 4. step the solver `window / Δt_2d` times, reading flow and outlet pressure linearly in time
-//!    between the window's start and end (subcycling);
+//! 4. step the solver `window / Δt_2d` times, reading flow and outlet (distal) pressure
+//!    linearly in time between the window's start and end (subcycling,
+//!    [`WindowInterpolant::at_fraction`] over the interface vector of [`super::interface`]);
 //! 5. answer with [`StepReport::to_response`](crate::stenosis2d::StepReport::to_response).
 
-use super::net1d::HEARTBEAT;
+use super::interface::{InterfaceSample, Y_LEN, Y_P_DISTAL, Y_Q};
+use super::pacing::Heartbeat;
 use super::scenario::Scenario;
 use super::setup;
 use super::CosimError;
+use crate::coupling::WindowInterpolant;
 use crate::msgs::{flags, InterfaceState, LesionResponse, Participant, StepTiming};
 use crate::stenosis2d::LesionState;
 use crate::transport::Link;
@@ -67,17 +70,22 @@ fn serve<L: Link>(
     };
     let mut state: Option<LesionState> = None;
     let mut checkpoint = model.zero_state(0.0);
-    // (Q, P_out) at the window start and at the end of the last state received.
-    let mut start = (0.0, 0.0);
-    let mut last_end = (0.0, 0.0);
+    // The interface vector at the window start and end; `last_end`: the end of the last state
+    // received (the next window's start).
+    let mut window = WindowInterpolant {
+        t0: 0.0,
+        t1: 0.0,
+        start: vec![0.0; Y_LEN],
+        end: vec![0.0; Y_LEN],
+    };
+    let mut last_end = [0.0; Y_LEN];
     let mut last = LesionResponse::default();
     let mut timing = StepTiming {
         participant: Participant::Local2d,
         ..Default::default()
     };
     let mut current_step: Option<u64> = None;
-    let mut beat = 1u64;
-    let mut last_beat = Instant::now();
+    let mut heartbeat = Heartbeat::new();
     loop {
         if stop.load(Ordering::Relaxed) {
             return Err(CosimError::Interrupted);
@@ -106,7 +114,7 @@ fn serve<L: Link>(
                 let (st, _) = solver
                     .solve_steady(&model, msg.q_in_m3_s, msg.p_distal_pa, t0)
                     .map_err(|source| CosimError::Solve2d { source })?;
-                last_end = (msg.q_in_m3_s, msg.p_distal_pa);
+                last_end = InterfaceSample::from_state(&msg).to_y();
                 state.insert(st)
             }
         };
@@ -122,19 +130,21 @@ fn serve<L: Link>(
             };
             current_step = Some(msg.step);
             checkpoint.clone_from(st);
-            start = last_end;
+            window.start.copy_from_slice(&last_end);
         } else if msg.flags & flags::RESTORED != 0 {
             st.clone_from(&checkpoint);
             report.restores += 1;
         }
         timing.exchange_ns += waited;
         timing.iterations = msg.iteration + 1;
-        let end = (msg.q_in_m3_s, msg.p_distal_pa);
+        window.t0 = msg.time_s - msg.dt_s;
+        window.t1 = msg.time_s;
+        window.end.copy_from_slice(&InterfaceSample::from_state(&msg).to_y());
         let mut rep = None;
         for j in 1..=substeps {
             let w = f64::from(j) / f64::from(substeps);
-            let q = start.0 + w * (end.0 - start.0);
-            let p = start.1 + w * (end.1 - start.1);
+            let q = window.at_fraction(Y_Q, w);
+            let p = window.at_fraction(Y_P_DISTAL, w);
             rep = Some(
                 solver
                     .step(&model, st, q, p)
@@ -142,17 +152,13 @@ fn serve<L: Link>(
             );
             report.solver_steps += 1;
         }
-        last_end = end;
+        last_end.copy_from_slice(&window.end);
         let rep = rep.expect("at least one 2D step per window");
         let mut r = rep.to_response(msg.step, msg.iteration);
         r.time_s = msg.time_s;
         timing.solve_ns += solve.elapsed().as_nanos() as u64;
         link.send(&r)?;
         last = r;
-        if last_beat.elapsed() >= HEARTBEAT {
-            link.heartbeat(beat)?;
-            beat += 1;
-            last_beat = Instant::now();
-        }
+        heartbeat.tick(link)?;
     }
 }

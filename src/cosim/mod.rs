@@ -34,9 +34,14 @@
 //! the code that two processes run over iceoryx2 or zenoh — which is why the numbers are the
 //! same bit for bit over every transport: no numerical decision depends on timing.
 
+pub mod drive;
 pub mod heart;
+pub mod interface;
 pub mod local2d;
 pub mod net1d;
+pub mod overrides;
+pub mod pacing;
+pub mod process;
 pub mod scenario;
 pub mod setup;
 pub mod summary;

@@ -200,10 +200,3 @@ pub fn lesion_model(s: &Scenario) -> Result<(LesionModel, LesionSolver), CosimEr
         .map_err(|source| CosimError::Solve2d { source })?;
     Ok((model, solver))
 }
-
-/// The Young–Tsai linearisation at flow `q` [m³/s] in the coupling vector's units
-/// (see [`super::net1d`]): `[ΔP [Pa], Q [mL/s], dΔP/dQ [Pa·s/mL]]`.
-pub(crate) fn young_tsai_x(site: &LesionSite, net: &Network, q: f64) -> [f64; 3] {
-    let (dp, slope) = site.young_tsai.pressure_drop(q, 0.0, &net.blood);
-    [dp, q * 1e6, slope * 1e-6]
-}

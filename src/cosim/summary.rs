@@ -26,6 +26,26 @@ pub fn physiological_state(s: &Scenario) -> String {
 }
 
 /// The results of a coupled run (`DIR/summary.json`). Pressures in Pa unless the key says mmHg.
+/// The heart's indices gathered over one beat (the 1D inlet's pressure, the valve's flow).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BeatRecord {
+    /// Largest 1D inlet (aortic-root) pressure [Pa].
+    pub p_sys: f64,
+    /// Smallest 1D inlet pressure [Pa].
+    pub p_dia: f64,
+    /// Aortic-valve volume ∫Q_av dt [m³].
+    pub stroke_volume: f64,
+}
+
+impl BeatRecord {
+    /// No beat yet: extremes that any pressure replaces, no volume.
+    pub const EMPTY: BeatRecord = BeatRecord {
+        p_sys: f64::MIN,
+        p_dia: f64::MAX,
+        stroke_volume: 0.0,
+    };
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// Whole-cycle mean P_d / mean P_a over the last coupled cycle (dimensionless).
@@ -137,7 +157,7 @@ pub(crate) struct Inputs<'a> {
     pub coupled_wall_s: f64,
     pub wall_s: f64,
     pub site: &'a LesionSite,
-    pub heart: Option<super::net1d::BeatRecord>,
+    pub heart: Option<BeatRecord>,
 }
 
 /// The `q`-quantile (0–1) of sorted data, nearest rank.

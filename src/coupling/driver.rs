@@ -26,7 +26,12 @@ impl WindowInterpolant {
 
     /// Component `i` at time `t` (clamped to the window).
     pub fn at(&self, i: usize, t: f64) -> f64 {
-        let w = ((t - self.t0) / (self.t1 - self.t0)).clamp(0.0, 1.0);
+        self.at_fraction(i, ((t - self.t0) / (self.t1 - self.t0)).clamp(0.0, 1.0))
+    }
+
+    /// Component `i` at the fraction `w` ∈ [0, 1] of the window: what a participant that
+    /// subcycles `n` steps reads at step `j` with `w = j / n` (exact at the window's end).
+    pub fn at_fraction(&self, i: usize, w: f64) -> f64 {
         self.start[i] + w * (self.end[i] - self.start[i])
     }
 }

@@ -143,6 +143,52 @@ impl HeartInletFile {
         self.heart.validate()?;
         self.inlet.validate()
     }
+
+    /// Reads and validates the heart file at `path`.
+    pub fn load(path: &std::path::Path) -> Result<Self, HeartFileError> {
+        let text = std::fs::read_to_string(path).map_err(|source| HeartFileError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let file: HeartInletFile = toml::from_str(&text).map_err(|e| HeartFileError::Toml {
+            path: path.to_path_buf(),
+            detail: e.message().to_string(),
+        })?;
+        file.validate().map_err(|source| HeartFileError::Param {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Ok(file)
+    }
+}
+
+/// Why a heart file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum HeartFileError {
+    /// The file could not be read.
+    #[error("cannot read the heart file {}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// TOML syntax, an unknown key or a value of the wrong type.
+    #[error("{}: {detail}", path.display())]
+    Toml {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The parser's message.
+        detail: String,
+    },
+    /// A parameter is out of range.
+    #[error("heart file {}: {source}", path.display())]
+    Param {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The parameter at fault.
+        source: ParamError,
+    },
 }
 
 /// Why a coupled step failed.

@@ -84,7 +84,8 @@ mod windkessel;
 pub use activation::Activation;
 pub use coupled::{
     intramyocardial_scales, run_heart_driven, AorticHeart, CoupledError, CouplingParams, HeartBeat,
-    HeartDrivenConfig, HeartDrivenReport, HeartInlet, HeartInletFile, InletCoupling, InletStep,
+    HeartDrivenConfig, HeartDrivenReport, HeartFileError, HeartInlet, HeartInletFile, InletCoupling,
+    InletStep,
     Intramyocardial,
 };
 pub use params::{Atrium, HeartParams, ParamError, Valve, Ventricle, Windkessel3, DEFAULT_PERIOD};

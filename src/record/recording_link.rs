@@ -57,7 +57,9 @@ impl<L: Link> RecordingLink<L> {
         self.recorder
             .borrow_mut()
             .record_at(msg, now, now)
-            .map_err(|source| LinkError::Recording { source })
+            .map_err(|source| LinkError::Recording {
+                source: Box::new(source),
+            })
     }
 }
 
@@ -103,7 +105,9 @@ impl<L: Link> Link for RecordingLink<L> {
         self.recorder
             .borrow_mut()
             .tick()
-            .map_err(|source| LinkError::Recording { source })?;
+            .map_err(|source| LinkError::Recording {
+                source: Box::new(source),
+            })?;
         self.link.wait(timeout)
     }
 
@@ -118,7 +122,9 @@ impl<L: Link> Link for RecordingLink<L> {
     fn close(self) -> Result<(), LinkError> {
         let (link, recorder) = self.into_parts();
         let closed = link.close();
-        finish_shared(recorder).map_err(|source| LinkError::Recording { source })?;
+        finish_shared(recorder).map_err(|source| LinkError::Recording {
+                source: Box::new(source),
+            })?;
         closed
     }
 }

@@ -17,8 +17,9 @@
 //!    the link open for [`ReplayOptions::linger`] (or until the partner leaves) so that
 //!    subscribers can take the last messages;
 //! 4. **export** — [`export_csv`] writes one CSV per selected channel instead;
-//! 5. **drive** — [`drive::drive`] runs one participant live against the other's recorded
-//!    messages instead of publishing them, and compares its outputs with the recorded ones.
+//!
+//! Driving one participant live against the other's recorded messages (`--drive`) is the
+//! co-simulation's: `cosim::drive`, next to the participants it runs.
 //!
 //! # Who receives a replay
 //! The replayer is a [`Link`] user like any participant: it opens its link as
@@ -36,7 +37,6 @@
 //! partner is the recorded participant. Every other message is sent exactly as recorded: the
 //! JSON in the file decodes bit for bit into the `msgs` type.
 
-pub mod drive;
 
 use super::{Damage, ReadError, RecordedRun};
 use crate::msgs::{Participant, RunHeader, Topic};

@@ -93,12 +93,13 @@ pub enum LinkError {
         /// The codec's message.
         detail: String,
     },
-    /// Recording the traffic failed.
+    /// Recording the traffic failed (a wrapper link that records, such as
+    /// `record::RecordingLink`, reports its recorder's error here).
     #[error("recording failed: {source}")]
     Recording {
         /// The recorder's error.
         #[source]
-        source: crate::record::RecordError,
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// The link was used after it was closed.
     #[error("the link is closed")]

@@ -1,18 +1,33 @@
 //! The co-simulation on the command line: `hemocosim run` (the supervisor) and the
 //! `--couple RUN_ID` mode of `hemocosim net1d`, `hemocosim local2d` and `hemocosim heart` (the
-//! participants).
+//! participants). Parse, one library call (`hemocosim::cosim::process`), print.
 
 use anyhow::{bail, Context, Result};
-use hemocosim::cosim::{
-    self, InletKind, Net1dOptions, Scenario, SchemeName, Summary, TransportKind,
-};
+use hemocosim::cosim::overrides::Overrides;
+use hemocosim::cosim::process::{self, Outcome};
+use hemocosim::cosim::{self, InletKind, Net1dOptions, Scenario, SchemeName, TransportKind};
 use hemocosim::msgs::{Participant, RunId};
-use hemocosim::transport::{Link, LinkOptions};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
-use std::time::{Duration, Instant};
+
+/// A transport that connects participant processes.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum ProcessTransport {
+    /// Shared memory between processes on one host.
+    Iceoryx2,
+    /// TCP, TLS or QUIC between processes or hosts.
+    Zenoh,
+}
+
+impl From<ProcessTransport> for TransportKind {
+    fn from(t: ProcessTransport) -> Self {
+        match t {
+            ProcessTransport::Iceoryx2 => TransportKind::Iceoryx2,
+            ProcessTransport::Zenoh => TransportKind::Zenoh,
+        }
+    }
+}
 
 /// Options of a participant started with `--couple` (by `hemocosim run` or by hand).
 #[derive(Debug, Clone, clap::Args)]
@@ -27,8 +42,8 @@ pub struct CoupleArgs {
     #[arg(long, value_name = "FILE", requires = "couple")]
     pub scenario: Option<PathBuf>,
     /// Transport of the coupled run (overrides the scenario's).
-    #[arg(long, value_parser = ["iceoryx2", "zenoh"], requires = "couple")]
-    pub transport: Option<String>,
+    #[arg(long, value_enum, requires = "couple")]
+    pub transport: Option<ProcessTransport>,
     /// zenoh endpoint to listen on, e.g. tcp/0.0.0.0:7447 (repeatable; the 1D side).
     #[arg(long, value_name = "ENDPOINT", requires = "couple")]
     pub zenoh_listen: Vec<String>,
@@ -52,157 +67,58 @@ fn stop_flag() -> Arc<AtomicBool> {
 }
 
 fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
-    let s = match path {
+    Ok(match path {
         Some(p) => Scenario::load(p)?,
         None => Scenario::default(),
-    };
-    Ok(s)
+    })
 }
 
-fn participant_scenario(c: &CoupleArgs) -> Result<(RunId, Scenario)> {
+/// Runs participant `who` of the run `--couple` names, and prints what it did.
+fn participant(who: Participant, c: &CoupleArgs, out: &Path) -> Result<()> {
     let id = c.couple.as_deref().unwrap_or_default();
     let run_id = RunId::new(id).map_err(|e| anyhow::anyhow!("--couple {id:?}: {e}"))?;
     let mut s = load_scenario(c.scenario.as_deref())?;
-    if let Some(t) = &c.transport {
-        s.transport.kind = TransportKind::parse(t).expect("clap checked the name");
+    Overrides {
+        transport: c.transport.map(Into::into),
+        zenoh_listen: c.zenoh_listen.clone(),
+        zenoh_connect: c.zenoh_connect.clone(),
+        ..Default::default()
     }
-    if !c.zenoh_listen.is_empty() {
-        s.transport.zenoh_listen = c.zenoh_listen.clone();
-    }
-    if !c.zenoh_connect.is_empty() {
-        s.transport.zenoh_connect = c.zenoh_connect.clone();
-    }
+    .apply(&mut s)?;
     s.validate()?;
-    Ok((run_id, s))
-}
-
-/// Opens a participant's links over one transport (none without the transport features).
-#[cfg_attr(not(any(feature = "iceoryx2", feature = "zenoh")), allow(dead_code))]
-trait Opener {
-    /// The link type.
-    type Link: Link;
-    /// Opens the link of `options`; `endpoints`: with the scenario's zenoh endpoints (the
-    /// 1D–2D link) rather than the loopback default (the heart link).
-    fn open(s: &Scenario, options: LinkOptions, endpoints: bool) -> Result<Self::Link>;
-}
-
-#[cfg(feature = "iceoryx2")]
-struct Iceoryx2;
-
-#[cfg(feature = "iceoryx2")]
-impl Opener for Iceoryx2 {
-    type Link = hemocosim::transport::iceoryx2::Iceoryx2Link;
-    fn open(_: &Scenario, options: LinkOptions, _: bool) -> Result<Self::Link> {
-        Ok(hemocosim::transport::iceoryx2::Iceoryx2Link::open(options)?)
+    if who == Participant::Heart && !s.inlet.process {
+        bail!(
+            "the scenario's heart is not a participant of its own: set [inlet] kind = \"heart\" \
+             and process = true (hemocosim run --inlet heart --heart-process)"
+        );
     }
-}
-
-#[cfg(feature = "zenoh")]
-struct Zenoh;
-
-#[cfg(feature = "zenoh")]
-impl Opener for Zenoh {
-    type Link = hemocosim::transport::zenoh::ZenohLink;
-    fn open(s: &Scenario, options: LinkOptions, endpoints: bool) -> Result<Self::Link> {
-        let z = if endpoints {
-            cosim::zenoh_options(s, &options.run_id, options.local)?
-        } else {
-            hemocosim::transport::zenoh::ZenohOptions::loopback(&options.run_id, options.local)
-        };
-        Ok(hemocosim::transport::zenoh::ZenohLink::open(options, &z)?)
-    }
-}
-
-/// A participant's loop, generic over the transport.
-#[cfg_attr(not(any(feature = "iceoryx2", feature = "zenoh")), allow(dead_code))]
-trait Role {
-    fn run<O: Opener>(self, s: &Scenario, run_id: RunId) -> Result<()>;
-}
-
-/// Runs `role` over the scenario's transport.
-#[cfg_attr(
-    not(any(feature = "iceoryx2", feature = "zenoh")),
-    allow(unused_variables)
-)]
-fn dispatch<R: Role>(role: R, s: &Scenario, run_id: RunId) -> Result<()> {
-    match s.transport.kind {
-        #[cfg(feature = "iceoryx2")]
-        TransportKind::Iceoryx2 => role.run::<Iceoryx2>(s, run_id),
-        #[cfg(feature = "zenoh")]
-        TransportKind::Zenoh => role.run::<Zenoh>(s, run_id),
-        other => bail!(
-            "transport {} is not available to a participant process (in-process runs only \
-             inside `hemocosim run`; iceoryx2 and zenoh need their cargo features)",
-            other.as_str()
-        ),
-    }
-}
-
-struct Net1dRole<'a>(&'a Path);
-
-impl Role for Net1dRole<'_> {
-    fn run<O: Opener>(self, s: &Scenario, run_id: RunId) -> Result<()> {
-        let mut opts = Net1dOptions::new(self.0);
-        opts.stop = stop_flag();
-        let link = O::open(s, cosim::link_options(run_id, Participant::Net1d), true)?;
-        let heart = match s.inlet.process {
-            true => Some(O::open(
-                s,
-                cosim::heart_link_options(&run_id, Participant::Net1d)?,
-                false,
-            )?),
-            false => None,
-        };
-        let summary = cosim::run_net1d_with_heart(link, heart, s, &opts).context("net1d")?;
-        println!("{}", summary.table());
-        Ok(())
-    }
-}
-
-struct Local2dRole;
-
-impl Role for Local2dRole {
-    fn run<O: Opener>(self, s: &Scenario, run_id: RunId) -> Result<()> {
-        let link = O::open(s, cosim::link_options(run_id, Participant::Local2d), true)?;
-        let report = cosim::run_local2d(link, s, &stop_flag()).context("local2d")?;
-        tracing::info!(
+    match process::run_participant_process(who, &s, run_id, out, stop_flag())? {
+        Outcome::Net1d(summary) => println!("{}", summary.table()),
+        Outcome::Local2d(report) => tracing::info!(
             "local2d: {} exchanges, {} 2D steps, {} restores, {} dofs",
             report.exchanges,
             report.solver_steps,
             report.restores,
             report.dofs
-        );
-        Ok(())
-    }
-}
-
-struct HeartRole;
-
-impl Role for HeartRole {
-    fn run<O: Opener>(self, s: &Scenario, run_id: RunId) -> Result<()> {
-        let options = cosim::heart_link_options(&run_id, Participant::Heart)?;
-        let link = O::open(s, options, false)?;
-        let report = cosim::run_heart(link, s, &stop_flag()).context("heart")?;
-        tracing::info!(
+        ),
+        Outcome::Heart(report) => tracing::info!(
             "heart: {} loads, {} commits, {} restores",
             report.loads,
             report.commits,
             report.restores
-        );
-        Ok(())
+        ),
     }
+    Ok(())
 }
 
 /// `hemocosim net1d --couple RUN_ID`: the 1D side; writes `out/run.mcap`, `out/summary.json`.
 pub fn net1d(c: &CoupleArgs, out: &Path) -> Result<()> {
-    let (run_id, s) = participant_scenario(c)?;
-    dispatch(Net1dRole(out), &s, run_id)
+    participant(Participant::Net1d, c, out)
 }
 
 /// `hemocosim local2d --couple RUN_ID`: the 2D side.
 pub fn local2d(c: &CoupleArgs) -> Result<()> {
-    let (run_id, s) = participant_scenario(c)?;
-    dispatch(Local2dRole, &s, run_id)
+    participant(Participant::Local2d, c, Path::new("."))
 }
 
 /// `hemocosim heart --couple RUN_ID`: the heart participant of a run whose scenario has
@@ -214,14 +130,7 @@ pub fn heart(c: &CoupleArgs) -> Result<()> {
              uses the loopback default (docs/heart-protocol.md)"
         );
     }
-    let (run_id, s) = participant_scenario(c)?;
-    if !s.inlet.process {
-        bail!(
-            "the scenario's heart is not a participant of its own: set [inlet] kind = \"heart\" \
-             and process = true (hemocosim run --inlet heart --heart-process)"
-        );
-    }
-    dispatch(HeartRole, &s, run_id)
+    participant(Participant::Heart, c, Path::new("."))
 }
 
 /// Run the coupled 1D network / 2D lesion co-simulation: start `hemocosim net1d --couple` and
@@ -241,11 +150,11 @@ pub struct RunArgs {
     /// optional, see the README).
     scenario: Option<PathBuf>,
     /// Transport between the participants.
-    #[arg(long, value_parser = ["iceoryx2", "zenoh", "in-process"])]
-    transport: Option<String>,
+    #[arg(long, value_enum)]
+    transport: Option<TransportKind>,
     /// Coupling scheme.
-    #[arg(long, value_parser = ["explicit", "implicit"])]
-    coupling: Option<String>,
+    #[arg(long, value_enum)]
+    coupling: Option<SchemeName>,
     /// One-way coupling: the 1D network keeps its Young–Tsai lesion and only drives the 2D model.
     #[arg(long)]
     one_way: bool,
@@ -262,8 +171,8 @@ pub struct RunArgs {
     /// inlet every 1D step; the cardiac period is the heart's, and summary.json then has
     /// aortic_systolic_mmhg, aortic_diastolic_mmhg, cardiac_output_l_min, stroke_volume_ml
     /// over the last coupled beat).
-    #[arg(long, value_parser = ["network", "heart"])]
-    inlet: Option<String>,
+    #[arg(long, value_enum)]
+    inlet: Option<InletKind>,
     /// Heart parameters for `--inlet heart`: a TOML file with `[heart]` and `[inlet]` (the
     /// file of `hemocosim net1d --heart`); replaces the scenario's `[inlet.heart]` and
     /// `[inlet.coupling]`.
@@ -287,53 +196,18 @@ pub struct RunArgs {
 /// Runs `hemocosim run`.
 pub fn run(args: RunArgs) -> Result<()> {
     let mut s = load_scenario(args.scenario.as_deref())?;
-    if let Some(t) = &args.transport {
-        s.transport.kind = TransportKind::parse(t).expect("clap checked the name");
+    Overrides {
+        transport: args.transport,
+        coupling: args.coupling,
+        one_way: args.one_way,
+        hyperaemia_factor: args.hyperaemia,
+        cycles: args.cycles,
+        inlet: args.inlet,
+        heart_file: args.heart.clone(),
+        heart_process: args.heart_process,
+        ..Default::default()
     }
-    if let Some(c) = &args.coupling {
-        s.coupling.scheme = if c == "implicit" {
-            SchemeName::Implicit
-        } else {
-            SchemeName::Explicit
-        };
-    }
-    if let Some(f) = args.hyperaemia {
-        s.network.hyperaemia_factor = Some(f);
-    }
-    if args.one_way {
-        s.coupling.one_way = true;
-    }
-    if let Some(n) = args.cycles {
-        s.run.cycles = n;
-    }
-    if let Some(i) = &args.inlet {
-        s.inlet.kind = if i == "heart" {
-            InletKind::Heart
-        } else {
-            InletKind::Network
-        };
-    }
-    if let Some(p) = &args.heart {
-        if s.inlet.kind != InletKind::Heart {
-            bail!("--heart needs --inlet heart (or [inlet] kind = \"heart\" in the scenario)");
-        }
-        let text = std::fs::read_to_string(p)
-            .with_context(|| format!("cannot read the heart file {}", p.display()))?;
-        let file: hemocosim::heart::HeartInletFile = toml::from_str(&text)
-            .map_err(|e| anyhow::anyhow!("{}: {}", p.display(), e.message()))?;
-        file.validate()
-            .with_context(|| format!("heart file {}", p.display()))?;
-        s.inlet.heart = file.heart;
-        s.inlet.coupling = file.inlet;
-    }
-    if args.heart_process {
-        if s.inlet.kind != InletKind::Heart {
-            bail!(
-                "--heart-process needs --inlet heart (or [inlet] kind = \"heart\" in the scenario)"
-            );
-        }
-        s.inlet.process = true;
-    }
+    .apply(&mut s)?;
     s.validate()?;
     let id = args.run_id.clone().unwrap_or_else(|| {
         let t = std::time::SystemTime::now()
@@ -370,107 +244,16 @@ pub fn run(args: RunArgs) -> Result<()> {
         println!("{}", summary.table());
     } else {
         // The net1d child prints the table.
-        supervise(&id, &scenario_path, &args.out, s.inlet.process)?;
+        let exe = std::env::current_exe().context("cannot find the hemocosim executable")?;
+        process::supervise(
+            &exe,
+            &id,
+            &scenario_path,
+            &args.out,
+            s.inlet.process,
+            &stop_flag(),
+        )?;
     }
     println!("-> {}", args.out.join("summary.json").display());
     Ok(())
-}
-
-fn describe(status: ExitStatus) -> String {
-    use std::os::unix::process::ExitStatusExt;
-    match (status.code(), status.signal()) {
-        (Some(c), _) => format!("exited with status {c}"),
-        (None, Some(9)) => "was killed (signal 9, SIGKILL)".into(),
-        (None, Some(sig)) => format!("was killed by signal {sig}"),
-        _ => "ended".into(),
-    }
-}
-
-struct Kid {
-    who: Participant,
-    child: Child,
-    status: Option<ExitStatus>,
-}
-
-fn spawn(who: Participant, id: &str, scenario: &Path, out: &Path) -> Result<Kid> {
-    let exe = std::env::current_exe().context("cannot find the hemocosim executable")?;
-    let mut cmd = Command::new(exe);
-    cmd.arg(who.name())
-        .arg("--couple")
-        .arg(id)
-        .arg("--scenario")
-        .arg(scenario);
-    if who == Participant::Net1d {
-        cmd.arg("--out").arg(out);
-    }
-    let child = cmd
-        .spawn()
-        .with_context(|| format!("cannot start {}", who.name()))?;
-    tracing::info!("started {} (pid {})", who.name(), child.id());
-    Ok(Kid {
-        who,
-        child,
-        status: None,
-    })
-}
-
-/// Starts the participants (net1d, local2d, and the heart when it is a participant of its
-/// own) and waits for them. The first one that fails is reported at once (polled every
-/// 20 ms); the others get a grace period to notice the loss themselves (net1d then finalises
-/// its recording), after which they are killed.
-fn supervise(id: &str, scenario: &Path, out: &Path, heart: bool) -> Result<Summary> {
-    let stop = stop_flag();
-    let mut kids = vec![
-        spawn(Participant::Net1d, id, scenario, out)?,
-        spawn(Participant::Local2d, id, scenario, out)?,
-    ];
-    if heart {
-        kids.push(spawn(Participant::Heart, id, scenario, out)?);
-    }
-    let grace = Duration::from_secs(3);
-    let mut failed: Option<(Participant, String, Instant)> = None;
-    let mut interrupted: Option<Instant> = None;
-    loop {
-        for k in kids.iter_mut().filter(|k| k.status.is_none()) {
-            if let Some(st) = k.child.try_wait()? {
-                k.status = Some(st);
-                if !st.success() && failed.is_none() {
-                    let what = describe(st);
-                    eprintln!(
-                        "error: the participant {} (pid {}) {what}; stopping the run",
-                        k.who,
-                        k.child.id()
-                    );
-                    failed = Some((k.who, what, Instant::now()));
-                }
-            }
-        }
-        if kids.iter().all(|k| k.status.is_some()) {
-            break;
-        }
-        if stop.load(Ordering::Relaxed) && interrupted.is_none() {
-            interrupted = Some(Instant::now());
-        }
-        let since = failed.as_ref().map(|f| f.2).or(interrupted);
-        if since.is_some_and(|t| t.elapsed() > grace) {
-            for k in kids.iter_mut().filter(|k| k.status.is_none()) {
-                let _ = k.child.kill();
-                k.status = k.child.wait().ok();
-                eprintln!("stopped {} (pid {})", k.who, k.child.id());
-            }
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    if let Some((who, what, _)) = failed {
-        bail!(
-            "the participant {who} {what}; the run failed (recording {} holds the steps up to \
-             the loss)",
-            out.join("run.mcap").display()
-        );
-    }
-    if interrupted.is_some() {
-        bail!("interrupted");
-    }
-    Summary::read(&out.join("summary.json")).map_err(Into::into)
 }

@@ -3,7 +3,7 @@
 
 use anyhow::{bail, Context, Result};
 use hemocosim::msgs::{Participant, RunId, Topic};
-use hemocosim::record::replay::drive::{DriveOptions, Driven};
+use hemocosim::cosim::drive::{DriveOptions, Driven};
 use hemocosim::record::replay::{self, Rate, ReplayOptions, ReplayPlan};
 use hemocosim::record::RecordedRun;
 use hemocosim::transport::LinkOptions;
@@ -229,7 +229,7 @@ fn drive(args: &Args, side: DriveSide, out: &std::path::Path) -> Result<()> {
         out_dir: out.to_path_buf(),
         scenario,
     };
-    let r = replay::drive::drive(&args.file, &opts)?;
+    let r = hemocosim::cosim::drive::drive(&args.file, &opts)?;
     println!(
         "drove {} live: {} messages compared, max_abs_diff {:e}{}",
         r.driven.name(),

@@ -103,7 +103,7 @@ mod tests {
 
     #[test]
     fn table1_text_is_sorted_by_severity() {
-        use crate::clinical::study_output::SeverityKind;
+        use crate::study::output::SeverityKind;
         let row = |severity, p| Table1Row {
             severity,
             severity_kind: SeverityKind::Area,

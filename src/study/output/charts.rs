@@ -620,7 +620,7 @@ pub(crate) fn describe(c: &StudyCase) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::clinical::study_output::SeverityKind;
+    use crate::study::output::SeverityKind;
 
     fn case(severity: f64, rheology: Rheology, geometry: Geometry, dp: f64) -> StudyCase {
         StudyCase {

@@ -28,7 +28,7 @@ use super::{
     field_err, inputs_hash, CardiacState, CaseSpec, Network1dSettings, Study, StudyError,
     SAVE_VERSION,
 };
-use crate::clinical::study_output::{Geometry, StudyCase};
+use super::output::{Geometry, StudyCase};
 use crate::cosim::scenario::{
     CouplingInput, LesionGeometry, RunInput, Scenario, ScenarioError, TransportKind,
 };

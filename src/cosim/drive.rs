@@ -314,7 +314,7 @@ impl RecordedPartner {
             .channels
             .values()
             .filter_map(|c| {
-                let t = super::topic_of_channel(&c.topic)?;
+                let t = crate::record::replay::topic_of_channel(&c.topic)?;
                 (c.schema_name == topic_type_name(t)).then_some((c.id, t))
             })
             .collect();

@@ -43,6 +43,7 @@
 //! detected wave-free windows are in `cases/<id>.json`.
 
 pub mod coupled;
+pub mod output;
 pub use coupled::{CoupledCaseInputs, CoupledCaseRecord, CoupledSettings};
 
 use std::collections::HashMap;
@@ -53,10 +54,10 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::study_output::{
+use self::output::{
     write_study_outputs, Geometry, Rheology, SeverityKind, StudyCase, StudyOutputError, Table1Row,
 };
-use super::{ffr, ifr, pressure_drop, ClinicalError, Record, WaveFreeWindow};
+use crate::clinical::{ffr, ifr, pressure_drop, ClinicalError, Record, WaveFreeWindow};
 use crate::network1d::builtin::{arterial61, CoronaryOutlets};
 use crate::network1d::lumped::{PressureDrop as _, YoungTsai};
 use crate::network1d::network::Blood;
@@ -580,7 +581,7 @@ impl Study {
 /// Blood density of both models [kg/m³] (`arterial61`'s).
 const BLOOD_DENSITY: f64 = 1060.0;
 
-fn parse_names<T: std::str::FromStr<Err = super::study_output::UnknownName> + PartialEq>(
+fn parse_names<T: std::str::FromStr<Err = output::UnknownName> + PartialEq>(
     field: &'static str,
     names: &[String],
 ) -> Result<Vec<T>, StudyError> {
@@ -591,7 +592,7 @@ fn parse_names<T: std::str::FromStr<Err = super::study_output::UnknownName> + Pa
     for n in names {
         let v: T = n
             .parse()
-            .map_err(|e: super::study_output::UnknownName| StudyError::Field {
+            .map_err(|e: output::UnknownName| StudyError::Field {
                 field: field.to_owned(),
                 constraint: "names from the list".into(),
                 value: e.to_string(),

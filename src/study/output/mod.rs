@@ -14,7 +14,7 @@
 //! Table 1 as text; [`StudyCase::key`] identifies a case for resuming.
 //!
 //! ```no_run
-//! use hemocosim::clinical::study_output::{
+//! use hemocosim::study::output::{
 //!     read_study_csv, summary_table, write_study_outputs, Geometry, Rheology, SeverityKind,
 //!     StudyCase, Table1Row,
 //! };
