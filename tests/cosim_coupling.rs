@@ -128,7 +128,7 @@ fn one_way_reproduces_the_uncoupled_network() {
 /// the physiological reason FFR is measured in hyperaemia. The hyperaemic value is checked
 /// against an independent second method, the one-way study of `clinical::study` (same network,
 /// lesion and factor): FFR 0.887–0.933 for the 70 % lesions across rheologies and geometries
-/// (README, "The study"); the coarse coupled mesh here must land in the same band widened by
+/// (docs/study.md); the coarse coupled mesh here must land in the same band widened by
 /// 0.03. Measured: rest 0.982 (ΔP 222 Pa), hyperaemia 0.914 (ΔP 1033 Pa). A network without
 /// resistive outlets cannot be made hyperaemic: refused naming the field.
 #[test]

@@ -84,11 +84,11 @@ pub const LAD_LESION_LENGTH_MM: f64 = 10.0;
 #[serde(deny_unknown_fields, default)]
 pub struct Network1dSettings {
     /// Target grid spacing Δx of every vessel but the stenosed one [mm], > 0 (default 2: the
-    /// lesion's mean inflow within 2.2 % of a 1 mm grid, see the README).
+    /// lesion's mean inflow within 2.2 % of a 1 mm grid, see docs/study.md).
     pub dx_mm: f64,
     /// Target grid spacing Δx of the stenosed proximal LAD [mm], > 0 (default 0.5: the cosine
     /// lesion needs a fine grid; at 2 mm the mean flow entering the 70 % lesion differs from the
-    /// one leaving it by more than its value; 0.5 mm is within 1 % of 0.25 mm, see the README).
+    /// one leaving it by more than its value; 0.5 mm is within 1 % of 0.25 mm, see docs/study.md).
     pub lesion_dx_mm: f64,
     /// Most cardiac cycles, ≥ 2 (default 12).
     pub max_cycles: usize,
@@ -132,7 +132,7 @@ pub struct Lesion2dSettings {
     /// Ripples over an irregular lesion, ≥ 1 (default 6).
     pub irregularity_ripples: u32,
     /// Mesh level 0–6 (default 0: with 100 steps per cycle, the 70 % lesions' mean ΔP is within
-    /// 5 % and FFR within 0.005 of level 1 with 200 steps, see the README).
+    /// 5 % and FFR within 0.005 of level 1 with 200 steps, see docs/study.md).
     pub mesh_level: u32,
     /// BDF2 steps per cardiac cycle, ≥ 8 (default 100).
     pub steps_per_cycle: u32,

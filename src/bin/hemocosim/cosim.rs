@@ -238,7 +238,7 @@ pub fn heart(c: &CoupleArgs) -> Result<()> {
 #[derive(Debug, clap::Args)]
 pub struct RunArgs {
     /// Scenario file (TOML: [network] [lesion] [coupling] [run] [transport]; every key
-    /// optional, see the README).
+    /// optional, see docs/cosim.md).
     scenario: Option<PathBuf>,
     /// Transport between the participants.
     #[arg(long, value_parser = ["iceoryx2", "zenoh", "in-process"])]
