@@ -76,6 +76,7 @@
 
 mod activation;
 mod coupled;
+mod driven_summary;
 mod params;
 mod run;
 mod solver;
@@ -84,10 +85,10 @@ mod windkessel;
 pub use activation::Activation;
 pub use coupled::{
     intramyocardial_scales, run_heart_driven, AorticHeart, CoupledError, CouplingParams, HeartBeat,
-    HeartDrivenConfig, HeartDrivenReport, HeartFileError, HeartInlet, HeartInletFile, InletCoupling,
-    InletStep,
-    Intramyocardial,
+    HeartDrivenConfig, HeartDrivenReport, HeartFileError, HeartInlet, HeartInletFile,
+    InletCoupling, InletStep, Intramyocardial,
 };
+pub use driven_summary::HeartDrivenSummary;
 pub use params::{Atrium, HeartParams, ParamError, Valve, Ventricle, Windkessel3, DEFAULT_PERIOD};
 pub use run::{
     run_to_periodic, BeatIndices, HeartRun, HeartScenario, HeartSummary, RunError, RunFacts,

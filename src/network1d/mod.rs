@@ -72,6 +72,7 @@
 
 pub mod boundary;
 pub mod builtin;
+pub mod edit;
 pub mod implicit;
 pub mod io;
 pub mod junction;
@@ -79,6 +80,7 @@ pub mod lumped;
 pub mod network;
 pub mod scheme;
 pub mod solver;
+pub mod summary;
 pub mod tube;
 pub mod vessel;
 

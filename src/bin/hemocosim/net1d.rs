@@ -5,8 +5,12 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
+use hemocosim::cosim::InletKind;
 use hemocosim::network1d::solver::{Probe, Quantity, RunConfig, Site};
-use hemocosim::network1d::{builtin, io, Network, SchemeKind, Simulation, SolverOptions, VesselId};
+use hemocosim::network1d::summary::RunSummary;
+use hemocosim::network1d::{
+    builtin, edit, io, Network, SchemeKind, Simulation, SolverOptions, VesselId,
+};
 use hemocosim::units::MMHG_PA;
 
 /// Run the 1D arterial network (LCG or MUSCL) for some cardiac cycles and write
@@ -84,8 +88,8 @@ pub struct Args {
     /// summary.json then also has the heart's indices: aortic_systolic_mmhg,
     /// aortic_diastolic_mmhg, cardiac_output_l_min, stroke_volume_ml, ...). --cycles counts
     /// beats of the heart's period.
-    #[arg(long, default_value = "network", value_parser = ["network", "heart"])]
-    inlet: String,
+    #[arg(long, value_enum, default_value = "network")]
+    inlet: InletKind,
 
     /// Heart parameters for `--inlet heart`: a TOML file with `[heart]` (as in `hemocosim heart`
     /// scenarios) and `[inlet]` (max_iterations, tolerance_pa, initial_volume); omitted tables
@@ -156,19 +160,7 @@ fn set_stenosis(net: Network, spec: &str) -> Result<Network> {
         "diameter" => SeverityKind::Diameter,
         other => bail!("--stenosis kind `{other}` must be `area` or `diameter`"),
     };
-    let mut spec = net.into_spec();
-    let mut any = false;
-    for v in spec.vessels.iter_mut() {
-        if let Some(s) = v.stenosis.as_mut() {
-            s.severity = severity;
-            s.kind = kind;
-            any = true;
-        }
-    }
-    if !any {
-        bail!("--stenosis: network `{}` has no stenosed vessel", spec.name);
-    }
-    Network::new(spec).context("--stenosis")
+    edit::set_stenosis_severity(net, severity, kind).context("--stenosis")
 }
 
 /// Runs the subcommand.
@@ -184,10 +176,10 @@ pub fn run(args: Args) -> Result<()> {
     if !(args.tolerance_mmhg.is_finite() && args.tolerance_mmhg > 0.0) {
         bail!("--tolerance-mmhg must be > 0");
     }
-    if args.heart.is_some() && args.inlet != "heart" {
+    if args.heart.is_some() && args.inlet != InletKind::Heart {
         bail!("--heart needs --inlet heart");
     }
-    if args.inlet == "heart" && args.grid_study.is_some() {
+    if args.inlet == InletKind::Heart && args.grid_study.is_some() {
         bail!("--grid-study runs the network's own inlet: drop --inlet heart");
     }
     if let Some(list) = &args.grid_study {
@@ -211,17 +203,13 @@ pub fn run(args: Args) -> Result<()> {
         dt: args.dt_ms.map(|d| d * 1e-3),
         theta: args.theta,
     };
-    if args.inlet == "heart" {
+    if args.inlet == InletKind::Heart {
         if scheme == SchemeKind::Box {
             bail!("--inlet heart needs --scheme lcg or muscl: the heart couples through the inlet's outgoing characteristic, which the implicit box scheme has not");
         }
         return heart_inlet(&args, net, &opts, probes, &names);
     }
-    let segments = net.vessels.len();
-    let nodes = net.nodes.len();
-    let network = net.name.clone();
     let mut sim = Simulation::new(net, &opts).context("solver options")?;
-    let period = sim.period();
     let cfg = RunConfig {
         max_cycles: args.cycles,
         tolerance: Some(args.tolerance_mmhg * MMHG_PA),
@@ -243,26 +231,9 @@ pub fn run(args: Args) -> Result<()> {
     let wall = start.elapsed().as_secs_f64();
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating `{}`", args.out.display()))?;
-    let summary = serde_json::json!({
-        "network": network,
-        "segments": segments,
-        "nodes": nodes,
-        "scheme": scheme.name(),
-        "points_total": sim.solver.total_points(),
-        "cycles_run": report.cycles_run,
-        "period_s": period,
-        "sim_time_s": sim.state.t,
-        "wall_time_s": wall,
-        "real_time_factor": sim.state.t / wall,
-        "converged": report.converged,
-        "tolerance_mmhg": args.tolerance_mmhg,
-        "cycle_change_mmhg": report.cycle_change.iter().map(|c| c / MMHG_PA).collect::<Vec<_>>(),
-        "steps": report.steps,
-        "max_junction_iterations": report.max_junction_iterations,
-        "max_junction_mass_error": report.max_junction_mass_error,
-    });
     let path = args.out.join("summary.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
+    RunSummary::new(&sim, &report, args.tolerance_mmhg, wall)
+        .write(&path)
         .with_context(|| format!("writing `{}`", path.display()))?;
     write_probes(
         &args.out.join("probes.csv"),
@@ -271,7 +242,8 @@ pub fn run(args: Args) -> Result<()> {
         &report.samples,
     )?;
     tracing::info!(
-        "{network}: {} cycles ({}), {:.2} s simulated in {wall:.2} s, converged: {}",
+        "{}: {} cycles ({}), {:.2} s simulated in {wall:.2} s, converged: {}",
+        sim.network.name,
         report.cycles_run,
         scheme.name(),
         sim.state.t,
@@ -288,18 +260,14 @@ fn heart_inlet(
     probes: Vec<Probe>,
     names: &[String],
 ) -> Result<()> {
-    use hemocosim::heart::{run_heart_driven, HeartDrivenConfig, HeartInlet, HeartInletFile};
-    let file: HeartInletFile = match &args.heart {
-        Some(p) => {
-            let text =
-                std::fs::read_to_string(p).with_context(|| format!("reading `{}`", p.display()))?;
-            toml::from_str(&text).with_context(|| format!("parsing `{}`", p.display()))?
-        }
+    use hemocosim::heart::{
+        run_heart_driven, HeartDrivenConfig, HeartDrivenSummary, HeartInlet, HeartInletFile,
+    };
+    let file = match &args.heart {
+        Some(p) => HeartInletFile::load(p)?,
         None => HeartInletFile::default(),
     };
-    file.validate()?;
     let mut heart = HeartInlet::new(file.heart, file.inlet)?;
-    let (segments, nodes, network) = (net.vessels.len(), net.nodes.len(), net.name.clone());
     let mut sim = Simulation::new(net, opts).context("solver options")?;
     let cfg = HeartDrivenConfig {
         max_beats: args.cycles,
@@ -320,43 +288,11 @@ fn heart_inlet(
     .context("heart-driven simulation failed")?;
     pb.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
-    let last = report.beats.last().expect("at least one beat");
-    let mut summary = serde_json::json!({
-        "network": network,
-        "segments": segments,
-        "nodes": nodes,
-        "scheme": opts.scheme.name(),
-        "inlet": "heart",
-        "points_total": sim.solver.total_points(),
-        "cycles_run": report.beats.len(),
-        "period_s": file.heart.period,
-        "sim_time_s": sim.state.t,
-        "wall_time_s": wall,
-        "real_time_factor": sim.state.t / wall,
-        "converged": report.converged,
-        "tolerance_mmhg": args.tolerance_mmhg,
-        "steps": report.steps,
-        "max_junction_iterations": report.max_junction_iterations,
-        "max_junction_mass_error": report.max_junction_mass_error,
-        "inlet_volume_ml": last.inlet_volume * 1e6,
-        "max_interface_gap_pa": report.beats.iter().map(|b| b.max_gap_pa).fold(0.0, f64::max),
-        "max_coupling_iterations": report.beats.iter().map(|b| b.max_iterations).max(),
-        "beat_systolic_mmhg": report.beats.iter().map(|b| b.indices.p_sys / MMHG_PA).collect::<Vec<_>>(),
-        "beat_diastolic_mmhg": report.beats.iter().map(|b| b.indices.p_dia / MMHG_PA).collect::<Vec<_>>(),
-    });
-    if let (Some(obj), serde_json::Value::Object(h)) = (
-        summary.as_object_mut(),
-        serde_json::to_value(report.summary)?,
-    ) {
-        for (k, v) in h {
-            // the heart's own `converged`/`beats` are the run's `converged`/`cycles_run`
-            obj.entry(k).or_insert(v);
-        }
-    }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating `{}`", args.out.display()))?;
     let path = args.out.join("summary.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&summary)? + "\n")
+    HeartDrivenSummary::new(&sim, &report, file.heart.period, args.tolerance_mmhg, wall)
+        .write(&path)
         .with_context(|| format!("writing `{}`", path.display()))?;
     write_probes(
         &args.out.join("probes.csv"),
@@ -365,7 +301,8 @@ fn heart_inlet(
         &report.samples,
     )?;
     tracing::info!(
-        "{network} driven by the heart: {} beats, aortic {:.1}/{:.1} mmHg, stroke volume {:.1} mL",
+        "{} driven by the heart: {} beats, aortic {:.1}/{:.1} mmHg, stroke volume {:.1} mL",
+        sim.network.name,
         report.beats.len(),
         report.summary.aortic_systolic_mmhg,
         report.summary.aortic_diastolic_mmhg,
