@@ -12,12 +12,12 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use hemocosim::study::{run_study, CaseRecord, Study, StudyReport};
+use hemocosim::network1d::lumped::{PressureDrop, YoungTsai};
+use hemocosim::network1d::network::Blood;
 use hemocosim::study::output::{
     read_study_csv, Geometry, Rheology, StudyCase, STUDY_COLUMNS, TABLE1_COLUMNS,
 };
-use hemocosim::network1d::lumped::{PressureDrop, YoungTsai};
-use hemocosim::network1d::network::Blood;
+use hemocosim::study::{run_study, CaseRecord, Study, StudyReport};
 use hemocosim::units::{pa_to_mmhg, ML_M3, MM_M};
 
 fn out_dir(name: &str) -> PathBuf {

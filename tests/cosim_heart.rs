@@ -4,10 +4,10 @@
 mod cosim_util;
 
 use cosim_util::*;
+use hemocosim::cosim::drive::{drive, DriveOptions, Driven};
 use hemocosim::cosim::{run_in_process, InletKind, Net1dOptions, Scenario, Summary};
 use hemocosim::heart::DEFAULT_PERIOD;
 use hemocosim::msgs::RunId;
-use hemocosim::cosim::drive::{drive, DriveOptions, Driven};
 use std::time::Duration;
 
 /// The cheap coupled scenario with the heart at the inlet: 10 ms windows and 2D steps (80 per

@@ -6,11 +6,11 @@
 mod cosim_util;
 
 use cosim_util::*;
+use hemocosim::cosim::drive::{drive, DriveOptions, Driven};
 use hemocosim::cosim::{run_in_process, InletKind, Net1dOptions, Scenario, SchemeName, Summary};
 use hemocosim::msgs::{
     flags, HeartLoad, HeartOutput, InterfaceState, Participant, RunHeader, RunId,
 };
-use hemocosim::cosim::drive::{drive, DriveOptions, Driven};
 use hemocosim::record::RecordedRun;
 use std::path::Path;
 use std::time::{Duration, Instant};

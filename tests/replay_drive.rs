@@ -8,10 +8,10 @@
 mod cosim_util;
 
 use cosim_util::*;
+use hemocosim::cosim::drive::{drive, DriveError, DriveOptions, DriveReport, Driven};
 use hemocosim::cosim::{run_in_process, Net1dOptions, Scenario, SchemeName};
 use hemocosim::coupling::AcceleratorKind;
 use hemocosim::msgs::{flags, InterfaceState, RunId, SCHEMA_VERSION};
-use hemocosim::cosim::drive::{drive, DriveError, DriveOptions, DriveReport, Driven};
 use hemocosim::record::{ReadError, RecordedRun, RecorderOptions, META_RUN};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -27,7 +27,7 @@ use crate::msgs::{flags, HeartLoad, HeartOutput, RunId};
 use crate::transport::{Link, LinkError};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// The 1D side's end of the heart link: each trial step is one [`HeartLoad`] /
 /// [`HeartOutput`] exchange.

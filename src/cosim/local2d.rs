@@ -139,7 +139,9 @@ fn serve<L: Link>(
         timing.iterations = msg.iteration + 1;
         window.t0 = msg.time_s - msg.dt_s;
         window.t1 = msg.time_s;
-        window.end.copy_from_slice(&InterfaceSample::from_state(&msg).to_y());
+        window
+            .end
+            .copy_from_slice(&InterfaceSample::from_state(&msg).to_y());
         let mut rep = None;
         for j in 1..=substeps {
             let w = f64::from(j) / f64::from(substeps);

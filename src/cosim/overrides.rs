@@ -114,14 +114,19 @@ mod tests {
         assert!(s.coupling.one_way);
         assert_eq!(s.network.hyperaemia_factor, Some(4.0));
         assert_eq!(s.run.cycles, 2);
-        assert_eq!(s.transport.zenoh_listen, vec!["tcp/127.0.0.1:7447".to_string()]);
+        assert_eq!(
+            s.transport.zenoh_listen,
+            vec!["tcp/127.0.0.1:7447".to_string()]
+        );
         let e = Overrides {
             heart_process: true,
             ..Default::default()
         }
         .apply(&mut Scenario::default())
         .unwrap_err();
-        assert!(e.to_string().starts_with("--heart-process needs --inlet heart"));
+        assert!(e
+            .to_string()
+            .starts_with("--heart-process needs --inlet heart"));
         let mut h = Scenario::default();
         Overrides {
             inlet: Some(InletKind::Heart),

@@ -172,7 +172,10 @@ fn run_over<O: Opener>(
             opts.stop = stop;
             let link = open(Ok(link_options(run_id, Participant::Net1d)), true)?;
             let heart = match s.inlet.process {
-                true => Some(open(heart_link_options(&run_id, Participant::Net1d), false)?),
+                true => Some(open(
+                    heart_link_options(&run_id, Participant::Net1d),
+                    false,
+                )?),
                 false => None,
             };
             let summary = run_net1d_with_heart(link, heart, s, &opts).map_err(ran("net1d"))?;
@@ -180,7 +183,9 @@ fn run_over<O: Opener>(
         }
         Participant::Heart => {
             let link = open(heart_link_options(&run_id, Participant::Heart), false)?;
-            Ok(Outcome::Heart(run_heart(link, s, &stop).map_err(ran("heart"))?))
+            Ok(Outcome::Heart(
+                run_heart(link, s, &stop).map_err(ran("heart"))?,
+            ))
         }
         _ => {
             let link = open(Ok(link_options(run_id, Participant::Local2d)), true)?;
@@ -209,7 +214,13 @@ struct Kid {
     status: Option<ExitStatus>,
 }
 
-fn spawn(exe: &Path, who: Participant, id: &str, scenario: &Path, out: &Path) -> Result<Kid, ProcessError> {
+fn spawn(
+    exe: &Path,
+    who: Participant,
+    id: &str,
+    scenario: &Path,
+    out: &Path,
+) -> Result<Kid, ProcessError> {
     let mut cmd = Command::new(exe);
     cmd.arg(who.name())
         .arg("--couple")

@@ -3,7 +3,7 @@
 
 use super::scenario::{LesionGeometry, Scenario};
 use super::CosimError;
-use crate::network1d::lumped::{PressureDrop, YoungTsai};
+use crate::network1d::lumped::YoungTsai;
 use crate::network1d::network::LinkSpec;
 use crate::network1d::{builtin, io, Network, SolverOptions};
 use crate::stenosis2d::case::{self, CaseFile, ShapeName};

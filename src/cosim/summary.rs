@@ -25,7 +25,6 @@ pub fn physiological_state(s: &Scenario) -> String {
     }
 }
 
-/// The results of a coupled run (`DIR/summary.json`). Pressures in Pa unless the key says mmHg.
 /// The heart's indices gathered over one beat (the 1D inlet's pressure, the valve's flow).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BeatRecord {
@@ -46,6 +45,7 @@ impl BeatRecord {
     };
 }
 
+/// The results of a coupled run (`DIR/summary.json`). Pressures in Pa unless the key says mmHg.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// Whole-cycle mean P_d / mean P_a over the last coupled cycle (dimensionless).

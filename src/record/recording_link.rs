@@ -123,8 +123,8 @@ impl<L: Link> Link for RecordingLink<L> {
         let (link, recorder) = self.into_parts();
         let closed = link.close();
         finish_shared(recorder).map_err(|source| LinkError::Recording {
-                source: Box::new(source),
-            })?;
+            source: Box::new(source),
+        })?;
         closed
     }
 }

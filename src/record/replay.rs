@@ -37,7 +37,6 @@
 //! partner is the recorded participant. Every other message is sent exactly as recorded: the
 //! JSON in the file decodes bit for bit into the `msgs` type.
 
-
 use super::{Damage, ReadError, RecordedRun};
 use crate::msgs::{Participant, RunHeader, Topic};
 use crate::transport::{topic_index, Envelope, Link, LinkError, PartnerStatus};

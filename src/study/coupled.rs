@@ -24,11 +24,11 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use super::output::{Geometry, StudyCase};
 use super::{
     field_err, inputs_hash, CardiacState, CaseSpec, Network1dSettings, Study, StudyError,
     SAVE_VERSION,
 };
-use super::output::{Geometry, StudyCase};
 use crate::cosim::scenario::{
     CouplingInput, LesionGeometry, RunInput, Scenario, ScenarioError, TransportKind,
 };

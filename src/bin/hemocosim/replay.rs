@@ -2,8 +2,8 @@
 //! with the recorded timing (`ros2 bag play`'s habits).
 
 use anyhow::{bail, Context, Result};
-use hemocosim::msgs::{Participant, RunId, Topic};
 use hemocosim::cosim::drive::{DriveOptions, Driven};
+use hemocosim::msgs::{Participant, RunId, Topic};
 use hemocosim::record::replay::{self, Rate, ReplayOptions, ReplayPlan};
 use hemocosim::record::RecordedRun;
 use hemocosim::transport::LinkOptions;

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use hemocosim::study::{run_study, Study, StudyEvent};
 use hemocosim::study::output::{summary_table, table1_text};
+use hemocosim::study::{run_study, Study, StudyEvent};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 /// Run the FFR / iFR / pressure-drop study: per severity the 1D network `arterial61` at rest and

@@ -407,17 +407,23 @@ fn couple<K: Link, H: Link>(
         iterations.clear();
         let t1 = t + w.window;
         let stats = coupler
-            .step_observed(&mut *side, &mut proxy, t, w.window, |r: &IterationReport<'_>| {
-                iterations.push(CouplingIteration {
-                    step: k as u64,
-                    time_s: t1,
-                    residual_p: r.residuals[0],
-                    residual_q: r.residuals[1],
-                    omega: r.omega,
-                    iteration: r.iteration - 1,
-                    flags: if r.converged { flags::CONVERGED } else { 0 },
-                })
-            })
+            .step_observed(
+                &mut *side,
+                &mut proxy,
+                t,
+                w.window,
+                |r: &IterationReport<'_>| {
+                    iterations.push(CouplingIteration {
+                        step: k as u64,
+                        time_s: t1,
+                        residual_p: r.residuals[0],
+                        residual_q: r.residuals[1],
+                        omega: r.omega,
+                        iteration: r.iteration - 1,
+                        flags: if r.converged { flags::CONVERGED } else { 0 },
+                    })
+                },
+            )
             .map_err(|e| CosimError::from_coupling(e, k as u64))?;
         for it in &iterations {
             proxy.link.send(it)?;

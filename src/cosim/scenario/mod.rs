@@ -148,9 +148,7 @@ impl Default for LesionInput {
 }
 
 /// Coupling scheme name.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum SchemeName {
     /// Serial explicit (default).
@@ -244,9 +242,7 @@ impl Default for RunInput {
 }
 
 /// What drives the 1D network's inlet.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum InletKind {
     /// The network's own inlet condition (`arterial61`: the sigmoid aortic pressure; default).

@@ -13,9 +13,7 @@ fn is_secure_endpoint(endpoint: &str) -> bool {
 }
 
 /// Transport name.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum TransportKind {
     /// Shared memory between processes on one host (default).
@@ -250,47 +248,47 @@ impl Default for TransportInput {
 impl TransportInput {
     /// Checks the time-outs, the endpoints and the TLS keys; the error names the field.
     pub fn validate(&self) -> Result<(), ScenarioError> {
-            let t = self;
-            for (field, v) in [
-                ("transport.handshake_timeout_s", t.handshake_timeout_s),
-                ("transport.exchange_timeout_s", t.exchange_timeout_s),
-            ] {
-                if !(v.is_finite() && v > 0.0 && v <= 3600.0) {
-                    return Err(bad(field, "in (0, 3600] s", v));
-                }
+        let t = self;
+        for (field, v) in [
+            ("transport.handshake_timeout_s", t.handshake_timeout_s),
+            ("transport.exchange_timeout_s", t.exchange_timeout_s),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v <= 3600.0) {
+                return Err(bad(field, "in (0, 3600] s", v));
             }
-            for e in t.zenoh_listen.iter().chain(&t.zenoh_connect) {
-                if !e.contains('/') {
+        }
+        for e in t.zenoh_listen.iter().chain(&t.zenoh_connect) {
+            if !e.contains('/') {
+                return Err(bad(
+                    "transport.zenoh_listen/zenoh_connect",
+                    "endpoints such as tcp/127.0.0.1:7447",
+                    format!("{e:?}"),
+                ));
+            }
+        }
+        let mut endpoints = t.zenoh_listen.iter().chain(&t.zenoh_connect);
+        match &t.zenoh_tls {
+            Some(tls) => {
+                tls.validate()?;
+                if let Some(e) = endpoints.find(|e| !is_secure_endpoint(e)) {
                     return Err(bad(
                         "transport.zenoh_listen/zenoh_connect",
-                        "endpoints such as tcp/127.0.0.1:7447",
+                        "tls/ or quic/ endpoints such as tls/127.0.0.1:7447 when \
+                             [transport.zenoh_tls] is given",
                         format!("{e:?}"),
                     ));
                 }
             }
-            let mut endpoints = t.zenoh_listen.iter().chain(&t.zenoh_connect);
-            match &t.zenoh_tls {
-                Some(tls) => {
-                    tls.validate()?;
-                    if let Some(e) = endpoints.find(|e| !is_secure_endpoint(e)) {
-                        return Err(bad(
-                            "transport.zenoh_listen/zenoh_connect",
-                            "tls/ or quic/ endpoints such as tls/127.0.0.1:7447 when \
-                             [transport.zenoh_tls] is given",
-                            format!("{e:?}"),
-                        ));
-                    }
-                }
-                None => {
-                    if let Some(e) = endpoints.find(|e| is_secure_endpoint(e)) {
-                        return Err(bad(
-                            "transport.zenoh_tls",
-                            format!("given (certificates and keys) for the endpoint {e:?}"),
-                            "nothing",
-                        ));
-                    }
+            None => {
+                if let Some(e) = endpoints.find(|e| is_secure_endpoint(e)) {
+                    return Err(bad(
+                        "transport.zenoh_tls",
+                        format!("given (certificates and keys) for the endpoint {e:?}"),
+                        "nothing",
+                    ));
                 }
             }
+        }
         Ok(())
     }
 
@@ -304,4 +302,3 @@ impl TransportInput {
         Duration::from_secs_f64(self.exchange_timeout_s)
     }
 }
-
