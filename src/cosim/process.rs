@@ -14,10 +14,12 @@
 //! gives the others a grace period to notice the loss themselves (net1d then finalises its
 //! recording) and kills what is left.
 
+#[cfg(any(feature = "iceoryx2", feature = "zenoh"))]
 use super::{
-    heart_link_options, link_options, run_heart, run_local2d, run_net1d_with_heart, CosimError,
-    HeartReport, Local2dReport, Net1dOptions, Scenario, Summary, TransportKind,
+    heart_link_options, link_options, run_heart, run_local2d, run_net1d_with_heart, Net1dOptions,
+    TransportKind,
 };
+use super::{CosimError, HeartReport, Local2dReport, Scenario, Summary};
 use crate::msgs::{Participant, RunId};
 #[cfg(any(feature = "iceoryx2", feature = "zenoh"))]
 use crate::transport::{Link, LinkOptions};
@@ -140,16 +142,18 @@ pub fn run_participant_process(
     out: &Path,
     stop: Arc<AtomicBool>,
 ) -> Result<Outcome, ProcessError> {
+    #[cfg(any(feature = "iceoryx2", feature = "zenoh"))]
     match s.transport.kind {
         #[cfg(feature = "iceoryx2")]
-        TransportKind::Iceoryx2 => run_over::<Iceoryx2>(who, s, run_id, out, stop),
+        TransportKind::Iceoryx2 => return run_over::<Iceoryx2>(who, s, run_id, out, stop),
         #[cfg(feature = "zenoh")]
-        TransportKind::Zenoh => run_over::<Zenoh>(who, s, run_id, out, stop),
-        other => {
-            let _ = (who, run_id, out, stop);
-            Err(ProcessError::TransportUnavailable(other.as_str()))
-        }
+        TransportKind::Zenoh => return run_over::<Zenoh>(who, s, run_id, out, stop),
+        _ => {}
     }
+    let _ = (who, run_id, out, stop);
+    Err(ProcessError::TransportUnavailable(
+        s.transport.kind.as_str(),
+    ))
 }
 
 #[cfg(any(feature = "iceoryx2", feature = "zenoh"))]

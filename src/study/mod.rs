@@ -276,8 +276,8 @@ pub fn run_study(
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use super::output::SeverityKind;
+    use super::*;
     use crate::network1d::boundary::Outlet;
 
     /// The default is the seed's 24 cases, 40/50/70 % by area.
