@@ -1,6 +1,7 @@
 """Drops wall-clock figures from a JSON summary, so that two runs of the same code compare
 equal: keys that measure elapsed or wall time, the run's start date, and the count of
-heartbeat headers (one per second of wall time). Floats are written
+heartbeat headers (one per second of wall time), and the log and publish times of recorded
+messages. Floats are written
 with Python's shortest round-trip repr (bits preserved).
 
 A CSV file (IN.csv) loses the columns of such names instead.
@@ -10,7 +11,7 @@ import json
 import re
 import sys
 
-WALL = re.compile(r"(wall|elapsed|duration|cpu_time|_seconds_total|timestamp|started|date|rtt|overhead|per_s$|speed|real_time_factor|^header$)", re.I)
+WALL = re.compile(r"(wall|elapsed|duration|cpu_time|_seconds_total|timestamp|started|date|rtt|overhead|per_s$|speed|real_time_factor|time_ns$|^header$)", re.I)
 
 
 def strip(v):
