@@ -3,7 +3,7 @@
 
 use super::scenario::{LesionGeometry, Scenario};
 use super::CosimError;
-use crate::network1d::lumped::{PressureDrop, YoungTsai};
+use crate::network1d::lumped::YoungTsai;
 use crate::network1d::network::LinkSpec;
 use crate::network1d::{builtin, io, Network, SolverOptions};
 use crate::stenosis2d::{
@@ -207,11 +207,4 @@ pub fn lesion_simulation(s: &Scenario) -> Result<Simulation, CosimError> {
         .map_err(|e| CosimError::Case(e.into()))?;
     Simulation::new(model, s.lesion.dt_s, spec.newton, faer::Par::Seq)
         .map_err(|source| CosimError::Solve2d { source })
-}
-
-/// The Young–Tsai linearisation at flow `q` [m³/s] in the coupling vector's units
-/// (see [`super::net1d`]): `[ΔP [Pa], Q [mL/s], dΔP/dQ [Pa·s/mL]]`.
-pub(crate) fn young_tsai_x(site: &LesionSite, net: &Network, q: f64) -> [f64; 3] {
-    let (dp, slope) = site.young_tsai.pressure_drop(q, 0.0, &net.blood);
-    [dp, q * 1e6, slope * 1e-6]
 }
