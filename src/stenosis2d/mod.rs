@@ -16,11 +16,12 @@
 //! spec.validate()?;
 //! let model = spec.model(&spec.mesh)?;
 //! let mut sim = Simulation::new(model, dt, spec.newton, spec.par())?;
-//! sim.start_steady(q0, p_out0, t0)?;                 // the initial condition
-//! sim.checkpoint_into(&mut saved);                   // checkpoint (FMU get state)
-//! let rep = sim.step(q, p_out)?;                      // one BDF2 step to t + dt
+//! sim.start_steady(q0, p_out0, t0)?;   // the initial condition
+//! let mut saved = sim.checkpoint();    // checkpoint (FMU get state) …
+//! sim.checkpoint_into(&mut saved);     // … and again without allocating
+//! let rep = sim.step(q, p_out)?;       // one BDF2 step to t + dt
 //! rep.outputs.dp; rep.ddp_dq; rep.to_response(step, iteration); // msgs::LesionResponse
-//! sim.restore(&saved);                               // restore (implicit iteration)
+//! sim.restore(&saved);                 // restore (implicit iteration)
 //! ```
 //! A failed step leaves the state unchanged and reports time and residual.
 

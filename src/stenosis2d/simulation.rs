@@ -28,8 +28,8 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// Sets up the solver of `model` (symbolic LU, scratch) at time step `dt` [s] (any value
-    /// for steady solves only); the state is at rest at t = 0 until [`Simulation::start_steady`].
+    /// Sets up the solver of `model` (symbolic LU, scratch) at time step `dt` [s] (unused by
+    /// steady solves); the state is at rest at t = 0 until [`Simulation::start_steady`].
     pub fn new(
         model: LesionModel,
         dt: f64,

@@ -367,6 +367,7 @@ mod tests {
     /// vessel.
     #[test]
     fn lesion_spec_equals_the_case_file_of_its_inputs() {
+        use super::output::Geometry;
         use crate::stenosis2d::file::{
             BloodInput, FlowInput, LesionInput, MeshInput, OutputInput, ShapeName, VesselInput,
         };
