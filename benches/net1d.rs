@@ -10,8 +10,8 @@
 
 use std::time::Instant;
 
-use hemocosim::network1d::solver::{StepStats, TimeStepping};
 use hemocosim::network1d::{builtin, SchemeKind, Simulation, SolverOptions, VesselId};
+use hemocosim::network1d::{StepStats, TimeStepping};
 
 /// User + system CPU time of this process [s] (from /proc, 10 ms resolution): the one-core
 /// figure, not inflated when other processes share the core.

@@ -17,7 +17,7 @@ use hemocosim::clinical::study_output::{
     read_study_csv, Geometry, Rheology, StudyCase, STUDY_COLUMNS, TABLE1_COLUMNS,
 };
 use hemocosim::network1d::lumped::{PressureDrop, YoungTsai};
-use hemocosim::network1d::network::Blood;
+use hemocosim::network1d::tube::Blood;
 use hemocosim::units::{pa_to_mmhg, ML_M3, MM_M};
 
 fn out_dir(name: &str) -> PathBuf {

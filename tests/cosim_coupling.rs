@@ -8,8 +8,8 @@ use hemocosim::cosim::net1d::WARMUP_SLICES;
 use hemocosim::cosim::{run_in_process, setup, Net1dOptions, SchemeName};
 use hemocosim::coupling::AcceleratorKind;
 use hemocosim::msgs::{flags, CouplingIteration, InterfaceState, LesionResponse, RunId};
-use hemocosim::network1d::solver::StepStats;
 use hemocosim::network1d::Simulation;
+use hemocosim::network1d::StepStats;
 use hemocosim::record::RecordedRun;
 
 /// Implicit coupling (IQN-ILS) with 20 ms windows and a 10 ms 2D step (two subcycles per window)

@@ -277,7 +277,7 @@ fn cli_heart_inlet_rejects_bad_input() {
 #[test]
 fn lv_pressure_drives_the_coronary_intramyocardial_pressure() {
     use hemocosim::heart::{intramyocardial_scales, Intramyocardial};
-    use hemocosim::network1d::solver::{Probe, Quantity, Site};
+    use hemocosim::network1d::{Probe, Quantity, Site};
     let net = builtin::by_name("arterial61-coronary-kim").unwrap();
     let id = |name: &str| {
         hemocosim::network1d::VesselId(

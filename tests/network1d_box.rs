@@ -6,8 +6,8 @@
 //! outlet, coronary and lumped-link steady states with LCG's in `network1d_outlets.rs`,
 //! `network1d_coronary.rs` and `network1d_lumped.rs`.
 
-use hemocosim::network1d::solver::{OptionsError, Probe, Quantity, RunConfig, Site};
 use hemocosim::network1d::{builtin, Network, SchemeKind, Simulation, SolverOptions, VesselId};
+use hemocosim::network1d::{OptionsError, Probe, Quantity, RunConfig, Site};
 use hemocosim::units::MMHG_PA;
 
 fn mid_probes(net: &Network) -> Vec<Probe> {

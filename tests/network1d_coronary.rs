@@ -3,9 +3,10 @@
 //! capacitors charged) must be reached.
 
 use hemocosim::network1d::boundary::{Coronary, Inlet, Outlet, Waveform};
-use hemocosim::network1d::network::{Blood, NetworkSpec};
-use hemocosim::network1d::solver::StepStats;
+use hemocosim::network1d::network::NetworkSpec;
+use hemocosim::network1d::tube::Blood;
 use hemocosim::network1d::vessel::VesselSpec;
+use hemocosim::network1d::StepStats;
 use hemocosim::network1d::{Network, SchemeKind, Simulation, SolverOptions, VesselId};
 
 /// Steady Q = 1 ml/s into R_a, R_am, R_v to p_v: end pressure p_v + Q (R_a + R_am + R_v) to 1e-6
@@ -77,7 +78,7 @@ fn coronary_outlet_reaches_analytic_steady_state() {
 /// points per segment), sampled 200 times a cycle, with the sample times within the cycle.
 fn lad_velocity(drive: Option<f64>, cycles: usize) -> (Vec<f64>, Vec<f64>, f64) {
     use hemocosim::network1d::builtin;
-    use hemocosim::network1d::solver::{Probe, Quantity, RunConfig, Site};
+    use hemocosim::network1d::{Probe, Quantity, RunConfig, Site};
     let net = builtin::by_name("arterial61-coronary-kim").unwrap();
     let mut sim = Simulation::new(
         net,

@@ -11,8 +11,8 @@
 //! discretisation error, and the difference shrinks with the grid
 //! (`arterial61_muscl_difference_shrinks_with_the_grid`).
 
-use hemocosim::network1d::solver::{Probe, Quantity, Site, StepStats, TimeStepping};
 use hemocosim::network1d::{builtin, SchemeKind, Simulation, SolverOptions, VesselId};
+use hemocosim::network1d::{Probe, Quantity, Site, StepStats, TimeStepping};
 
 /// Mid-vessel pressure and flow of every vessel (p, q alternating) sampled every 1/100 of the
 /// period up to `t_end`, the largest junction mass imbalance and the number of steps.
@@ -166,7 +166,7 @@ fn substeps_follow_each_vessels_stable_step() {
 /// time. With local stepping the same call sub-steps and succeeds.
 #[test]
 fn unstable_step_reports_negative_area() {
-    use hemocosim::network1d::solver::StepError;
+    use hemocosim::network1d::StepError;
     let net = builtin::by_name("boileau-single-pulse").unwrap();
     let mut sim = Simulation::new(net, &SolverOptions::default()).unwrap();
     let mut acc = StepStats::default();

@@ -4,10 +4,11 @@
 
 use hemocosim::network1d::boundary::{Inlet, Outlet, Waveform};
 use hemocosim::network1d::lumped::{ExternalLesion, YoungTsai};
-use hemocosim::network1d::network::{Blood, LinkSpec, NetworkSpec};
-use hemocosim::network1d::solver::{RunConfig, StepStats};
+use hemocosim::network1d::network::{LinkSpec, NetworkSpec};
+use hemocosim::network1d::tube::Blood;
 use hemocosim::network1d::vessel::VesselSpec;
 use hemocosim::network1d::{builtin, Network, SchemeKind, Simulation, SolverOptions, VesselId};
+use hemocosim::network1d::{RunConfig, StepStats};
 use hemocosim::units::DYN_PER_CM2_PA;
 
 /// ADAN56 (77 segments, 40 junctions incl. the subclavian/axillary ones): every junction conserves

@@ -1,8 +1,8 @@
 //! Whole-network runs: ADAN56 to periodic convergence and the right-carotid waveform of the default
 //! network (the seed's Fig. 4 check against documented physiological ranges).
 
-use hemocosim::network1d::solver::{Probe, Quantity, RunConfig, Site};
 use hemocosim::network1d::{builtin, SchemeKind, Simulation, SolverOptions};
+use hemocosim::network1d::{Probe, Quantity, RunConfig, Site};
 use hemocosim::units::MMHG_PA;
 
 /// ADAN56 (Boileau 2015 case 6, openBF parameters) at 7 points per segment reaches periodic

@@ -3,10 +3,11 @@
 
 use hemocosim::network1d::boundary::{Inlet, Outlet, Waveform};
 use hemocosim::network1d::io::parse_toml;
-use hemocosim::network1d::network::{Blood, NetworkSpec};
-use hemocosim::network1d::solver::{Probe, Quantity, RunConfig, Site, StepStats};
+use hemocosim::network1d::network::NetworkSpec;
+use hemocosim::network1d::tube::Blood;
 use hemocosim::network1d::vessel::VesselSpec;
 use hemocosim::network1d::{builtin, Network, SchemeKind, Simulation, SolverOptions, VesselId};
+use hemocosim::network1d::{Probe, Quantity, RunConfig, Site, StepStats};
 
 fn peak_mid_p(text: &str, cycles: usize) -> Vec<f64> {
     let net = parse_toml(text, |_| unreachable!()).unwrap();

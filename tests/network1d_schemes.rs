@@ -2,12 +2,13 @@
 //! benchmark cases 2–4, and the observed order of convergence of both schemes on a smooth case.
 
 use hemocosim::network1d::boundary::{Inlet, Outlet};
-use hemocosim::network1d::network::{Blood, NetworkSpec};
-use hemocosim::network1d::solver::{Probe, Quantity, RunConfig, Site};
+use hemocosim::network1d::network::NetworkSpec;
+use hemocosim::network1d::tube::Blood;
 use hemocosim::network1d::vessel::VesselSpec;
 use hemocosim::network1d::{
     builtin, Network, SchemeKind, Simulation, Solver, SolverOptions, VesselId,
 };
+use hemocosim::network1d::{Probe, Quantity, RunConfig, Site};
 
 fn last_cycle(
     name: &str,

@@ -1,8 +1,8 @@
 //! Boileau et al. 2015 benchmark case 1 (single pulse in a 10 m inviscid tube): the analytic
 //! answer is a pulse travelling at the linear wave speed c0 = √(β√A0/(2ρ)) without reflection.
 
-use hemocosim::network1d::solver::{Probe, Quantity, RunConfig, Site};
 use hemocosim::network1d::{builtin, tube, SchemeKind, Simulation, SolverOptions, VesselId};
+use hemocosim::network1d::{Probe, Quantity, RunConfig, Site};
 
 struct Pulse {
     t_peak_mid: f64,

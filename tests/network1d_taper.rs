@@ -2,7 +2,8 @@
 //! (an exact equilibrium of the continuous equations), for both schemes.
 
 use hemocosim::network1d::boundary::{Inlet, Outlet, Waveform};
-use hemocosim::network1d::network::{Blood, NetworkSpec};
+use hemocosim::network1d::network::NetworkSpec;
+use hemocosim::network1d::tube::Blood;
 use hemocosim::network1d::vessel::VesselSpec;
 use hemocosim::network1d::{Network, SchemeKind, Solver, SolverOptions};
 
@@ -110,9 +111,9 @@ fn box_scheme_keeps_a_tapered_vessel_exactly_at_rest() {
 #[test]
 fn stenosis_resolved_schemes_agree() {
     use hemocosim::network1d::boundary::SigmoidPressure;
-    use hemocosim::network1d::solver::{Probe, Quantity, RunConfig, Simulation, Site};
     use hemocosim::network1d::vessel::{CosineStenosis, SeverityKind};
     use hemocosim::network1d::VesselId;
+    use hemocosim::network1d::{Probe, Quantity, RunConfig, Simulation, Site};
     let inlet = SigmoidPressure::default();
     let net = Network::new(NetworkSpec {
         name: "sten".into(),

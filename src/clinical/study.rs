@@ -59,9 +59,9 @@ use super::study_output::{
 use super::{ffr, ifr, pressure_drop, ClinicalError, Record, WaveFreeWindow};
 use crate::network1d::builtin::{arterial61, CoronaryOutlets};
 use crate::network1d::lumped::{PressureDrop as _, YoungTsai};
-use crate::network1d::network::Blood;
-use crate::network1d::solver::{Probe, Quantity, RunConfig, Site, StepError};
+use crate::network1d::tube::Blood;
 use crate::network1d::{Network, Simulation, SolverOptions};
+use crate::network1d::{Probe, Quantity, RunConfig, Site, StepError};
 use crate::stenosis2d::case::{
     BloodInput, Case, CaseError, CaseFile, Flow, LesionInput, MeshInput, OutputInput, ShapeName,
     VesselInput, Waveform,
@@ -1223,7 +1223,7 @@ pub fn study_network(
     lesion_dx: f64,
 ) -> Network {
     let mut spec = arterial61(severity, kind, CoronaryOutlets::Windkessel).into_spec();
-    crate::network1d::boundary::dilate(&mut spec.vessels, divisor);
+    crate::network1d::vessel::dilate(&mut spec.vessels, divisor);
     for v in spec.vessels.iter_mut() {
         let h = if v.name == "lad_proximal" {
             lesion_dx

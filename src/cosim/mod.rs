@@ -81,7 +81,7 @@ pub enum CosimError {
     #[error("the 1D network failed: {source}")]
     Step1d {
         /// The solver's error.
-        source: crate::network1d::solver::StepError,
+        source: crate::network1d::StepError,
     },
     /// The heart at the 1D inlet failed.
     #[error("the heart at the 1D inlet failed: {source}")]

@@ -32,7 +32,7 @@ use crate::msgs::{
     flags, CouplingIteration, InterfaceState, LesionResponse, Participant, StepTiming,
 };
 use crate::network1d::lumped::ExternalLesion;
-use crate::network1d::solver::StepStats;
+use crate::network1d::StepStats;
 use crate::network1d::{Simulation, State};
 use crate::record::{finish_shared, Recorder, RecorderOptions, RecordingLink};
 use crate::transport::{Link, LinkError};

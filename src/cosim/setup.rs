@@ -99,7 +99,7 @@ pub fn coupled_network(s: &Scenario) -> Result<(Network, LesionSite), CosimError
     spec.name = format!("{}+2d:{}", net.name, v.name);
     spec.vessels.splice(vi..=vi, [before, after]);
     if let Some(factor) = s.network.hyperaemia_factor {
-        if crate::network1d::boundary::dilate(&mut spec.vessels, factor) == 0 {
+        if crate::network1d::vessel::dilate(&mut spec.vessels, factor) == 0 {
             return Err(CosimError::Setup {
                 field: "network.hyperaemia_factor",
                 detail: format!(

@@ -45,8 +45,8 @@ use super::params::{HeartParams, ParamError};
 use super::run::{BeatIndices, HeartSummary, RunFacts};
 use super::solver::{HeartSolver, HeartState, HeartStep, LinearLoad, StepError};
 use crate::network1d::boundary::{area_for_flow, InletValue, Outlet};
-use crate::network1d::solver::{Probe, StepError as NetStepError, StepStats};
 use crate::network1d::{tube, Network, Simulation, Solver, State, VesselId};
+use crate::network1d::{Probe, StepError as NetStepError, StepStats};
 use crate::units::ML_M3;
 use serde::{Deserialize, Serialize};
 

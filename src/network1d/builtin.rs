@@ -23,7 +23,8 @@
 
 use super::boundary::{Coronary, Inlet, Outlet, SigmoidPressure, Waveform};
 use super::io::{parse_openbf_yaml, parse_toml, LoadError};
-use super::network::{Blood, Network, NetworkSpec};
+use super::network::{Network, NetworkSpec};
+use super::tube::Blood;
 use super::vessel::{CosineStenosis, SeverityKind, VesselSpec};
 use crate::units::MMHG_PA;
 

@@ -45,8 +45,8 @@ use std::path::Path;
 use serde::Deserialize;
 
 use super::boundary::{Inlet, Outlet, Waveform, WaveformError};
-use super::network::{Blood, Network, NetworkError, NetworkSpec};
-use super::tube;
+use super::network::{Network, NetworkError, NetworkSpec};
+use super::tube::{self, Blood};
 use super::vessel::VesselSpec;
 
 /// Why a network file could not be loaded.

@@ -9,26 +9,11 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use super::boundary::End;
 use super::lumped::PressureDrop;
-use super::network::{Blood, NodeId, MAX_JUNCTION_VESSELS};
-use super::tube;
-
-/// One vessel end at a junction.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct End {
-    /// The known outgoing characteristic [m/s]: W1 at an outlet end, W2 at an inlet end.
-    pub w: f64,
-    /// +1 if this is the vessel's outlet (flow towards the node is positive Q), −1 for an inlet.
-    pub sign: f64,
-    /// Reference area A0 at the end [m²].
-    pub a0: f64,
-    /// β at the end [Pa/m].
-    pub beta: f64,
-    /// External pressure [Pa].
-    pub p_ext: f64,
-    /// Initial guess for the area [m²] (the previous time step's value).
-    pub a_guess: f64,
-}
+use super::network::NodeId;
+use super::state::JunctionError;
+use super::tube::{self, Blood};
 
 /// Iteration statistics of one junction solve.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -39,44 +24,6 @@ pub struct JunctionStats {
     pub residual: f64,
     /// Line-search step reductions taken in total.
     pub backtracks: u32,
-}
-
-/// A junction or link solve that failed.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum JunctionError {
-    /// Newton did not reach the tolerance.
-    #[error("junction at node {} did not converge at t = {t:.6} s: scaled residual {residual:.3e} after {iterations} iterations", node.0)]
-    NoConvergence {
-        /// The node.
-        node: NodeId,
-        /// Simulation time [s].
-        t: f64,
-        /// Final scaled residual.
-        residual: f64,
-        /// Iterations used.
-        iterations: u32,
-    },
-    /// Newton converged to a collapsed or exploded vessel end (A/A0 outside [10⁻³, 10³]): the
-    /// characteristics admit no physical state.
-    #[error("junction at node {} has no physical solution at t = {t:.6} s: end {end} reaches A/A0 = {ratio:.3e}", node.0)]
-    Collapse {
-        /// The node.
-        node: NodeId,
-        /// Simulation time [s].
-        t: f64,
-        /// Index of the end (incoming vessels first, then outgoing).
-        end: usize,
-        /// The area ratio A/A0 reached.
-        ratio: f64,
-    },
-    /// More ends than supported.
-    #[error("junction at node {} joins {count} vessels (at most {MAX_JUNCTION_VESSELS})", node.0)]
-    TooManyEnds {
-        /// The node.
-        node: NodeId,
-        /// Number of ends.
-        count: usize,
-    },
 }
 
 const TOL: f64 = 1e-12;

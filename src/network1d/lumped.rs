@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::network::Blood;
+use super::tube::Blood;
 
 /// A pressure drop ΔP(Q) [Pa] with its derivative dΔP/dQ [Pa·s/m³].
 pub trait PressureDrop {

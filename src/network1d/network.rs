@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::boundary::{Inlet, Waveform, WaveformError};
 use super::lumped::YoungTsai;
+use super::tube::Blood;
 use super::vessel::VesselSpec;
 
 /// Index of a vessel in [`Network::vessels`].
@@ -27,25 +28,6 @@ impl NodeId {
     /// As a slice index.
     pub fn index(self) -> usize {
         self.0 as usize
-    }
-}
-
-/// Blood properties.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Blood {
-    /// Density ρ [kg/m³], > 0 (default 1060, the seed's value).
-    pub density: f64,
-    /// Dynamic viscosity μ [Pa·s], ≥ 0 (default 4.0e-3).
-    pub viscosity: f64,
-}
-
-impl Default for Blood {
-    fn default() -> Self {
-        Blood {
-            density: 1060.0,
-            viscosity: 4.0e-3,
-        }
     }
 }
 
@@ -263,7 +245,6 @@ fn finite(v: &VesselSpec, field: &'static str, x: f64) -> Result<(), NetworkErro
 }
 
 fn validate_vessel(v: &VesselSpec) -> Result<(), NetworkError> {
-    use super::boundary::Outlet;
     positive(v, "length", v.length)?;
     positive(v, "radius_in", v.radius_in)?;
     if let Some(r) = v.radius_out {
@@ -315,56 +296,11 @@ fn validate_vessel(v: &VesselSpec) -> Result<(), NetworkError> {
         }
     }
     if let Some(o) = &v.outlet {
-        let bad = |field, reason: String| NetworkError::InvalidField {
+        o.validate().map_err(|e| NetworkError::InvalidField {
             vessel: v.name.clone(),
-            field,
-            reason,
-        };
-        match o.clone() {
-            Outlet::Coronary(k) => {
-                for (field, x) in [
-                    ("outlet.ram", k.ram),
-                    ("outlet.rv", k.rv),
-                    ("outlet.ca", k.ca),
-                    ("outlet.cim", k.cim),
-                ] {
-                    if !(x.is_finite() && x > 0.0) {
-                        return Err(bad(field, format!("must be > 0, is {x}")));
-                    }
-                }
-                if !(k.ra.is_finite() && k.ra >= 0.0) {
-                    return Err(bad("outlet.ra", format!("must be ≥ 0, is {}", k.ra)));
-                }
-                finite(v, "outlet.p_v", k.p_v)?;
-                if let Some(w) = &k.p_im {
-                    w.validate()
-                        .map_err(|e| bad("outlet.p_im", e.to_string()))?;
-                }
-            }
-            Outlet::Reflection { rt } => {
-                if !(rt.is_finite() && rt.abs() <= 1.0) {
-                    return Err(bad("outlet.rt", format!("must be in [-1, 1], is {rt}")));
-                }
-            }
-            Outlet::Resistance { r, p_out } => {
-                if !(r.is_finite() && r >= 0.0) {
-                    return Err(bad("outlet.r", format!("must be ≥ 0, is {r}")));
-                }
-                finite(v, "outlet.p_out", p_out)?;
-            }
-            Outlet::Windkessel3 { r1, r2, c, p_v } => {
-                if !(r1.is_finite() && r1 >= 0.0) {
-                    return Err(bad("outlet.r1", format!("must be ≥ 0, is {r1}")));
-                }
-                if !(r2.is_finite() && r2 > 0.0) {
-                    return Err(bad("outlet.r2", format!("must be > 0, is {r2}")));
-                }
-                if !(c.is_finite() && c > 0.0) {
-                    return Err(bad("outlet.c", format!("must be > 0, is {c}")));
-                }
-                finite(v, "outlet.p_v", p_v)?;
-            }
-        }
+            field: e.field,
+            reason: e.reason,
+        })?;
     }
     Ok(())
 }

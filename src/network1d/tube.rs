@@ -5,7 +5,28 @@
 //! the same law as `p = p_ext + β_openBF (√(A/A0) − 1)`, so `β_openBF = β·√A0` [Pa]; the openBF
 //! importer converts. The wave speed is `c = √(β √A / (2ρ))` and the characteristic variables are
 //! `W1,2 = u ± 4c`, inverted by `A = (W1 − W2)^4 / 1024 · (ρ/β)^2`, `u = (W1 + W2)/2`
-//! (the seed's eq. 4 prints a square: a typo).
+//! (the seed's eq. 4 prints a square: a typo). The blood in the tube: [`Blood`].
+
+use serde::{Deserialize, Serialize};
+
+/// Blood properties.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Blood {
+    /// Density ρ [kg/m³], > 0 (default 1060, the seed's value).
+    pub density: f64,
+    /// Dynamic viscosity μ [Pa·s], ≥ 0 (default 4.0e-3).
+    pub viscosity: f64,
+}
+
+impl Default for Blood {
+    fn default() -> Self {
+        Blood {
+            density: 1060.0,
+            viscosity: 4.0e-3,
+        }
+    }
+}
 
 /// Wall stiffness β [Pa/m] from Young's modulus `e` [Pa], wall thickness `h` [m] and reference
 /// area `a0` [m²], Poisson ratio ½ (Sherwin's convention).

@@ -1,6 +1,7 @@
 //! Vessel geometry and wall: the description of one segment as given in a network file
 //! ([`VesselSpec`]), the analytic cosine stenosis ([`CosineStenosis`]) and the sampled
-//! reference state along the segment ([`VesselProfile`]).
+//! reference state along the segment ([`VesselProfile`]); hyperaemia of the vessels' outlets
+//! ([`dilate`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -122,6 +123,22 @@ impl VesselSpec {
         let a0 = std::f64::consts::PI * r * r;
         (a0, tube::beta(self.young_modulus, self.thickness(x), a0))
     }
+}
+
+/// Hyperaemia: divides the resistances of every Windkessel (R1, R2) and coronary (R_a,
+/// R_a-micro, R_v) outlet by `factor` ([`Outlet::dilate`]) — in the built-in
+/// `arterial61-coronary-*` networks these are exactly the three coronary beds (every other
+/// outlet is reflection-free). Returns how many outlets were changed.
+pub fn dilate(vessels: &mut [VesselSpec], factor: f64) -> usize {
+    let mut n = 0;
+    for v in vessels.iter_mut() {
+        if let Some(o) = &mut v.outlet {
+            if o.dilate(factor) {
+                n += 1;
+            }
+        }
+    }
+    n
 }
 
 /// Reference state sampled at the points of a uniform grid and at the element midpoints,

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use hemocosim::network1d::solver::{Probe, Quantity, RunConfig, Site};
 use hemocosim::network1d::{builtin, io, Network, SchemeKind, Simulation, SolverOptions, VesselId};
+use hemocosim::network1d::{Probe, Quantity, RunConfig, Site};
 use hemocosim::units::MMHG_PA;
 
 /// Run the 1D arterial network (LCG or MUSCL) for some cardiac cycles and write

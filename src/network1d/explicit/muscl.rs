@@ -10,9 +10,10 @@
 //! Stages of one right-hand side: limited half-slopes once per point; per interface the two
 //! reconstructed states, their wave speeds and fluxes; per interior point the flux difference and
 //! the source. Loops over slices of the vessel's length with cached coefficients
-//! ([`super::FluxCoefficients`]): no allocation, no bounds checks.
+//! ([`crate::network1d::grid::FluxCoefficients`]): no allocation, no bounds checks.
 
-use super::{flux_and_source, Scheme, VesselGrid};
+use super::{flux_and_source, Scheme};
+use crate::network1d::grid::VesselGrid;
 
 /// Scratch buffers of the MUSCL scheme.
 #[derive(Debug, Clone)]

@@ -9,12 +9,13 @@
 //!    balance): U_i^{n+1} = U_i − Δt/Δx (F_{e(i)} − F_{e(i−1)}) + Δt/2 (S_{e(i−1)} + S_{e(i)}).
 //!
 //! Each stage is one loop over slices of the vessel's length with the flux constants cached in
-//! the grid ([`super::FluxCoefficients`]): no allocation, no bounds checks in the loops, two
+//! the grid ([`crate::network1d::grid::FluxCoefficients`]): no allocation, no bounds checks in the loops, two
 //! square roots and two divisions per point and step.
 //!
 //! Second order in space and time on smooth solutions (checked by `tests/network1d_schemes.rs`).
 
-use super::{flux_and_source, Scheme, VesselGrid};
+use super::{flux_and_source, Scheme};
+use crate::network1d::grid::VesselGrid;
 
 /// Scratch buffers of the LCG scheme (point and element fluxes and sources).
 #[derive(Debug, Clone)]
