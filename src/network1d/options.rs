@@ -114,6 +114,15 @@ pub enum OptionsError {
     /// Box-scheme time weight outside [0.5, 1].
     #[error("field `theta` must be in [0.5, 1], is {0}")]
     Theta(f64),
+    /// The box scheme eliminates on a tree; a node where two or more vessels end (a merge)
+    /// closes a loop.
+    #[error("field `scheme`: the box scheme needs a tree, but {count} vessels end at node {node} (merging vessels); use `lcg` or `muscl`")]
+    BoxNeedsTree {
+        /// Label of the merging node.
+        node: u32,
+        /// Number of vessels ending there.
+        count: usize,
+    },
 }
 
 impl SolverOptions {

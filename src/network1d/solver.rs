@@ -68,7 +68,7 @@ impl Solver {
                     theta: opts.theta.unwrap_or(implicit::DEFAULT_THETA),
                     tolerance: implicit::DEFAULT_TOLERANCE,
                 };
-                Method::Implicit(Box::new(BoxScheme::new(net, &grids, &rest, settings)))
+                Method::Implicit(Box::new(BoxScheme::new(net, &grids, &rest, settings)?))
             }
         };
         Ok(Solver {

@@ -176,8 +176,9 @@ impl BoxScheme {
         }
     }
 
-    /// Cell equations of vessel `v` at the iterate and the sweep from its far end to its near
-    /// end: the far relation `rel_far[v]` becomes `rel_near[v]`, each cell keeping its map.
+    /// Cell equations of vessel `v` at the iterate and the sweep from its far (outlet) end to its
+    /// near (inlet) end: the far relation `rel_far[v]` becomes `rel_near[v]`, each cell keeping
+    /// its map.
     pub(super) fn sweep(&mut self, g: &VesselGrid, v: usize, st: &State, dt: f64, theta: f64) {
         let (sa, sq) = (self.scale_a[v], self.scale_q[v]);
         let dx = g.profile.dx;
@@ -207,22 +208,15 @@ impl BoxScheme {
         let mut rel = self.rel_far[v];
         // (relations are rescaled every fourth cell: a cell changes their size by at most
         // about (1 + κ)², far from overflow in four cells)
-        if self.tree.near_is_start[v] {
-            for e in (0..cells).rev() {
-                let (res, jl, jr) = cell(&p, &c, e);
-                rel = eliminate(jl, jr, res, rel, &mut map[e], e % 4 == 0);
-            }
-        } else {
-            for (e, m) in map.iter_mut().enumerate().take(cells) {
-                let (res, jl, jr) = cell(&p, &c, e);
-                rel = eliminate(jr, jl, res, rel, m, e % 4 == 3);
-            }
+        for e in (0..cells).rev() {
+            let (res, jl, jr) = cell(&p, &c, e);
+            rel = eliminate(jl, jr, res, rel, &mut map[e], e % 4 == 0);
         }
         self.rel_near[v] = normalised(rel);
     }
 
-    /// Along vessel `v` from its near end, whose update is known, to its far end: every point's
-    /// update (into `da`, `dq`), applied to the state. Returns the largest scaled update,
+    /// Along vessel `v` from its near (inlet) end, whose update is known, to its far end: every
+    /// point's update (into `da`, `dq`), applied to the state. Returns the largest scaled update,
     /// the sum of all updates (not finite if one is not) and whether an area fell below half its
     /// value.
     pub(super) fn back_substitute(
@@ -249,26 +243,14 @@ impl BoxScheme {
             big = big.max(x.abs()).max(y.abs());
             sum += x + y;
         };
-        if self.tree.near_is_start[v] {
-            let (mut x, mut y) = (da[0], dq[0]);
-            apply(0, x, y);
-            for e in 0..cells {
-                let m = &map[e];
-                let (nx, ny) = (m[0] * x + m[1] * y + m[4], m[2] * x + m[3] * y + m[5]);
-                (da[e + 1], dq[e + 1]) = (nx, ny);
-                apply(e + 1, nx, ny);
-                (x, y) = (nx, ny);
-            }
-        } else {
-            let (mut x, mut y) = (da[cells], dq[cells]);
-            apply(cells, x, y);
-            for e in (0..cells).rev() {
-                let m = &map[e];
-                let (nx, ny) = (m[0] * x + m[1] * y + m[4], m[2] * x + m[3] * y + m[5]);
-                (da[e], dq[e]) = (nx, ny);
-                apply(e, nx, ny);
-                (x, y) = (nx, ny);
-            }
+        let (mut x, mut y) = (da[0], dq[0]);
+        apply(0, x, y);
+        for e in 0..cells {
+            let m = &map[e];
+            let (nx, ny) = (m[0] * x + m[1] * y + m[4], m[2] * x + m[3] * y + m[5]);
+            (da[e + 1], dq[e + 1]) = (nx, ny);
+            apply(e + 1, nx, ny);
+            (x, y) = (nx, ny);
         }
         (big, sum, bad)
     }

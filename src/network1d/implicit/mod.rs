@@ -24,7 +24,7 @@
 //! ## A step
 //! Newton's method on the whole network, from the linear extrapolation of the last two states.
 //! Each iteration solves the linearised system exactly, in O(points), by elimination on the tree
-//! (`tree`: networks are trees, the inlet node is the root):
+//! (`tree`: networks without merging vessels are trees, the inlet node is the root):
 //! 1. leaves first, every vessel's far end (away from the inlet) has one linear relation between
 //!    its δA and δQ: an outlet condition, or the node's equations with the relations of the
 //!    vessels beyond it eliminated (small dense Gauss elimination with pivoting);
@@ -51,6 +51,7 @@ use tree::Tree;
 use super::boundary::{BoxOutlet, InletValue, OutletMemory, OutletStep};
 use super::grid::VesselGrid;
 use super::network::{Network, NodeKind, MAX_JUNCTION_VESSELS};
+use super::options::OptionsError;
 use super::state::{State, StepError, StepInputs, StepStats};
 use super::tube;
 
@@ -127,8 +128,15 @@ pub struct BoxSettings {
 }
 
 impl BoxScheme {
-    /// Scratch for `net` discretised on `grids`, with the rest state `rest` (the initial state).
-    pub fn new(net: &Network, grids: &[VesselGrid], rest: &State, settings: BoxSettings) -> Self {
+    /// Scratch for `net` discretised on `grids`, with the rest state `rest` (the initial state);
+    /// an error if `net` is not a tree (has merging vessels).
+    pub fn new(
+        net: &Network,
+        grids: &[VesselGrid],
+        rest: &State,
+        settings: BoxSettings,
+    ) -> Result<Self, OptionsError> {
+        let tree = Tree::new(net)?;
         let np = rest.a.len();
         let nv = grids.len();
         let mut scale_a = vec![0.0; nv];
@@ -159,11 +167,11 @@ impl BoxScheme {
                 rest_q[k] = (t[i + 1][0] - t[i][0]) / g.profile.dx - 0.5 * (t[i][1] + t[i + 1][1]);
             }
         }
-        BoxScheme {
+        Ok(BoxScheme {
             theta: settings.theta,
             dt: settings.dt,
             tolerance: settings.tolerance,
-            tree: Tree::new(net),
+            tree,
             scale_a,
             scale_q,
             rest_a,
@@ -189,7 +197,7 @@ impl BoxScheme {
             prev: None,
             since_start: 0,
             outlet: vec![None; nv],
-        }
+        })
     }
 
     /// The configured time step [s].
