@@ -131,6 +131,17 @@ pub enum JunctionError {
         /// The area ratio A/A0 reached.
         ratio: f64,
     },
+    /// The box scheme's linearised equations of a junction or link are singular (a zero or
+    /// not-finite pivot): they do not determine the updates of the node's vessel ends.
+    #[error("junction at node {} has singular linearised equations at t = {t:.6} s (box scheme, pivot {pivot})", node.0)]
+    Singular {
+        /// The node.
+        node: NodeId,
+        /// Simulation time [s].
+        t: f64,
+        /// Column of the node system whose pivot vanished (2 per child end: δA, δQ).
+        pivot: usize,
+    },
     /// More ends than supported.
     #[error("junction at node {} joins {count} vessels (at most {MAX_JUNCTION_VESSELS})", node.0)]
     TooManyEnds {

@@ -194,11 +194,10 @@ impl BoxScheme {
             }
             let pv = sys[piv * cols + c];
             if pv.is_nan() || pv.abs() <= 1e-300 {
-                return Err(StepError::Junction(JunctionError::NoConvergence {
+                return Err(StepError::Junction(JunctionError::Singular {
                     node: NodeId(n as u32),
                     t: t1,
-                    residual: f64::NAN,
-                    iterations: 0,
+                    pivot: c,
                 }));
             }
             if piv != c {
