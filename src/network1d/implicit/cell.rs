@@ -9,6 +9,8 @@
 //! 1. F, S and their derivatives at every point (`BoxScheme::eval_points`);
 //! 2. the sweep far → near (`BoxScheme::sweep`);
 //! 3. once the near end's update is known, the maps near → far (`BoxScheme::back_substitute`).
+//!
+//! The old-time part of the equations is evaluated once per step (`BoxScheme::old_time_terms`).
 
 use super::BoxScheme;
 use crate::network1d::grid::VesselGrid;
@@ -29,6 +31,16 @@ pub(super) fn point_terms(a: f64, q: f64, b3: f64, c1: f64, c2: f64, kr: f64) ->
         kr * u * inv + 1.5 * c1 * sa + c2,
         -kr * inv,
     ]
+}
+
+/// F and S alone at one point: the same operations as the first two entries of [`point_terms`]
+/// (bit for bit), without the derivatives.
+#[inline(always)]
+fn flux_and_source(a: f64, q: f64, b3: f64, c1: f64, c2: f64, kr: f64) -> (f64, f64) {
+    let sa = a.sqrt();
+    let inv = 1.0 / a;
+    let u = q * inv;
+    (q * u + b3 * a * sa, -kr * u + a * (c1 * sa + c2))
 }
 
 /// A power of two within a factor 2 of 1/x for a positive normal x, without a division (on
@@ -173,6 +185,33 @@ impl BoxScheme {
             fq[i] = t[3];
             sa[i] = t[4];
             sq[i] = t[5];
+        }
+    }
+
+    /// The old-time part of vessel `g`'s cell equations (×2Δt) in state `st` at the start of a
+    /// step of `dt` [s] with time weight `theta`, into `old_a`, `old_q` (F and S of the old
+    /// state go through the point arrays `f`, `s`; their derivatives are not needed).
+    pub(super) fn old_time_terms(&mut self, g: &VesselGrid, st: &State, dt: f64, theta: f64) {
+        let r = g.offset..g.offset + g.n;
+        {
+            let (a, q) = (&st.a[r.clone()], &st.q[r.clone()]);
+            let (b3, c1, c2) = (&g.coef.b3[..g.n], &g.coef.c1[..g.n], &g.coef.c2[..g.n]);
+            let (f, s) = (&mut self.f[r.clone()], &mut self.s[r.clone()]);
+            for i in 0..a.len() {
+                (f[i], s[i]) = flux_and_source(a[i], q[i], b3[i], c1[i], c2[i], g.kr);
+            }
+        }
+        let w = 2.0 * dt * (1.0 - theta) / g.profile.dx;
+        let ws = dt * (1.0 - theta);
+        let w2 = 2.0 * dt;
+        let (a, q) = (&st.a[r.clone()], &st.q[r.clone()]);
+        let (f, s) = (&self.f[r.clone()], &self.s[r.clone()]);
+        let (ra, rq) = (&self.rest_a[r.clone()], &self.rest_q[r.clone()]);
+        let (oa, oq) = (&mut self.old_a[r.clone()], &mut self.old_q[r]);
+        for i in 0..g.n - 1 {
+            oa[i] = -(a[i] + a[i + 1]) + w * (q[i + 1] - q[i]) - w2 * ra[i];
+            oq[i] =
+                -(q[i] + q[i + 1]) + w * (f[i + 1] - f[i]) - ws * (s[i] + s[i + 1]) - w2 * rq[i];
         }
     }
 

@@ -238,21 +238,7 @@ impl BoxScheme {
         self.q_n.copy_from_slice(&st.q);
         // old-time parts of the cell equations (×2Δt)
         for g in inp.grids {
-            self.eval_points(g, &st.a, &st.q);
-            let w = 2.0 * dt * (1.0 - theta) / g.profile.dx;
-            let ws = dt * (1.0 - theta);
-            let w2 = 2.0 * dt;
-            let r = g.offset..g.offset + g.n;
-            let (a, q) = (&st.a[r.clone()], &st.q[r.clone()]);
-            let (f, s) = (&self.f[r.clone()], &self.s[r.clone()]);
-            let (ra, rq) = (&self.rest_a[r.clone()], &self.rest_q[r.clone()]);
-            let (oa, oq) = (&mut self.old_a[r.clone()], &mut self.old_q[r]);
-            for i in 0..g.n - 1 {
-                oa[i] = -(a[i] + a[i + 1]) + w * (q[i + 1] - q[i]) - w2 * ra[i];
-                oq[i] = -(q[i] + q[i + 1]) + w * (f[i + 1] - f[i])
-                    - ws * (s[i] + s[i + 1])
-                    - w2 * rq[i];
-            }
+            self.old_time_terms(g, st, dt, theta);
         }
         self.set_outlets(net, inp, st, dt, t1);
         let inlet = inp.inlet_override.unwrap_or_else(|| net.inlet.value(t1));
