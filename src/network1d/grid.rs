@@ -141,3 +141,48 @@ pub fn outlet_reference_areas(net: &Network, grids: &[VesselGrid]) -> Vec<f64> {
 pub fn total_points(grids: &[VesselGrid]) -> usize {
     grids.last().map_or(0, |g| g.offset + g.n)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network1d::builtin;
+
+    /// The resolution rules against their definition: `points` for every vessel, else
+    /// ⌈L/Δx⌉ + 1 (at least 3) from `dx`, else each vessel's own `points` or 100; the vessels
+    /// follow each other in the flat arrays.
+    #[test]
+    fn resolution_follows_the_options() {
+        let net = builtin::by_name("arterial61").unwrap();
+        let check =
+            |opts: SolverOptions,
+             expect: &dyn Fn(&crate::network1d::vessel::VesselSpec) -> usize| {
+                let grids = build(&net, &opts);
+                let mut offset = 0;
+                for (g, v) in grids.iter().zip(&net.vessels) {
+                    assert_eq!(g.n, expect(v), "{}", v.name);
+                    assert_eq!(g.offset, offset);
+                    assert!((g.profile.dx * (g.n - 1) as f64 / v.length - 1.0).abs() < 1e-12);
+                    offset += g.n;
+                }
+                assert_eq!(total_points(&grids), offset);
+            };
+        check(
+            SolverOptions {
+                points: Some(7),
+                dx: Some(1e-3),
+                ..Default::default()
+            },
+            &|_| 7,
+        );
+        check(
+            SolverOptions {
+                dx: Some(4e-3),
+                ..Default::default()
+            },
+            &|v| ((v.length / 4e-3).ceil() as usize + 1).max(3),
+        );
+        check(SolverOptions::default(), &|v| {
+            v.points.unwrap_or(DEFAULT_POINTS)
+        });
+    }
+}

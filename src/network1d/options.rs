@@ -154,3 +154,68 @@ impl SolverOptions {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each range of the documented fields is enforced at its bounds, and the error names the
+    /// field.
+    #[test]
+    fn validation_names_the_field() {
+        let ok = SolverOptions::default();
+        assert_eq!(ok.validate(), Ok(()));
+        let cases = [
+            (SolverOptions { cfl: 0.0, ..ok }, "cfl"),
+            (SolverOptions { cfl: 1.01, ..ok }, "cfl"),
+            (
+                SolverOptions {
+                    points: Some(2),
+                    ..ok
+                },
+                "points",
+            ),
+            (
+                SolverOptions {
+                    dx: Some(0.0),
+                    ..ok
+                },
+                "dx",
+            ),
+            (
+                SolverOptions {
+                    dt: Some(f64::NAN),
+                    ..ok
+                },
+                "dt",
+            ),
+            (
+                SolverOptions {
+                    theta: Some(0.49),
+                    ..ok
+                },
+                "theta",
+            ),
+        ];
+        for (opts, field) in cases {
+            let e = opts.validate().unwrap_err().to_string();
+            assert!(e.contains(&format!("field `{field}`")), "{e}");
+        }
+        for fine in [
+            SolverOptions { cfl: 1.0, ..ok },
+            SolverOptions {
+                points: Some(3),
+                ..ok
+            },
+            SolverOptions {
+                theta: Some(1.0),
+                ..ok
+            },
+        ] {
+            assert_eq!(fine.validate(), Ok(()));
+        }
+        for name in ["lcg", "muscl", "box"] {
+            assert_eq!(name.parse::<SchemeKind>().unwrap().name(), name);
+        }
+    }
+}

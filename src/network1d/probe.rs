@@ -109,3 +109,30 @@ impl Probe {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network1d::builtin;
+
+    /// Names and parsing are inverse (a round trip over every site and quantity), and a bad name
+    /// says which part is wrong.
+    #[test]
+    fn names_parse_back() {
+        let net = builtin::by_name("boileau-aortic-bifurcation").unwrap();
+        for site in [Site::Inlet, Site::Mid, Site::Outlet] {
+            for quantity in [Quantity::P, Quantity::Q, Quantity::A, Quantity::U] {
+                let p = Probe {
+                    vessel: VesselId(1),
+                    site,
+                    quantity,
+                };
+                assert_eq!(Probe::parse(&p.name(&net), &net), Ok(p));
+            }
+        }
+        let bad = Probe::parse("nowhere.mid.p", &net).unwrap_err();
+        assert!(bad.contains("no vessel named `nowhere`"), "{bad}");
+        let bad = Probe::parse(&format!("{}.top.p", net.vessels[0].name), &net).unwrap_err();
+        assert!(bad.contains("site"), "{bad}");
+    }
+}

@@ -163,3 +163,54 @@ impl Simulation {
         Ok(report)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network1d::builtin;
+    use crate::network1d::options::SchemeKind;
+
+    /// Determinism (an independent second run): the same network, options and run give the
+    /// same samples bit for bit, for an explicit scheme and the box scheme; the cycle ends on
+    /// the period.
+    #[test]
+    fn runs_are_deterministic() {
+        for scheme in [SchemeKind::Lcg, SchemeKind::Box] {
+            let run = || {
+                let net = builtin::by_name("boileau-aortic-bifurcation").unwrap();
+                let opts = SolverOptions {
+                    scheme,
+                    points: Some(11),
+                    ..Default::default()
+                };
+                let mut sim = Simulation::new(net, &opts).unwrap();
+                let probes = (0..sim.network.vessels.len())
+                    .map(|k| Probe {
+                        vessel: VesselId(k as u32),
+                        site: Site::Outlet,
+                        quantity: Quantity::Q,
+                    })
+                    .collect();
+                let cfg = RunConfig {
+                    max_cycles: 1,
+                    tolerance: None,
+                    samples_per_cycle: 20,
+                    probes,
+                };
+                let report = sim.run(&cfg, |_, _| {}).unwrap();
+                assert!(
+                    (sim.state.t - sim.period()).abs() < 1e-12,
+                    "{}",
+                    sim.state.t
+                );
+                report
+            };
+            let (a, b) = (run(), run());
+            let bits = |r: &RunReport| -> Vec<u64> {
+                r.samples.iter().flatten().map(|x| x.to_bits()).collect()
+            };
+            assert_eq!(bits(&a), bits(&b), "{scheme:?}");
+            assert_eq!(a.steps, b.steps);
+        }
+    }
+}

@@ -338,3 +338,50 @@ fn rest_state(net: &Network, grids: &[VesselGrid], p_im_override: &[Option<f64>]
         link_q: vec![0.0; net.links.len()],
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network1d::builtin;
+
+    /// The preferred steps against their definitions: global stepping takes the smallest
+    /// vessel's stable step, local stepping one in (½, 1] × the largest, whose sub-steps
+    /// (powers of two) keep every vessel within its own stable step; the box scheme its Δt.
+    #[test]
+    fn stable_steps_follow_their_definitions() {
+        let net = builtin::by_name("arterial61").unwrap();
+        let opts = SolverOptions {
+            points: Some(11),
+            ..Default::default()
+        };
+        let mut solver = Solver::new(&net, &opts).unwrap();
+        let st = solver.initial_state(&net);
+        let per_vessel: Vec<f64> = (0..net.vessels.len())
+            .map(|v| solver.vessel_stable_dt(&net, &st, VesselId(v as u32)))
+            .collect();
+        let (lo, hi) = per_vessel
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| {
+                (lo.min(x), hi.max(x))
+            });
+        let local = solver.stable_dt(&net, &st);
+        assert!(local > 0.5 * hi && local <= hi, "{local} vs {hi}");
+        let m = solver.substeps(&net, &st, local);
+        for (v, &k) in m.iter().enumerate() {
+            assert!(
+                k.is_power_of_two() && local / k as f64 <= per_vessel[v],
+                "vessel {v}"
+            );
+        }
+        solver.set_time_stepping(TimeStepping::Global);
+        assert_eq!(solver.stable_dt(&net, &st), lo);
+        assert!(solver.substeps(&net, &st, lo).iter().all(|&k| k == 1));
+        let boxed = SolverOptions {
+            scheme: SchemeKind::Box,
+            dt: Some(1e-3),
+            ..opts
+        };
+        let solver = Solver::new(&net, &boxed).unwrap();
+        assert_eq!(solver.stable_dt(&net, &st), 1e-3);
+    }
+}

@@ -162,6 +162,7 @@ impl OutletModel for Coronary {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::network1d::tube;
 
     /// Kim 2010 coronary bed: the Crank–Nicolson step with a prescribed inflow Q(t) and a
     /// sinusoidal P_im(t) agrees with an independent fine-step RK4 integration of the same circuit
@@ -231,5 +232,75 @@ mod tests {
         let e2 = (cn(5e-5)[0] - reference[0]).abs();
         assert!(e2 < 1e-3 * reference[0].abs(), "{e2} vs {}", reference[0]);
         assert!(e1 / e2 > 3.0, "order: {e1} {e2}");
+    }
+
+    /// Steady state against its closed form: with a constant inflow Q and constant P_im the
+    /// capacitors settle at P2 = p_v + R_v Q, P1 = P2 + R_am Q and the end pressure at
+    /// P1 + R_a Q. Repeated explicit steps whose outgoing characteristic carries that flow reach
+    /// all three; a box step from the steady memory keeps it.
+    #[test]
+    fn explicit_steps_reach_the_steady_state() {
+        let k = Coronary {
+            ra: 1e9,
+            ram: 1.6e9,
+            rv: 5e8,
+            ca: 5e-12,
+            cim: 4e-11,
+            p_v: 500.0,
+            p_im: None,
+        };
+        let rho = 1060.0;
+        let a0 = 4e-6;
+        let b = tube::beta(8e5, 3e-4, a0);
+        let q = 1e-6;
+        let (p2, p1) = (k.p_v + k.rv * q, k.p_v + (k.rv + k.ram) * q);
+        let p_end = p1 + k.ra * q;
+        let a = tube::area_at_pressure(p_end, a0, b).unwrap();
+        let (w1, _) = tube::characteristics(a, q / a, b, rho);
+        let e = End {
+            w: w1,
+            sign: 1.0,
+            a0,
+            beta: b,
+            p_ext: 0.0,
+            a_guess: a0,
+        };
+        let mut mem = OutletMemory::default();
+        let mut q_old = 0.0;
+        // 30 s: hundreds of the circuit's time constants
+        for s in 0..3000 {
+            let step = OutletStep {
+                dt: 1e-2,
+                t1: (s + 1) as f64 * 1e-2,
+                q_old,
+                p_im_override: None,
+                a_ref: a0,
+            };
+            let (an, un) = k.solve_explicit(&e, &step, &mut mem, rho).unwrap();
+            q_old = an * un;
+        }
+        assert!((q_old / q - 1.0).abs() < 1e-9, "Q {q_old} vs {q}");
+        assert!((mem.pc / p1 - 1.0).abs() < 1e-9, "P1 {} vs {p1}", mem.pc);
+        assert!((mem.pc2 / p2 - 1.0).abs() < 1e-9, "P2 {} vs {p2}", mem.pc2);
+        let step = OutletStep {
+            dt: 2e-3,
+            t1: 30.002,
+            q_old: q,
+            p_im_override: None,
+            a_ref: a0,
+        };
+        let steady = OutletMemory {
+            pc: p1,
+            pc2: p2,
+            p_im: 0.0,
+        };
+        let out = k.box_step(&step, &steady, b, rho);
+        let OutletLaw::Pressure { alpha, r } = out.law else {
+            panic!("a pressure law")
+        };
+        assert!((alpha + r * q - p_end).abs() < 1e-9 * p_end);
+        let mut after = steady;
+        k.box_finish(&out, q, &mut after);
+        assert!((after.pc / p1 - 1.0).abs() < 1e-12 && (after.pc2 / p2 - 1.0).abs() < 1e-12);
     }
 }

@@ -228,6 +228,47 @@ mod tests {
         assert!((hi - 120.0).abs() < 1.0, "{hi}");
     }
 
+    /// The explicit inlet solves against their definitions: a prescribed flow is carried with
+    /// the outgoing characteristic W2 = u − 4c unchanged (closed form), a prescribed pressure
+    /// gives the tube law's area; and at a steady state (the end already at the prescribed
+    /// value) the box relation asks for no update.
+    #[test]
+    fn inlet_solves_meet_their_definitions() {
+        let (a0, rho) = (1e-4, 1060.0);
+        let b = tube::beta(4e5, 1e-3, a0);
+        let (_, w2) = tube::characteristics(1.05 * a0, 0.1, b, rho);
+        let e = End {
+            w: w2,
+            sign: -1.0,
+            a0,
+            beta: b,
+            p_ext: 200.0,
+            a_guess: a0,
+        };
+        let (a, u) = InletValue::Flow(2e-5).solve_explicit(&e, rho).unwrap();
+        assert!((a * u - 2e-5).abs() < 1e-18);
+        let (_, w2n) = tube::characteristics(a, u, b, rho);
+        assert!((w2n - w2).abs() < 1e-12 * w2.abs());
+        let (a, u) = InletValue::Pressure(9000.0)
+            .solve_explicit(&e, rho)
+            .unwrap();
+        assert!((200.0 + tube::transmural_pressure(a, a0, b) - 9000.0).abs() < 1e-9);
+        let (_, w2n) = tube::characteristics(a, u, b, rho);
+        assert!((w2n - w2).abs() < 1e-12 * w2.abs());
+        let at = |a: f64, q: f64| EndPoint {
+            a,
+            q,
+            a0,
+            beta: b,
+            p_ext: 200.0,
+            scale_a: a0,
+            scale_q: 1e-4,
+        };
+        assert_eq!(InletValue::Flow(2e-5).relation(&at(a, 2e-5))[2], 0.0);
+        let r = InletValue::Pressure(9000.0).relation(&at(a, 0.0));
+        assert!(r[2].abs() < 1e-12 && r[1] == 0.0 && r[0] > 0.0);
+    }
+
     /// The scalar Newton solve for the inlet area satisfies its defining equation.
     #[test]
     fn area_for_flow_satisfies_its_equation() {

@@ -112,6 +112,67 @@ mod tests {
 
     const RHO: f64 = 1060.0;
 
+    /// Steady state against its closed form: with the outgoing characteristic W1 of the state
+    /// (A*, u*) whose pressure is p_out + R A* u* (built from the tube law), the explicit solve
+    /// returns (A*, u*), for several resistances and external pressures.
+    #[test]
+    fn explicit_solve_returns_the_steady_state() {
+        let a0 = 2e-5;
+        let b = tube::beta(6e5, 5e-4, a0);
+        for (r, p_ext, u) in [(1e8, 0.0, 0.2), (5e9, 300.0, 0.05), (0.0, -200.0, 0.4)] {
+            let a = 1.15 * a0;
+            let p_out = p_ext + tube::transmural_pressure(a, a0, b) - r * a * u;
+            let (w1, _) = tube::characteristics(a, u, b, RHO);
+            let e = End {
+                w: w1,
+                sign: 1.0,
+                a0,
+                beta: b,
+                p_ext,
+                a_guess: a0,
+            };
+            let step = OutletStep {
+                dt: 1e-3,
+                t1: 0.0,
+                q_old: 0.0,
+                p_im_override: None,
+                a_ref: a0,
+            };
+            let (an, un) = Resistance { r, p_out }
+                .solve_explicit(&e, &step, &mut OutletMemory::default(), RHO)
+                .unwrap();
+            assert!((an / a - 1.0).abs() < 1e-12, "{r}: A {an} vs {a}");
+            assert!((un - u).abs() < 1e-12, "{r}: u {un} vs {u}");
+        }
+    }
+
+    /// The pressure law's relation against central finite differences of its residual
+    /// p(A) − α − R Q (an independent evaluation) and its right-hand side against −residual/ps.
+    #[test]
+    fn pressure_relation_is_the_jacobian_of_the_law() {
+        let a0 = 2e-5;
+        let b = tube::beta(6e5, 5e-4, a0);
+        let e = EndPoint {
+            a: 1.2 * a0,
+            q: 3e-6,
+            a0,
+            beta: b,
+            p_ext: 150.0,
+            scale_a: a0,
+            scale_q: 5e-5,
+        };
+        let (alpha, r) = (9000.0, 2e9);
+        let g = |a: f64, q: f64| e.p_ext + tube::transmural_pressure(a, a0, b) - alpha - r * q;
+        let ps = b * a0.sqrt();
+        let rel = pressure_relation(alpha, r, &e);
+        let (ha, hq) = (1e-6 * e.a, 1e-6 * e.scale_q);
+        let ga = (g(e.a + ha, e.q) - g(e.a - ha, e.q)) / (2.0 * ha);
+        let gq = (g(e.a, e.q + hq) - g(e.a, e.q - hq)) / (2.0 * hq);
+        assert!((rel[0] / (ga * e.scale_a / ps) - 1.0).abs() < 1e-7);
+        assert!((rel[1] / (gq * e.scale_q / ps) - 1.0).abs() < 1e-7);
+        assert!((rel[2] + g(e.a, e.q) / ps).abs() < 1e-12);
+    }
+
     /// The scalar Newton solve satisfies its defining equation.
     #[test]
     fn outlet_resistance_satisfies_its_equation() {

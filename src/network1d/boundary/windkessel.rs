@@ -90,3 +90,99 @@ impl OutletModel for Windkessel3 {
         mem.pc = c[0] + c[1] * q;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network1d::tube;
+
+    const RHO: f64 = 1060.0;
+
+    fn model() -> Windkessel3 {
+        Windkessel3 {
+            r1: 2e8,
+            r2: 3e9,
+            c: 1e-10,
+            p_v: 600.0,
+        }
+    }
+
+    /// Steady state against its closed form: with a constant inflow Q the capacitor settles at
+    /// Pc = p_v + R2 Q and the end pressure at p_v + (R1 + R2) Q. Repeated explicit steps whose
+    /// outgoing characteristic carries that flow reach both (and the box scheme's affine step
+    /// keeps Pc = p_v + R2 Q exactly in steady state).
+    #[test]
+    fn explicit_steps_reach_the_steady_state() {
+        let wk = model();
+        let a0 = 2e-5;
+        let b = tube::beta(6e5, 5e-4, a0);
+        let q = 1e-6;
+        let p_end = wk.p_v + (wk.r1 + wk.r2) * q;
+        let a = tube::area_at_pressure(p_end, a0, b).unwrap();
+        let (w1, _) = tube::characteristics(a, q / a, b, RHO);
+        let e = End {
+            w: w1,
+            sign: 1.0,
+            a0,
+            beta: b,
+            p_ext: 0.0,
+            a_guess: a0,
+        };
+        let mut mem = OutletMemory {
+            pc: 0.0,
+            pc2: 0.0,
+            p_im: 0.0,
+        };
+        let mut q_old = 0.0;
+        let (mut an, mut un) = (0.0, 0.0);
+        // 30 s: a hundred time constants R2·C
+        for _ in 0..3000 {
+            let step = OutletStep {
+                dt: 1e-2,
+                t1: 0.0,
+                q_old,
+                p_im_override: None,
+                a_ref: a0,
+            };
+            (an, un) = wk.solve_explicit(&e, &step, &mut mem, RHO).unwrap();
+            q_old = an * un;
+        }
+        let pc = wk.p_v + wk.r2 * q;
+        assert!((mem.pc / pc - 1.0).abs() < 1e-9, "Pc {} vs {pc}", mem.pc);
+        assert!((an / a - 1.0).abs() < 1e-9 && (un * an / q - 1.0).abs() < 1e-7);
+        let (alpha, gamma) = wk.affine(pc, q, 1e-3);
+        assert!((alpha + gamma * q - pc).abs() < 1e-9 * pc);
+    }
+
+    /// The explicit and the box scheme's steps use one Crank–Nicolson update: from the same
+    /// memory and flow they give the same capacitor pressure (the law the box iteration solves,
+    /// p = α + (R1 + γ)Q, is the one the explicit solve satisfies).
+    #[test]
+    fn box_step_matches_the_explicit_update() {
+        let wk = model();
+        let step = OutletStep {
+            dt: 2e-3,
+            t1: 0.4,
+            q_old: 2e-6,
+            p_im_override: None,
+            a_ref: 1e-5,
+        };
+        let mut mem = OutletMemory {
+            pc: 9000.0,
+            pc2: 0.0,
+            p_im: 0.0,
+        };
+        let out = wk.box_step(&step, &mem, 1.0, RHO);
+        let OutletLaw::Pressure { alpha, r } = out.law else {
+            panic!("a pressure law")
+        };
+        let (a_cn, g_cn) = wk.affine(9000.0, 2e-6, 2e-3);
+        assert_eq!((alpha, r), (a_cn, wk.r1 + g_cn));
+        wk.box_finish(&out, 1.5e-6, &mut mem);
+        // Crank–Nicolson by hand: C (P1 − P0)/Δt = (Q0 + Q1)/2 − ((P0 + P1)/2 − p_v)/R2
+        let (p0, q0, q1, dt) = (9000.0, 2e-6, 1.5e-6, 2e-3);
+        let lhs = wk.c * (mem.pc - p0) / dt;
+        let rhs = 0.5 * (q0 + q1) - (0.5 * (p0 + mem.pc) - wk.p_v) / wk.r2;
+        assert!((lhs - rhs).abs() < 1e-12 * q0, "{lhs} vs {rhs}");
+    }
+}

@@ -50,3 +50,75 @@ pub fn outgoing_characteristic(
     let rest_error = sign * 4.0 * theta_rest * (cr0 - cr1) - dt * s_rest;
     wf + dt * s_w + rest_error
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network1d::network::Network;
+    use crate::network1d::options::SolverOptions;
+    use crate::network1d::{builtin, grid};
+
+    /// A tapered vessel at rest (the initial state, friction on): the traced characteristics
+    /// are the rest state's, W = ±4c_ref at each end (closed form), to round-off — for a foot
+    /// inside the first cell and for one at its far point (θ clamped to 1).
+    #[test]
+    fn tapered_vessel_at_rest_stays_at_rest() {
+        let net = builtin::by_name("arterial61").unwrap();
+        let opts = SolverOptions {
+            points: Some(11),
+            ..Default::default()
+        };
+        let grids = grid::build(&net, &opts);
+        let rho = net.blood.density;
+        let v = net
+            .vessels
+            .iter()
+            .position(|v| v.radius_out.is_some_and(|r| r != v.radius_in))
+            .expect("a tapered vessel");
+        let g = &grids[v];
+        let n = grid::total_points(&grids);
+        let (mut a, q) = (vec![0.0; n], vec![0.0; n]);
+        for (i, c) in g.c_ref.iter().enumerate() {
+            // the rest area from its wave speed, c² = β√A/(2ρ)
+            let sa = 2.0 * rho * c * c / g.profile.beta[i];
+            a[g.offset + i] = sa * sa;
+        }
+        for dt in [1e-6, 1.0] {
+            let w1 = outgoing_characteristic(g, &a, &q, true, dt, rho);
+            let w2 = outgoing_characteristic(g, &a, &q, false, dt, rho);
+            let (c_out, c_in) = (g.c_ref[g.n - 1], g.c_ref[0]);
+            assert!((w1 / (4.0 * c_out) - 1.0).abs() < 1e-12, "{dt}: W1 {w1}");
+            assert!((w2 / (-4.0 * c_in) - 1.0).abs() < 1e-12, "{dt}: W2 {w2}");
+        }
+    }
+
+    /// A uniform state in an untapered vessel without friction: the Riemann invariants are
+    /// constant along the characteristics (closed form), so the traced W1, W2 are the state's
+    /// u ± 4c.
+    #[test]
+    fn riemann_invariants_of_a_uniform_state_are_kept() {
+        let mut spec = builtin::by_name("boileau-cca").unwrap().into_spec();
+        spec.blood.viscosity = 0.0;
+        spec.vessels[0].radius_out = None;
+        spec.vessels[0].stenosis = None;
+        let net = Network::new(spec).unwrap();
+        let opts = SolverOptions {
+            points: Some(21),
+            ..Default::default()
+        };
+        let grids = grid::build(&net, &opts);
+        let g = &grids[0];
+        let rho = net.blood.density;
+        let a_uniform = 1.1 * g.profile.a0[0];
+        let u = 0.3;
+        let n = grid::total_points(&grids);
+        let (a, q) = (vec![a_uniform; n], vec![a_uniform * u; n]);
+        let (w1, w2) = tube::characteristics(a_uniform, u, g.profile.beta[0], rho);
+        for dt in [1e-5, 1e-4] {
+            let t1 = outgoing_characteristic(g, &a, &q, true, dt, rho);
+            let t2 = outgoing_characteristic(g, &a, &q, false, dt, rho);
+            assert!((t1 - w1).abs() < 1e-13 * w1.abs(), "{dt}: W1 {t1} vs {w1}");
+            assert!((t2 - w2).abs() < 1e-13 * w2.abs(), "{dt}: W2 {t2} vs {w2}");
+        }
+    }
+}

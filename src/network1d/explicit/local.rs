@@ -152,3 +152,28 @@ impl Explicit {
         ((k1 - 1) % self.stride[v] + 1) as f64 * h
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Sub-steps against their definition (the smallest power of two m with dt/m ≤ dt_stable),
+    /// checked by brute force over m.
+    #[test]
+    fn substeps_are_the_smallest_stable_power_of_two() {
+        for &(dt, stable) in &[
+            (1.0, 2.0),
+            (1.0, 1.0),
+            (1.0, 0.3),
+            (5e-3, 4.45e-6),
+            (1.0, 0.5),
+        ] {
+            let m = substeps_for(dt, stable);
+            assert!(m.is_power_of_two() && dt / m as f64 <= stable);
+            let brute = (0..40)
+                .map(|k| 1usize << k)
+                .find(|&m| dt / m as f64 <= stable);
+            assert_eq!(Some(m), brute, "{dt} {stable}");
+        }
+    }
+}

@@ -372,3 +372,39 @@ fn merge(stats: &mut StepStats, js: &JunctionStats) {
     stats.max_junction_iterations = stats.max_junction_iterations.max(js.iterations);
     stats.max_junction_residual = stats.max_junction_residual.max(js.residual);
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network1d::options::SolverOptions;
+    use crate::network1d::{builtin, grid};
+
+    /// A uniform flow in an untapered vessel without friction is an exact steady solution
+    /// (closed form: F constant, S = 0): one step of LCG and of MUSCL leaves every interior
+    /// point unchanged, bit for bit.
+    #[test]
+    fn uniform_flow_is_steady() {
+        let mut spec = builtin::by_name("boileau-cca").unwrap().into_spec();
+        spec.blood.viscosity = 0.0;
+        spec.vessels[0].radius_out = None;
+        spec.vessels[0].stenosis = None;
+        let net = Network::new(spec).unwrap();
+        let opts = SolverOptions {
+            points: Some(21),
+            ..Default::default()
+        };
+        let grids = grid::build(&net, &opts);
+        let g = &grids[0];
+        let n = g.n;
+        let a_old = vec![1.1 * g.profile.a0[0]; n];
+        let q_old = vec![0.3 * a_old[0]; n];
+        for kind in [SchemeKind::Lcg, SchemeKind::Muscl] {
+            let mut scheme = build(kind, n).unwrap();
+            let (mut a, mut q) = (vec![0.0; n], vec![0.0; n]);
+            scheme.advance_interior(g, net.blood.density, &a_old, &q_old, &mut a, &mut q, 1e-4);
+            for i in 1..n - 1 {
+                assert_eq!((a[i], q[i]), (a_old[i], q_old[i]), "{kind:?} point {i}");
+            }
+        }
+    }
+}

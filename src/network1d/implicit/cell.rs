@@ -294,3 +294,200 @@ impl BoxScheme {
         (big, sum, bad)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network1d::options::SolverOptions;
+    use crate::network1d::{builtin, grid};
+
+    /// A tapered, stenosed vessel of 11 points (the proximal LAD of `arterial61`) in a state
+    /// away from rest, with its point arrays and old-time terms.
+    struct Setup {
+        g: VesselGrid,
+        a: Vec<f64>,
+        q: Vec<f64>,
+        old_a: Vec<f64>,
+        old_q: Vec<f64>,
+        c: CellConstants,
+        sa: f64,
+        sq: f64,
+    }
+
+    fn setup() -> Setup {
+        let net = builtin::by_name("arterial61").unwrap();
+        let opts = SolverOptions {
+            points: Some(11),
+            ..Default::default()
+        };
+        let v = net
+            .vessels
+            .iter()
+            .position(|v| v.stenosis.is_some())
+            .expect("a stenosed vessel");
+        let mut g = grid::build(&net, &opts).swap_remove(v);
+        g.offset = 0;
+        let n = g.n;
+        let a: Vec<f64> = (0..n)
+            .map(|i| g.profile.a0[i] * (1.2 + 0.1 * (i as f64).sin()))
+            .collect();
+        let q: Vec<f64> = (0..n)
+            .map(|i| a[i] * (0.3 + 0.05 * (0.7 * i as f64).cos()))
+            .collect();
+        let old_a: Vec<f64> = (0..n).map(|i| -2.0 * a[i] * 0.99).collect();
+        let old_q: Vec<f64> = (0..n).map(|i| -2.0 * q[i] * 1.01).collect();
+        let (sa, sq) = (g.profile.a0[0], g.profile.a0[0] * g.c_ref[0]);
+        let (dt, theta) = (2e-3, 0.5);
+        let dx = g.profile.dx;
+        let c = CellConstants {
+            k2: 2.0 * dt * theta / dx,
+            m2: dt * theta,
+            kappa: 2.0 * dt * theta / dx * sq / sa,
+            inv_sa: 1.0 / sa,
+            inv_sq: 1.0 / sq,
+            ca: sa / sq,
+        };
+        Setup {
+            g,
+            a,
+            q,
+            old_a,
+            old_q,
+            c,
+            sa,
+            sq,
+        }
+    }
+
+    /// Residual and Jacobian blocks of cell `e` in state (a, q).
+    fn cell_at(s: &Setup, a: &[f64], q: &[f64], e: usize) -> ([f64; 2], [f64; 4], [f64; 4]) {
+        let g = &s.g;
+        let t: Vec<[f64; 6]> = (0..g.n)
+            .map(|i| point_terms(a[i], q[i], g.coef.b3[i], g.coef.c1[i], g.coef.c2[i], g.kr))
+            .collect();
+        let col = |k: usize| t.iter().map(|x| x[k]).collect::<Vec<f64>>();
+        let (f, src, fa, fq, sa, sq) = (col(0), col(1), col(2), col(3), col(4), col(5));
+        let p = PointSlices {
+            a,
+            q,
+            f: &f,
+            s: &src,
+            fa: &fa,
+            fq: &fq,
+            sa: &sa,
+            sq: &sq,
+            old_a: &s.old_a,
+            old_q: &s.old_q,
+        };
+        cell(&p, &s.c, e)
+    }
+
+    /// The cell's Jacobian blocks against central finite differences of its residual in the
+    /// scaled unknowns (Â = A/s_A, Q̂ = Q/s_Q), at every cell of a tapered, stenosed vessel.
+    #[test]
+    fn cell_jacobian_matches_finite_differences() {
+        let s = setup();
+        let h = 1e-6;
+        for e in 0..s.g.n - 1 {
+            let (_, jl, jr) = cell_at(&s, &s.a, &s.q, e);
+            for (point, jac) in [(e, jl), (e + 1, jr)] {
+                for (unknown, scale) in [(0, s.sa), (1, s.sq)] {
+                    let (mut ap, mut qp, mut am, mut qm) =
+                        (s.a.clone(), s.q.clone(), s.a.clone(), s.q.clone());
+                    if unknown == 0 {
+                        ap[point] += h * scale;
+                        am[point] -= h * scale;
+                    } else {
+                        qp[point] += h * scale;
+                        qm[point] -= h * scale;
+                    }
+                    let (rp, _, _) = cell_at(&s, &ap, &qp, e);
+                    let (rm, _, _) = cell_at(&s, &am, &qm, e);
+                    for row in 0..2 {
+                        let fd = (rp[row] - rm[row]) / (2.0 * h);
+                        let exact = jac[2 * row + unknown];
+                        assert!(
+                            (fd - exact).abs() <= 1e-6 * exact.abs().max(1.0),
+                            "cell {e} point {point} row {row} unknown {unknown}: {exact} vs {fd}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// Eliminating a cell's far point against direct substitution: any δU_near on the returned
+    /// near relation, with δU_far from the returned map, satisfies both cell equations and the
+    /// far relation (with and without rescaling).
+    #[test]
+    fn elimination_solves_the_cell_and_the_far_relation() {
+        let s = setup();
+        for e in 0..s.g.n - 1 {
+            let (res, jn, jf) = cell_at(&s, &s.a, &s.q, e);
+            let rel = normalised([0.4 + 0.1 * e as f64, -0.6, 0.02]);
+            for rescale in [false, true] {
+                let mut map = [0.0; 6];
+                let near = eliminate(jn, jf, res, rel, &mut map, rescale);
+                for x in [-0.3, 0.0, 0.7] {
+                    let y = (near[2] - near[0] * x) / near[1];
+                    let xf = map[0] * x + map[1] * y + map[4];
+                    let yf = map[2] * x + map[3] * y + map[5];
+                    for row in 0..2 {
+                        let terms = [
+                            jn[2 * row] * x,
+                            jn[2 * row + 1] * y,
+                            jf[2 * row] * xf,
+                            jf[2 * row + 1] * yf,
+                            res[row],
+                        ];
+                        let size: f64 = terms.iter().map(|t| t.abs()).sum();
+                        let sum: f64 = terms.iter().sum();
+                        assert!(sum.abs() < 1e-12 * size, "cell {e} row {row}: {sum}");
+                    }
+                    let terms = [rel[0] * xf, rel[1] * yf, -rel[2]];
+                    let size: f64 = terms.iter().map(|t| t.abs()).sum();
+                    assert!(terms.iter().sum::<f64>().abs() < 1e-12 * size, "cell {e}");
+                }
+            }
+        }
+    }
+
+    /// `pow2_recip` against its definition: a power of two p with 1 ≤ x·p < 2 for positive
+    /// normal x; NaN times it stays NaN.
+    #[test]
+    fn pow2_recip_is_a_power_of_two_near_the_reciprocal() {
+        for x in [1.0, 1.5, 3.0, 1e-300, 7.3e12, f64::MIN_POSITIVE, 0.999_999] {
+            let p = pow2_recip(x);
+            assert_eq!(
+                p.to_bits() & ((1 << 52) - 1),
+                0,
+                "{x}: {p} not a power of two"
+            );
+            assert!((1.0..2.0).contains(&(x * p)), "{x}: x·p = {}", x * p);
+        }
+        assert!((f64::NAN * pow2_recip(f64::NAN)).is_nan());
+    }
+
+    /// F and S of the old-time part are bit for bit those of the full point evaluation.
+    #[test]
+    fn flux_and_source_are_the_point_terms() {
+        let s = setup();
+        let g = &s.g;
+        for i in 0..g.n {
+            let args = (
+                s.a[i],
+                s.q[i],
+                g.coef.b3[i],
+                g.coef.c1[i],
+                g.coef.c2[i],
+                g.kr,
+            );
+            let t = point_terms(args.0, args.1, args.2, args.3, args.4, args.5);
+            let (f, src) = flux_and_source(args.0, args.1, args.2, args.3, args.4, args.5);
+            assert_eq!(
+                (f.to_bits(), src.to_bits()),
+                (t[0].to_bits(), t[1].to_bits())
+            );
+        }
+    }
+}
