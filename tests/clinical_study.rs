@@ -13,7 +13,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use hemocosim::network1d::lumped::{PressureDrop, YoungTsai};
-use hemocosim::network1d::network::Blood;
+use hemocosim::network1d::tube::Blood;
 use hemocosim::study::output::{
     read_study_csv, Geometry, Rheology, StudyCase, STUDY_COLUMNS, TABLE1_COLUMNS,
 };

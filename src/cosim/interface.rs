@@ -21,7 +21,7 @@ use crate::msgs::InterfaceState;
 #[cfg(doc)]
 use crate::msgs::LesionResponse;
 use crate::network1d::lumped::{ExternalLesion, PressureDrop as _, YoungTsai};
-use crate::network1d::network::Blood;
+use crate::network1d::tube::Blood;
 use std::ops::Range;
 
 /// Length of the 1D → 2D vector `y`.

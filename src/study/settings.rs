@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::output::{Geometry, Rheology, SeverityKind, StudyOutputError};
 use crate::clinical::ClinicalError;
-use crate::network1d::solver::StepError;
+use crate::network1d::StepError;
 use crate::stenosis2d::{self, LesionShape, LesionSpec, MeshSpec, SolveError, SpecError, Vessel};
 use crate::units::MM_M;
 

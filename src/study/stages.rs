@@ -6,8 +6,8 @@ use super::output::{SeverityKind, StudyCase};
 use crate::clinical::{ffr, ifr, pressure_drop, Record};
 use crate::network1d::builtin::{arterial61, CoronaryOutlets};
 use crate::network1d::lumped::{PressureDrop as _, YoungTsai};
-use crate::network1d::network::Blood;
-use crate::network1d::solver::{Probe, Quantity, RunConfig, Site};
+use crate::network1d::tube::Blood;
+use crate::network1d::{Probe, Quantity, RunConfig, Site};
 use crate::network1d::{Network, Simulation, SolverOptions};
 use crate::stenosis2d::{
     self, Flow, LesionSpec, PeriodicRun, SolveError, SpecError, TimeSample, Waveform,
@@ -31,7 +31,7 @@ pub fn study_network(
     lesion_dx: f64,
 ) -> Network {
     let mut spec = arterial61(severity, kind, CoronaryOutlets::Windkessel).into_spec();
-    crate::network1d::boundary::dilate(&mut spec.vessels, divisor);
+    crate::network1d::vessel::dilate(&mut spec.vessels, divisor);
     for v in spec.vessels.iter_mut() {
         let h = if v.name == "lad_proximal" {
             lesion_dx

@@ -6,11 +6,11 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use hemocosim::cosim::InletKind;
-use hemocosim::network1d::solver::{Probe, Quantity, RunConfig, Site};
 use hemocosim::network1d::summary::RunSummary;
 use hemocosim::network1d::{
     builtin, edit, io, Network, SchemeKind, Simulation, SolverOptions, VesselId,
 };
+use hemocosim::network1d::{Probe, Quantity, RunConfig, Site};
 use hemocosim::units::MMHG_PA;
 
 /// Run the 1D arterial network (LCG or MUSCL) for some cardiac cycles and write

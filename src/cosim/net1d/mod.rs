@@ -32,7 +32,7 @@ use super::CosimError;
 use crate::coupling::{Coupler, IterationReport};
 use crate::heart::{HeartInlet, InletCoupling};
 use crate::msgs::{flags, CouplingIteration, Participant, StepTiming};
-use crate::network1d::solver::StepStats;
+use crate::network1d::StepStats;
 use crate::network1d::Simulation;
 use crate::record::{finish_shared, Recorder, RecorderOptions, RecordingLink};
 use crate::transport::Link;

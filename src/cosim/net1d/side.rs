@@ -8,7 +8,7 @@ use super::super::CosimError;
 use crate::coupling::Participant as CouplingParticipant;
 use crate::heart::{HeartInlet, HeartState, InletCoupling};
 use crate::network1d::lumped::ExternalLesion;
-use crate::network1d::solver::StepStats;
+use crate::network1d::StepStats;
 use crate::network1d::{Simulation, State};
 use crate::transport::Link;
 use std::time::Instant;
