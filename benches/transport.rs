@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 /// The test certificates (a CA, a listener certificate for 127.0.0.1) for zenoh over TLS and
 /// QUIC.
 #[cfg(feature = "zenoh")]
-#[path = "../tests/transport_support/tls.rs"]
+#[path = "../tests/common/tls.rs"]
 #[allow(dead_code)]
 mod tls;
 

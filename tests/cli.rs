@@ -1,14 +1,9 @@
 //! The command-line frame: help, version, exit codes and the `schema` subcommand, run as a real
 //! process the way a user runs it.
 
-use std::process::Command;
+mod common;
 
-fn hemocosim(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_hemocosim"))
-        .args(args)
-        .output()
-        .expect("the hemocosim binary runs")
-}
+use crate::common::{hemocosim, tmp_dir};
 
 #[test]
 fn help_and_version() {
@@ -38,8 +33,7 @@ fn usage_errors_exit_2() {
 /// Runtime errors exit with 1 and one sentence naming what failed.
 #[test]
 fn runtime_errors_exit_1_with_one_sentence() {
-    let dir = std::env::temp_dir().join(format!("hemocosim-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = tmp_dir("runtime-error");
     let blocker = dir.join("a-file");
     std::fs::write(&blocker, "x").unwrap();
     let target = blocker.join("sub");

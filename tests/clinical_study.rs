@@ -9,8 +9,11 @@
 //! (a narrower or rougher lumen has more resistance), and the full-resolution study is the
 //! benchmark (`cargo run -p tools --release -- bench-study`).
 
+mod common;
+
+use crate::common::tmp_dir;
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use hemocosim::clinical::study::{run_study, CaseRecord, Study, StudyReport};
 use hemocosim::clinical::study_output::{
@@ -19,15 +22,6 @@ use hemocosim::clinical::study_output::{
 use hemocosim::network1d::lumped::{PressureDrop, YoungTsai};
 use hemocosim::network1d::network::Blood;
 use hemocosim::units::{pa_to_mmhg, ML_M3, MM_M};
-
-fn out_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "hemocosim-clinical-study-{name}-{}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
 
 fn coarse(severities: &[f64], rheologies: &[&str]) -> Study {
     let text = format!(
@@ -188,7 +182,7 @@ fn assert_young_tsai_magnitude(study: &Study, records: &[CaseRecord]) {
 #[test]
 fn coarse_study_shows_the_seeds_findings_and_resumes() {
     let study = coarse(&[0.4, 0.7], &["newtonian", "casson"]);
-    let dir = out_dir("coarse");
+    let dir = tmp_dir("coarse");
     let first = run(&study, &dir);
     assert_eq!(first.cases.len(), 8);
     assert_eq!(first.network1d_ran.len(), 4);
@@ -274,7 +268,7 @@ fn coarse_study_all_rheologies() {
         &[0.4, 0.5, 0.7],
         &["newtonian", "power-law", "carreau-yasuda", "casson"],
     );
-    let dir = out_dir("all");
+    let dir = tmp_dir("all");
     let rep = run(&study, &dir);
     assert_eq!(rep.cases.len(), 24);
     assert_seed_findings(&rep.cases);
@@ -303,7 +297,7 @@ fn bad_study_input_names_the_field() {
             "`lesion2d.irregularity_ripples`",
         ),
     ] {
-        let dir = out_dir("bad");
+        let dir = tmp_dir("bad");
         let e = Study::parse(text)
             .and_then(|s| run_study(&s, &dir, 1, |_| {}))
             .unwrap_err()
@@ -332,7 +326,7 @@ geometries = ["irregular"]
 "#,
     )
     .unwrap();
-    let dir = out_dir("refine");
+    let dir = tmp_dir("refine");
     let rep = run(&study, &dir);
     let r = &rep.records[0];
     assert_eq!(r.rest.steps_per_cycle, 100);
@@ -359,12 +353,12 @@ geometries = ["irregular"]
 fn coupled_study_runs_two_way_and_agrees_with_one_way() {
     let mut study = coarse(&[0.4, 0.7], &["newtonian"]);
     study.geometries = vec!["smooth".into()];
-    let one_way = run(&study, &out_dir("oneway"));
+    let one_way = run(&study, &tmp_dir("oneway"));
     study.coupled.enabled = true;
     study.coupled.run.cycles = 1;
     study.coupled.run.warmup_cycles = 2;
     study.validate().unwrap();
-    let dir = out_dir("coupled");
+    let dir = tmp_dir("coupled");
     let rep = run(&study, &dir);
     assert_eq!(rep.cases.len(), 2);
     assert!(rep.records.is_empty());

@@ -1,7 +1,8 @@
 //! The study's output side: CSV tables, figures (SVG + PNG) and the summary table.
 
-use std::path::{Path, PathBuf};
+mod common;
 
+use crate::common::tmp_dir;
 use hemocosim::clinical::study_output::{
     fig10_dp, fig5_waveforms, fig8_ffr, fig9_ifr, parse_study_csv, read_study_csv, read_table1_csv,
     study_csv, summary_table, write_study_csv, write_study_outputs, write_table1_csv, Figure,
@@ -10,15 +11,6 @@ use hemocosim::clinical::study_output::{
 };
 
 const HEADER: &str = "severity,severity_kind,rheology,geometry,ffr,ifr,dp_mean_mmhg,dp_peak_mmhg,pa_mean_mmhg,pd_mean_mmhg,wall_s";
-
-fn out_dir(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("clinical_study_output")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 /// A synthetic 24-case study shaped like the seed's: indices fall with severity, irregular
 /// lesions lower than smooth, rheologies slightly apart. One FFR sits exactly on the cut-off.
@@ -113,7 +105,7 @@ fn bits(c: &StudyCase) -> [u64; 8] {
 
 #[test]
 fn study_csv_header_is_exact_and_round_trip_is_bit_exact() {
-    let dir = out_dir("round_trip");
+    let dir = tmp_dir("round_trip");
     let path = dir.join("study.csv");
     let mut cases = study();
     // Values with no short decimal form.
@@ -148,7 +140,7 @@ fn study_csv_header_is_exact_and_round_trip_is_bit_exact() {
 
 #[test]
 fn table1_round_trip_is_bit_exact() {
-    let dir = out_dir("table1");
+    let dir = tmp_dir("table1");
     let path = dir.join("table1.csv");
     write_table1_csv(&path, &table1()).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
@@ -218,7 +210,7 @@ fn reader_errors_name_the_line_and_column() {
     );
 
     // A missing file names its path.
-    let missing = out_dir("missing").join("nope.csv");
+    let missing = tmp_dir("missing").join("nope.csv");
     let e = read_study_csv(&missing).unwrap_err();
     assert!(e.to_string().contains("nope.csv"), "{e}");
 }
@@ -518,7 +510,7 @@ fn summary_lists_every_case_and_flags_exactly_the_significant_ones() {
 
 #[test]
 fn outputs_are_deterministic() {
-    let (a, b) = (out_dir("det_a"), out_dir("det_b"));
+    let (a, b) = (tmp_dir("det_a"), tmp_dir("det_b"));
     let wa = write_study_outputs(&a, &study(), &table1(), &waveforms()).unwrap();
     let wb = write_study_outputs(&b, &study(), &table1(), &waveforms()).unwrap();
     let names: Vec<String> = wa

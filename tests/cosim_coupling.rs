@@ -1,12 +1,12 @@
 //! Coupling behaviour of the co-simulation: implicit coupling converges with its residuals
 //! logged, subcycling, and one-way coupling reproducing the uncoupled 1D network.
 
-mod cosim_util;
+mod common;
 
-use cosim_util::*;
+use crate::common::cosim::*;
+use crate::common::tmp_dir;
 use hemocosim::cosim::net1d::WARMUP_SLICES;
 use hemocosim::cosim::{run_in_process, setup, Net1dOptions, SchemeName};
-use hemocosim::coupling::AcceleratorKind;
 use hemocosim::msgs::{flags, CouplingIteration, InterfaceState, LesionResponse, RunId};
 use hemocosim::network1d::solver::StepStats;
 use hemocosim::network1d::Simulation;
@@ -21,15 +21,7 @@ use hemocosim::record::RecordedRun;
 /// is first order in the window) to 5 % in the mean pressure drop and 1e-3 in FFR.
 #[test]
 fn implicit_coupling_converges_and_logs_its_residuals() {
-    let mut s = fast_scenario();
-    s.coupling.window_s = 20e-3;
-    s.lesion.dt_s = 10e-3;
-    s.coupling.scheme = SchemeName::Implicit;
-    s.coupling.accelerator = AcceleratorKind::IqnIls {
-        omega0: 1.0,
-        reuse: 2,
-        filter: 1e-10,
-    };
+    let mut s = implicit_scenario();
     let tol = s.coupling.convergence.rel_tol;
     let dir = tmp_dir("implicit");
     let id = RunId::new(&run_id("impl")).unwrap();

@@ -3,9 +3,10 @@
 //! wire-schema version. Every wait has a time-out; loss-detection times are measured and
 //! printed, not asserted (benchmarks measure speed).
 
-mod cosim_util;
+mod common;
 
-use cosim_util::*;
+use crate::common::cosim::*;
+use crate::common::tmp_dir;
 use hemocosim::cosim::Summary;
 use hemocosim::msgs::{InterfaceState, LesionResponse, Participant, RunHeader, RunId};
 use hemocosim::record::RecordedRun;

@@ -1,9 +1,10 @@
 //! `hemocosim run --inlet heart`: the coupled 1D network / 2D lesion run with the lumped heart
 //! as the 1D network's inlet.
 
-mod cosim_util;
+mod common;
 
-use cosim_util::*;
+use crate::common::cosim::*;
+use crate::common::tmp_dir;
 use hemocosim::cosim::{run_in_process, InletKind, Net1dOptions, Scenario, Summary};
 use hemocosim::heart::DEFAULT_PERIOD;
 use hemocosim::msgs::RunId;

@@ -3,9 +3,10 @@
 //! `HeartOutput` pair per heart trial step with it, and the run gives the numbers of the
 //! in-process heart bit for bit.
 
-mod cosim_util;
+mod common;
 
-use cosim_util::*;
+use crate::common::cosim::*;
+use crate::common::tmp_dir;
 use hemocosim::cosim::{run_in_process, InletKind, Net1dOptions, Scenario, SchemeName, Summary};
 use hemocosim::msgs::{
     flags, HeartLoad, HeartOutput, InterfaceState, Participant, RunHeader, RunId,

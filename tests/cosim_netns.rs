@@ -4,9 +4,10 @@
 //! (zenoh lease), which fail naming the lost partner instead of hanging.
 #![cfg(feature = "zenoh")]
 
-mod cosim_util;
+mod common;
 
-use cosim_util::*;
+use crate::common::cosim::*;
+use crate::common::{tmp_dir, EXE};
 use hemocosim::cosim::Summary;
 use hemocosim::msgs::InterfaceState;
 use hemocosim::record::RecordedRun;

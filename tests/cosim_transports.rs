@@ -7,18 +7,18 @@
 //! different transport, a different process layout); equality is exact, so any message lost,
 //! duplicated, reordered or altered on the wire fails the test.
 
-mod cosim_util;
-mod transport_support;
+mod common;
 
-use cosim_util::*;
+use crate::common::cosim::*;
+#[cfg(feature = "zenoh")]
+use crate::common::tls::{cert_dir, Pki};
+use crate::common::{check_mcap_with_python, python, tmp_dir};
 use hemocosim::cosim::{run_in_process, Net1dOptions, Scenario, Summary};
 use hemocosim::msgs::{InterfaceState, LesionResponse, RunId, Topic};
 use hemocosim::record::RecordedRun;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 use std::time::Duration;
-#[cfg(feature = "zenoh")]
-use transport_support::tls::{cert_dir, Pki};
 
 const LIMIT: Duration = Duration::from_secs(240);
 
@@ -227,17 +227,9 @@ fn recording_reads_back_with_the_rust_reader() {
 /// exchanges. Runs when `HEMOCOSIM_PYTHON` names a Python with those packages.
 #[test]
 fn recording_reads_back_with_the_python_reader() {
-    let Ok(python) = std::env::var("HEMOCOSIM_PYTHON") else {
-        eprintln!("HEMOCOSIM_PYTHON not set: skipping the Python mcap check");
+    let Some(python) = python("the Python mcap check") else {
         return;
     };
     let r = reference();
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/check_mcap.py");
-    let out = std::process::Command::new(python)
-        .arg(script)
-        .arg(r.dir.join("run.mcap"))
-        .args(["--exchanges", &r.summary.exchanges.to_string()])
-        .output()
-        .expect("run the Python check");
-    assert!(out.status.success(), "{}", text(&out));
+    check_mcap_with_python(&python, &r.dir.join("run.mcap"), r.summary.exchanges);
 }

@@ -1,28 +1,19 @@
 //! `hemocosim heart` run as a user runs it: outputs, the `--beats` override, and bad input.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hemocosim-heart-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use crate::common::{hemocosim, tmp_dir};
 
+/// `hemocosim heart ARGS…`, run to its end.
 fn heart(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_hemocosim"))
-        .arg("heart")
-        .args(args)
-        .output()
-        .expect("the hemocosim binary runs")
+    hemocosim(["heart"].iter().chain(args))
 }
 
 /// Default run: `summary.json` has the keys with physiological values (see
 /// `tests/heart_model.rs` for the ranges' sources) and `waveforms.csv` one beat of samples.
 #[test]
 fn default_run_writes_summary_and_waveforms() {
-    let dir = tmp("default");
+    let dir = tmp_dir("default");
     let out = heart(&["--out", dir.to_str().unwrap()]);
     assert!(
         out.status.success(),
@@ -62,7 +53,7 @@ fn default_run_writes_summary_and_waveforms() {
 /// `--beats 3` caps the run: not periodic yet, and the summary says so.
 #[test]
 fn beats_caps_the_run() {
-    let dir = tmp("beats");
+    let dir = tmp_dir("beats");
     let out = heart(&["--beats", "3", "--out", dir.to_str().unwrap()]);
     assert!(out.status.success());
     let s: serde_json::Value =
@@ -75,7 +66,7 @@ fn beats_caps_the_run() {
 /// Bad input: exit 1 with one sentence naming the field (invalid value, unknown key, bad type).
 #[test]
 fn bad_scenarios_fail_with_one_sentence_naming_the_field() {
-    let dir = tmp("bad");
+    let dir = tmp_dir("bad");
     for (text, field) in [
         ("[heart.ventricle]\ne_min = -1.0\n", "heart.ventricle.e_min"),
         ("[windkessel]\ncompliance = 0.0\n", "windkessel.compliance"),

@@ -3,13 +3,14 @@
 //! balance across the interface, the interface gap of the iterated and of the explicit
 //! coupling, and the CLI's keys and errors.
 
+mod common;
+
+use crate::common::{hemocosim, tmp_dir};
 use hemocosim::heart::{
     run_heart_driven, CouplingParams, HeartDrivenConfig, HeartDrivenReport, HeartInlet, HeartParams,
 };
 use hemocosim::network1d::{builtin, Simulation, SolverOptions};
 use hemocosim::units::MMHG_PA;
-use std::path::PathBuf;
-use std::process::Command;
 
 /// Beats run. Measured (arterial61, Δx = 4 mm): systolic/diastolic 128.63/78.71 mmHg in beat
 /// 1, 126.52/78.66 in beat 2, 126.505/78.611 from beat 3 on (changes < 0.001 mmHg).
@@ -150,22 +151,9 @@ fn iterated_coupling_closes_the_interface_and_explicit_is_close() {
     );
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!(
-        "hemocosim-heart-inlet-{}-{name}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
+/// `hemocosim net1d ARGS…`, run to its end.
 fn net1d(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_hemocosim"))
-        .arg("net1d")
-        .args(args)
-        .output()
-        .expect("the hemocosim binary runs")
+    hemocosim(["net1d"].iter().chain(args))
 }
 
 /// `hemocosim net1d arterial61 --inlet heart --heart FILE`: summary.json has the heart keys
@@ -173,7 +161,7 @@ fn net1d(args: &[&str]) -> std::process::Output {
 /// the file's `[heart]` table is read (a 1 s period gives 60 bpm).
 #[test]
 fn cli_heart_inlet_writes_the_heart_keys() {
-    let dir = tmp("cli");
+    let dir = tmp_dir("cli");
     let heart = dir.join("heart.toml");
     std::fs::write(&heart, "[inlet]\nmax_iterations = 4\n").unwrap();
     let out_dir = dir.join("out");
@@ -226,7 +214,7 @@ fn cli_heart_inlet_writes_the_heart_keys() {
 /// key is named, and `--heart` without `--inlet heart` is refused; each exits non-zero.
 #[test]
 fn cli_heart_inlet_rejects_bad_input() {
-    let dir = tmp("bad");
+    let dir = tmp_dir("bad");
     let cases: [(&str, &[&str]); 3] = [
         (
             "[heart.ventricle]\ne_max = -1.0\n",

@@ -1,24 +1,16 @@
 //! The `hemocosim net1d` command: output files exactly as issue #3 specifies, errors as one
 //! sentence with exit code 1, and the grid study.
 
-use std::process::Command;
+mod common;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_hemocosim"))
-}
-
-fn tmp(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("hemocosim-net1d-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
+use crate::common::{command, tmp_dir};
 
 /// summary.json carries the required keys; probes.csv has `time_s` and one
 /// `<vessel>.<inlet|mid|outlet>.<p|q|a|u>` column per probe.
 #[test]
 fn net1d_writes_summary_and_probes() {
-    let out = tmp("run");
-    let st = bin()
+    let out = tmp_dir("run");
+    let st = command()
         .args([
             "-q",
             "net1d",
@@ -64,7 +56,7 @@ fn net1d_writes_summary_and_probes() {
     );
     assert_eq!(csv.lines().count(), 21);
     // selected probes only
-    let st = bin()
+    let st = command()
         .args([
             "-q",
             "net1d",
@@ -96,15 +88,14 @@ fn net1d_writes_summary_and_probes() {
 /// A bad network file fails with exit code 1 and one line naming the vessel and field.
 #[test]
 fn net1d_bad_input_is_one_sentence() {
-    let out = tmp("bad");
-    std::fs::create_dir_all(&out).unwrap();
+    let out = tmp_dir("bad");
     let f = out.join("bad.toml");
     std::fs::write(
         &f,
         "name = \"x\"\n[inlet]\nkind = \"sigmoid_pressure\"\n[[vessel]]\nname = \"a\"\nfrom = 1\nto = 2\nlength = 0.1\nradius_in = -1.0\nyoung_modulus = 4e5\noutlet = { kind = \"reflection\", rt = 0.0 }\n",
     )
     .unwrap();
-    let o = bin()
+    let o = command()
         .args(["-q", "net1d"])
         .arg(&f)
         .arg("--out")
@@ -115,7 +106,7 @@ fn net1d_bad_input_is_one_sentence() {
     let err = String::from_utf8(o.stderr).unwrap();
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(err.contains("`a`") && err.contains("radius_in"), "{err}");
-    let o = bin()
+    let o = command()
         .args(["-q", "net1d", "no-such-network"])
         .output()
         .unwrap();
@@ -126,15 +117,14 @@ fn net1d_bad_input_is_one_sentence() {
 /// `--grid-study` prints one row per resolution with the finest at 0 % difference.
 #[test]
 fn net1d_grid_study_prints_table() {
-    let dir = tmp("grid");
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = tmp_dir("grid");
     let f = dir.join("sten.toml");
     std::fs::write(
         &f,
         "name = \"sten\"\n[inlet]\nkind = \"sigmoid_pressure\"\n[[vessel]]\nname = \"a\"\nfrom = 1\nto = 2\nlength = 0.05\nradius_in = 2e-3\nwall_thickness = 3e-4\nyoung_modulus = 8e5\nstenosis = { centre = 0.025, length = 0.01, severity = 0.5, kind = \"area\" }\noutlet = { kind = \"resistance\", r = 1e10 }\n",
     )
     .unwrap();
-    let o = bin()
+    let o = command()
         .args(["-q", "net1d"])
         .arg(&f)
         .args(["--cycles", "1", "--grid-study", "11,21,31"])
@@ -151,8 +141,8 @@ fn net1d_grid_study_prints_table() {
 /// `--dx-mm` sets the points per vessel from the length (boileau-cca: 126 mm at 2 mm → 64 points).
 #[test]
 fn net1d_dx_sets_points_from_length() {
-    let out = tmp("dx");
-    let st = bin()
+    let out = tmp_dir("dx");
+    let st = command()
         .args([
             "-q",
             "net1d",
@@ -179,8 +169,7 @@ fn net1d_dx_sets_points_from_length() {
 /// without its kind is refused (the kind is required).
 #[test]
 fn net1d_stenosis_option_needs_kind_and_acts() {
-    let dir = tmp("sten");
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = tmp_dir("sten");
     let f = dir.join("sten.toml");
     std::fs::write(
         &f,
@@ -188,7 +177,7 @@ fn net1d_stenosis_option_needs_kind_and_acts() {
     )
     .unwrap();
     let peak = |extra: &[&str]| -> f64 {
-        let o = bin()
+        let o = command()
             .args(["-q", "net1d"])
             .arg(&f)
             .args(["--cycles", "1", "--grid-study", "21"])
@@ -209,7 +198,7 @@ fn net1d_stenosis_option_needs_kind_and_acts() {
     let base = peak(&[]);
     let severe = peak(&["--stenosis", "0.7,area"]);
     assert!(severe > 1.2 * base, "{severe} vs {base}");
-    let o = bin()
+    let o = command()
         .args(["-q", "net1d"])
         .arg(&f)
         .args(["--stenosis", "0.5", "--cycles", "1"])
@@ -224,8 +213,8 @@ fn net1d_stenosis_option_needs_kind_and_acts() {
 /// naming the field, exit code 1; the heart inlet refuses the box scheme.
 #[test]
 fn net1d_box_scheme_and_its_errors() {
-    let out = tmp("box");
-    let st = bin()
+    let out = tmp_dir("box");
+    let st = command()
         .args([
             "-q",
             "net1d",
@@ -255,7 +244,7 @@ fn net1d_box_scheme_and_its_errors() {
             "--inlet heart needs --scheme lcg or muscl",
         ),
     ] {
-        let o = bin()
+        let o = command()
             .args(["-q", "net1d", "boileau-cca", "--scheme", "box", "--out"])
             .arg(&out)
             .args(&args)

@@ -4,15 +4,14 @@
 //! are the Stergiopulos 1992 / Sherwin 2003 arteries in the same numbering with inlet and outlet
 //! nodes; and the six coronary segments against Reymond 2009's layout.
 
+mod common;
+
+use crate::common::data;
 use hemocosim::network1d::{builtin, Network, VesselId};
 
 /// Parent of every segment 1–55 in the reference file (0 = the inlet), from its node columns.
 fn reference_parents() -> Vec<u32> {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/network1d/pwdb_116_artery_model.txt"
-    ))
-    .unwrap();
+    let text = std::fs::read_to_string(data("network1d/pwdb_116_artery_model.txt")).unwrap();
     let mut rows = Vec::new();
     for line in text.lines().skip(1).filter(|l| !l.trim().is_empty()) {
         let f: Vec<&str> = line.split('\t').collect();

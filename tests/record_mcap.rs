@@ -1,8 +1,10 @@
 //! MCAP recorder and reader: round trip, damaged files, schema-version refusal, and a recorder
 //! killed with SIGKILL in a child process.
 
-mod transport_support;
+mod common;
 
+use crate::common::transport::{respond, state};
+use crate::common::{check_mcap_with_python, python, reinvoke, tmp_path};
 use hemocosim::msgs::{
     self, CouplingIteration, InterfaceState, LesionResponse, Participant, RunHeader, RunId,
     StepTiming, Topic, SCHEMA_VERSION,
@@ -14,13 +16,6 @@ use hemocosim::transport::{Link, LinkOptions};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
-use transport_support::{respond, state};
-
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("hemocosim-record-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir.join(name)
-}
 
 fn run_id(tag: &str) -> RunId {
     RunId::new(&format!("r{}-{tag}", std::process::id())).expect("run id")
@@ -79,7 +74,7 @@ fn write_run(path: &PathBuf, id: &RunId, n: u64, options: &RecorderOptions) -> R
 
 #[test]
 fn round_trip_every_channel_exact() {
-    let path = tmp("roundtrip.mcap");
+    let path = tmp_path("roundtrip.mcap");
     let id = run_id("rt");
     let rec = write_run(&path, &id, 1000, &RecorderOptions::default());
     let summary = rec.finish().expect("finish");
@@ -132,7 +127,7 @@ fn round_trip_every_channel_exact() {
 
 #[test]
 fn truncated_file_reads_up_to_the_damage() {
-    let path = tmp("truncate.mcap");
+    let path = tmp_path("truncate.mcap");
     let id = run_id("tr");
     // Small chunks so that the file holds many of them.
     let options = RecorderOptions {
@@ -150,7 +145,7 @@ fn truncated_file_reads_up_to_the_damage() {
         .expect("all");
 
     for cut in [bytes.len() / 3, bytes.len() / 2, bytes.len() * 2 / 3] {
-        let cut_path = tmp(&format!("truncate-{cut}.mcap"));
+        let cut_path = tmp_path(&format!("truncate-{cut}.mcap"));
         std::fs::write(&cut_path, &bytes[..cut]).expect("write truncated");
         let run = RecordedRun::open(&cut_path).expect("a truncated file still opens");
         let damage = run.damage().expect("damage reported");
@@ -175,7 +170,7 @@ fn truncated_file_reads_up_to_the_damage() {
     for b in &mut bad[mid..mid + 64] {
         *b ^= 0x5a;
     }
-    let bad_path = tmp("garbled.mcap");
+    let bad_path = tmp_path("garbled.mcap");
     std::fs::write(&bad_path, &bad).expect("write garbled");
     let run = RecordedRun::open(&bad_path).expect("a garbled file still opens");
     let damage = run.damage().expect("damage reported");
@@ -183,7 +178,7 @@ fn truncated_file_reads_up_to_the_damage() {
     assert!(run.messages.len() < whole.messages.len());
 
     // Not MCAP at all.
-    let junk = tmp("junk.mcap");
+    let junk = tmp_path("junk.mcap");
     std::fs::write(&junk, b"not an mcap file").expect("write junk");
     assert!(matches!(
         RecordedRun::open(&junk),
@@ -193,7 +188,7 @@ fn truncated_file_reads_up_to_the_damage() {
 
 #[test]
 fn other_schema_version_refused() {
-    let path = tmp("foreign.mcap");
+    let path = tmp_path("foreign.mcap");
     {
         let file = std::fs::File::create(&path).expect("create");
         let mut w = mcap::Writer::new(std::io::BufWriter::new(file)).expect("writer");
@@ -222,7 +217,7 @@ fn other_schema_version_refused() {
 
 #[test]
 fn recording_link_logs_both_directions() {
-    let path = tmp("link.mcap");
+    let path = tmp_path("link.mcap");
     let id = run_id("link");
     let bus = Bus::new();
     let b2 = bus.clone();
@@ -312,14 +307,8 @@ fn killed_recorder_loses_at_most_the_flush_interval() {
         return;
     }
     use std::io::BufRead;
-    let path = tmp("killed.mcap");
-    let mut child = std::process::Command::new(std::env::current_exe().expect("exe"))
-        .args([
-            "--exact",
-            "recorder_child",
-            "--nocapture",
-            "--test-threads=1",
-        ])
+    let path = tmp_path("killed.mcap");
+    let mut child = reinvoke(module_path!(), "recorder_child")
         .env(ENV_CHILD, &path)
         .stdout(std::process::Stdio::piped())
         .spawn()
@@ -360,26 +349,13 @@ fn killed_recorder_loses_at_most_the_flush_interval() {
 /// `HEMOCOSIM_PYTHON` names a Python with those packages (e.g. a venv's `bin/python`).
 #[test]
 fn python_reader_accepts_the_recording() {
-    let Ok(python) = std::env::var("HEMOCOSIM_PYTHON") else {
-        eprintln!("HEMOCOSIM_PYTHON not set: skipping the Python mcap check");
+    let Some(python) = python("the Python mcap check") else {
         return;
     };
-    let path = tmp("python.mcap");
+    let path = tmp_path("python.mcap");
     let id = run_id("py");
     write_run(&path, &id, 1000, &RecorderOptions::default())
         .finish()
         .expect("finish");
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/check_mcap.py");
-    let out = std::process::Command::new(python)
-        .arg(script)
-        .arg(&path)
-        .args(["--exchanges", "1000"])
-        .output()
-        .expect("run the Python check");
-    assert!(
-        out.status.success(),
-        "Python check failed:\n{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    check_mcap_with_python(&python, &path, 1000);
 }

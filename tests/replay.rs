@@ -7,8 +7,10 @@
 //! replayed or exported are compared with the same file read back through the typed reader
 //! (`RecordedRun::messages`), an independent decoding path.
 
-mod transport_support;
+mod common;
 
+use crate::common::transport::{respond, state, Backend, InProc, Run};
+use crate::common::{command, tmp_path};
 use hemocosim::msgs::{
     self, CouplingIteration, InterfaceState, LesionResponse, Participant, RunHeader, RunId,
     StepTiming, SCHEMA_VERSION,
@@ -18,21 +20,14 @@ use hemocosim::record::{RecordedRun, Recorder, RecorderOptions, META_RUN};
 use hemocosim::transport::inproc::Bus;
 use hemocosim::transport::{Link, LinkOptions, PartnerStatus};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use transport_support::{respond, state, Backend, InProc, Run};
 
 /// Log time of the first message of every recording [ns since the Unix epoch].
 const T0: u64 = 1_765_000_000_000_000_000;
-
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("hemocosim-replay-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir.join(name)
-}
 
 /// Records a run header at `T0`, then for each step `k` < `n`, `spacing_ns` apart, an interface
 /// state (+1 µs), its response (+2 µs), an iteration (+3 µs) and a timing (+4 µs).
@@ -85,9 +80,9 @@ fn hemocosim_with(
 ) -> (ExitStatus, String, String) {
     static N: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
     let n = N.fetch_add(1, Ordering::Relaxed);
-    let out_path = tmp(&format!("cli-{n}.out"));
-    let err_path = tmp(&format!("cli-{n}.err"));
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hemocosim"))
+    let out_path = tmp_path(&format!("cli-{n}.out"));
+    let err_path = tmp_path(&format!("cli-{n}.err"));
+    let mut child = command()
         .args(args)
         .stdout(Stdio::from(std::fs::File::create(&out_path).expect("out")))
         .stderr(Stdio::from(std::fs::File::create(&err_path).expect("err")))
@@ -128,7 +123,7 @@ fn hemocosim(args: &[&str]) -> (ExitStatus, String, String) {
 /// and the time range, all known from the construction of the recording.
 #[test]
 fn info_lists_channels_schemas_counts_and_range() {
-    let path = tmp("info.mcap");
+    let path = tmp_path("info.mcap");
     let id = RunId::new("info-run").unwrap();
     record(&path, &id, 50, 10_000_000, &RecorderOptions::default());
     let (status, out, err) = hemocosim(&["replay", path.to_str().unwrap(), "--info"]);
@@ -192,10 +187,10 @@ fn f(cell: &str) -> u64 {
 /// float equal bit for bit to the typed reader's value.
 #[test]
 fn export_csv_equals_the_recording_bit_for_bit() {
-    let path = tmp("csv.mcap");
+    let path = tmp_path("csv.mcap");
     let id = RunId::new("csv-run").unwrap();
     record(&path, &id, 40, 1_000_000, &RecorderOptions::default());
-    let dir = tmp("csv-out");
+    let dir = tmp_path("csv-out");
     let (status, out, err) = hemocosim(&[
         "replay",
         path.to_str().unwrap(),
@@ -344,7 +339,7 @@ fn subscribe<B: Backend>(
 /// `Link` subscriber; the replayer announces itself as `replay`.
 fn republish_delivers_every_message_in_order<B: Backend>(backend: B, tag: &str) {
     let run = Run::new(tag);
-    let path = tmp(&format!("bus-{tag}.mcap"));
+    let path = tmp_path(&format!("bus-{tag}.mcap"));
     // 30 steps 2 ms apart: per topic well inside every backend's queue depth.
     record(&path, &run.id, 30, 2_000_000, &RecorderOptions::default());
     let recorded = RecordedRun::open(&path).unwrap();
@@ -389,20 +384,20 @@ fn republish_in_process() {
 #[cfg(feature = "iceoryx2")]
 #[test]
 fn republish_iceoryx2() {
-    republish_delivers_every_message_in_order(transport_support::Iox, "iox");
+    republish_delivers_every_message_in_order(common::transport::Iox, "iox");
 }
 
 #[cfg(feature = "zenoh")]
 #[test]
 fn republish_zenoh() {
-    republish_delivers_every_message_in_order(transport_support::Zen, "zenoh");
+    republish_delivers_every_message_in_order(common::transport::Zen, "zenoh");
 }
 
 /// A subscriber whose partner is the recorded participant receives the recorded run header,
 /// moved to the replay's run id.
 #[test]
 fn recorded_headers_carry_the_replay_run_id() {
-    let path = tmp("headers.mcap");
+    let path = tmp_path("headers.mcap");
     let recorded_id = RunId::new("old-run").unwrap();
     record(
         &path,
@@ -451,7 +446,7 @@ fn recorded_headers_carry_the_replay_run_id() {
 /// construction puts there, and the due offsets count from the start of the window.
 #[test]
 fn topic_filters_and_time_windows_select_exactly() {
-    let path = tmp("filters.mcap");
+    let path = tmp_path("filters.mcap");
     let id = RunId::new("filters").unwrap();
     let spacing = 10_000_000;
     record(&path, &id, 50, spacing, &RecorderOptions::default());
@@ -556,7 +551,7 @@ fn topic_filters_and_time_windows_select_exactly() {
 /// every try.
 #[test]
 fn rate_max_never_waits_and_rates_pace_within_5_percent() {
-    let path = tmp("pace.mcap");
+    let path = tmp_path("pace.mcap");
     let id = RunId::new("pace").unwrap();
     record(&path, &id, 201, 10_000_000, &RecorderOptions::default());
     let recorded = RecordedRun::open(&path).unwrap();
@@ -616,7 +611,7 @@ fn rate_max_never_waits_and_rates_pace_within_5_percent() {
 /// sequence repeated, in order, and the replay reports the passes and that it was stopped.
 #[test]
 fn loop_repeats_until_stopped() {
-    let path = tmp("loop.mcap");
+    let path = tmp_path("loop.mcap");
     let id = RunId::new("loop").unwrap();
     record(&path, &id, 10, 5_000_000, &RecorderOptions::default());
     let recorded = RecordedRun::open(&path).unwrap();
@@ -680,7 +675,7 @@ fn loop_repeats_until_stopped() {
 #[test]
 fn cli_loop_stops_on_ctrl_c() {
     let run = Run::new("cli-loop");
-    let path = tmp("cli-loop.mcap");
+    let path = tmp_path("cli-loop.mcap");
     record(&path, &run.id, 10, 5_000_000, &RecorderOptions::default());
     let (status, out, err) = hemocosim_with(
         &[
@@ -725,7 +720,7 @@ fn chunk_offset(bytes: &[u8], n: usize) -> usize {
 /// export exactly the messages before the damage, say where it is, and exit with status 1.
 #[test]
 fn damaged_files_replay_up_to_the_damage() {
-    let path = tmp("damaged.mcap");
+    let path = tmp_path("damaged.mcap");
     let run = Run::new("dmg");
     let small_chunks = RecorderOptions {
         chunk_size: 4096,
@@ -763,7 +758,7 @@ fn damaged_files_replay_up_to_the_damage() {
         ))
         .unwrap();
     for (name, data) in cases {
-        let p = tmp(&format!("damaged-{name}.mcap"));
+        let p = tmp_path(&format!("damaged-{name}.mcap"));
         std::fs::write(&p, &data).unwrap();
         let damaged = RecordedRun::open(&p).expect("a damaged file opens");
         let d = damaged.damage().cloned().expect("damage reported");
@@ -796,7 +791,7 @@ fn damaged_files_replay_up_to_the_damage() {
             "{name}: {out}"
         );
 
-        let dir = tmp(&format!("damaged-{name}-csv"));
+        let dir = tmp_path(&format!("damaged-{name}-csv"));
         let (status, _, err) = hemocosim(&[
             "replay",
             p.to_str().unwrap(),
@@ -843,7 +838,7 @@ fn damaged_files_replay_up_to_the_damage() {
 /// naming both versions; `--info` still shows it.
 #[test]
 fn other_schema_version_is_refused_naming_both() {
-    let path = tmp("foreign.mcap");
+    let path = tmp_path("foreign.mcap");
     {
         let file = std::fs::File::create(&path).unwrap();
         let mut w = mcap::Writer::new(std::io::BufWriter::new(file)).unwrap();
@@ -861,7 +856,7 @@ fn other_schema_version_is_refused_naming_both() {
         w.finish().unwrap();
     }
     let p = path.to_str().unwrap();
-    let dir = tmp("foreign-csv");
+    let dir = tmp_path("foreign-csv");
     for args in [
         vec!["replay", p, "--rate", "max"],
         vec!["replay", p, "--export-csv", dir.to_str().unwrap()],
@@ -885,7 +880,7 @@ fn other_schema_version_is_refused_naming_both() {
 /// Bad options: one sentence naming the option and the constraint, non-zero exit.
 #[test]
 fn bad_options_name_the_field() {
-    let path = tmp("opts.mcap");
+    let path = tmp_path("opts.mcap");
     record(
         &path,
         &RunId::new("opts").unwrap(),
@@ -914,7 +909,7 @@ fn bad_options_name_the_field() {
 /// The command republishes to a live subscriber in another process: with `--wait-subscriber`
 /// it handshakes first, so the subscriber gets every message, exactly and in order.
 fn cli_republishes_to_a_live_subscriber<B: Backend>(backend: B, run: Run, extra: &[String]) {
-    let path = tmp(&format!("cli-bus-{}.mcap", run.id));
+    let path = tmp_path(&format!("cli-bus-{}.mcap", run.id));
     record(&path, &run.id, 30, 2_000_000, &RecorderOptions::default());
     let recorded = RecordedRun::open(&path).unwrap();
     let sub = subscribe(backend, run.clone(), Participant::Net1d, 120);
@@ -945,7 +940,7 @@ fn cli_republishes_to_a_live_subscriber<B: Backend>(backend: B, run: Run, extra:
 #[test]
 fn cli_republishes_over_iceoryx2() {
     let extra = ["--transport", "iceoryx2"].map(String::from);
-    cli_republishes_to_a_live_subscriber(transport_support::Iox, Run::new("cli-iox"), &extra);
+    cli_republishes_to_a_live_subscriber(common::transport::Iox, Run::new("cli-iox"), &extra);
 }
 
 #[cfg(feature = "zenoh")]
@@ -959,5 +954,5 @@ fn cli_republishes_over_zenoh() {
         "--connect".to_string(),
         format!("tcp/127.0.0.1:{}", run.port),
     ];
-    cli_republishes_to_a_live_subscriber(transport_support::Zen, run, &extra);
+    cli_republishes_to_a_live_subscriber(common::transport::Zen, run, &extra);
 }

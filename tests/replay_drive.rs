@@ -5,11 +5,11 @@
 //! must reproduce the recorded messages bit for bit (the co-simulation's determinism, which
 //! `cosim_transports` checks across transports), and a changed model must not.
 
-mod cosim_util;
+mod common;
 
-use cosim_util::*;
-use hemocosim::cosim::{run_in_process, Net1dOptions, Scenario, SchemeName};
-use hemocosim::coupling::AcceleratorKind;
+use crate::common::cosim::*;
+use crate::common::tmp_dir;
+use hemocosim::cosim::{run_in_process, Net1dOptions, Scenario};
 use hemocosim::msgs::{flags, InterfaceState, RunId, SCHEMA_VERSION};
 use hemocosim::record::replay::drive::{drive, DriveError, DriveOptions, DriveReport, Driven};
 use hemocosim::record::{ReadError, RecordedRun, RecorderOptions, META_RUN};
@@ -17,21 +17,6 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use std::time::Duration;
-
-/// A cheap implicit coupled scenario: the coarse mesh of `fast_scenario`, 20 ms windows with
-/// two 10 ms 2D steps each, IQN-ILS — 50 windows with implicit iterations and restores.
-fn implicit_scenario() -> Scenario {
-    let mut s = fast_scenario();
-    s.coupling.window_s = 20e-3;
-    s.lesion.dt_s = 10e-3;
-    s.coupling.scheme = SchemeName::Implicit;
-    s.coupling.accelerator = AcceleratorKind::IqnIls {
-        omega0: 1.0,
-        reuse: 2,
-        filter: 1e-10,
-    };
-    s
-}
 
 /// The recording every test drives from, made once per test process (small chunks, so that a
 /// truncated copy keeps most of it).

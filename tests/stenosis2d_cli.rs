@@ -1,19 +1,15 @@
 //! `hemocosim local2d` as a user runs it: case files in, summary.json / solution.vtu out, one
 //! clear error sentence and exit code 1 on bad input.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hemocosim-local2d-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use crate::common::{command, tmp_dir};
+use std::path::Path;
 
+/// Writes `case` into `dir/case.toml` and runs `hemocosim -q local2d` on it, output in `dir/out`.
 fn run(dir: &Path, case: &str, extra: &[&str]) -> std::process::Output {
     std::fs::write(dir.join("case.toml"), case).unwrap();
-    Command::new(env!("CARGO_BIN_EXE_hemocosim"))
+    command()
         .arg("-q")
         .arg("local2d")
         .arg(dir.join("case.toml"))
@@ -48,7 +44,7 @@ threads = 1
 /// point per P2 node and one quadratic triangle per cell.
 #[test]
 fn steady_case_writes_summary_and_vtu() {
-    let dir = tmpdir("steady");
+    let dir = tmp_dir("steady");
     let out = run(&dir, SMALL, &[]);
     assert!(
         out.status.success(),
@@ -92,7 +88,7 @@ fn steady_case_writes_summary_and_vtu() {
 /// Bad input gives exit code 1 and one sentence naming the field and the constraint.
 #[test]
 fn bad_input_is_one_clear_error() {
-    let dir = tmpdir("bad");
+    let dir = tmp_dir("bad");
     let cases = [
         (
             SMALL.replace("severity = 0.29289", "severity = 1.2"),
@@ -152,7 +148,7 @@ fn bad_input_is_one_clear_error() {
 /// margin for inertia), and series.csv has one row per step of the last cycle.
 #[test]
 fn waveform_case_reports_cycle_figures() {
-    let dir = tmpdir("wave");
+    let dir = tmp_dir("wave");
     let mut csv = String::from("t_s,q_m3_s,p_out_pa\n");
     for k in 0..=16 {
         let t = 0.8 * k as f64 / 16.0;
@@ -176,7 +172,7 @@ fn waveform_case_reports_cycle_figures() {
     assert!((get("p_out_mean_pa") - 12000.0).abs() < 1.0);
     assert!((get("p_in_mean_pa") - get("p_out_mean_pa") - mean).abs() < 1e-6 * get("p_in_mean_pa"));
     let steady_dp = |name: &str, q: &str| {
-        let d = tmpdir(name);
+        let d = tmp_dir(name);
         let out = run(
             &d,
             &SMALL.replace("flow_ml_s = 1.0", &format!("flow_ml_s = {q}")),
@@ -198,7 +194,7 @@ fn waveform_case_reports_cycle_figures() {
 /// level-0 peak velocity is within 5 % of the level-1 one (grid convergence).
 #[test]
 fn grid_study_writes_table() {
-    let dir = tmpdir("grid");
+    let dir = tmp_dir("grid");
     let out = run(
         &dir,
         &SMALL.replace("level = 0", "level = 1"),
@@ -225,7 +221,7 @@ fn grid_study_writes_table() {
 /// exit code 1 and one sentence giving the time and the residual, and writes no summary.
 #[test]
 fn divergence_is_reported_not_written() {
-    let dir = tmpdir("diverge");
+    let dir = tmp_dir("diverge");
     let case = SMALL
         .replace("flow_ml_s = 1.0", "flow_ml_s = 1000.0")
         .replace("threads = 1", "threads = 1\nmax_iter = 2");

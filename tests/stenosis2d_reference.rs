@@ -8,6 +8,9 @@
 //! = the reference's own n20_24 mesh) is `#[ignore]`d:
 //! `cargo test --release --test stenosis2d_reference -- --ignored`.
 
+mod common;
+
+use crate::common::data;
 use hemocosim::stenosis2d::assembly::Physics;
 use hemocosim::stenosis2d::*;
 use std::f64::consts::PI;
@@ -20,11 +23,7 @@ struct Reference {
 }
 
 fn reference(case: &str) -> Reference {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/stenosis2d/skfem/summary.json"
-    ))
-    .unwrap();
+    let text = std::fs::read_to_string(data("stenosis2d/skfem/summary.json")).unwrap();
     let all: serde_json::Value = serde_json::from_str(&text).unwrap();
     let c = all
         .as_array()

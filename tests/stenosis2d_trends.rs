@@ -1,6 +1,9 @@
 //! Physical trends and regularisation independence on a coronary-sized lesion (D = 3 mm,
 //! 2 ml/s), mesh level 0 for speed; the grid-convergence check is `#[ignore]`d.
 
+mod common;
+
+use crate::common::tmp_dir;
 use hemocosim::stenosis2d::case::{Case, CaseFile};
 use std::path::Path;
 
@@ -130,8 +133,7 @@ fn steady_ddp_dq_matches_finite_difference() {
 /// the cosine result: ΔP within 0.5 % (a second, independent description of the same wall).
 #[test]
 fn table_profile_reproduces_cosine() {
-    let dir = std::env::temp_dir().join(format!("hemocosim-table-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = tmp_dir("table");
     let (r0, d) = (1.5f64, 3.0f64);
     let (up, ls, down) = (3.0 * d, 2.0 * d, 8.0 * d);
     let delta = 1.0 - (1.0f64 - 0.5).sqrt();

@@ -12,8 +12,11 @@
 //! Each participant runs in its own thread and opens its link there (iceoryx2 ports stay on their
 //! thread). Every wait has a timeout; run ids are unique per test and process.
 
-mod transport_support;
+mod common;
 
+#[cfg(feature = "zenoh")]
+use crate::common::tls::{cert_dir, Pki};
+use crate::common::transport::{respond, state, Backend, Run};
 use hemocosim::msgs::{
     flags, InterfaceState, LesionResponse, Participant, RunHeader, StepTiming, SCHEMA_VERSION,
 };
@@ -22,9 +25,6 @@ use hemocosim::transport::{Link, LinkError};
 use std::sync::Arc;
 use std::thread;
 use std::time::{Duration, Instant};
-#[cfg(feature = "zenoh")]
-use transport_support::tls::{cert_dir, Pki};
-use transport_support::{respond, state, Backend, Run};
 
 const NET: Participant = Participant::Net1d;
 const LES: Participant = Participant::Local2d;
@@ -279,19 +279,19 @@ macro_rules! conformance {
     };
 }
 
-conformance!(inproc, transport_support::InProc::default());
+conformance!(inproc, common::transport::InProc::default());
 #[cfg(feature = "iceoryx2")]
-conformance!(iceoryx2, transport_support::Iox);
+conformance!(iceoryx2, common::transport::Iox);
 #[cfg(feature = "zenoh")]
-conformance!(zenoh, transport_support::Zen);
+conformance!(zenoh, common::transport::Zen);
 #[cfg(feature = "zenoh")]
 conformance!(
     #[ignore = "zenoh 1.10 TLS links race reads against writes (eclipse-zenoh/zenoh#2557) and now and then drop under load"]
     zenoh_tls,
-    transport_support::ZenTls::shared()
+    common::transport::ZenTls::shared()
 );
 #[cfg(feature = "zenoh")]
-conformance!(zenoh_quic, transport_support::ZenTls::shared_quic());
+conformance!(zenoh_quic, common::transport::ZenTls::shared_quic());
 
 // ---- zenoh over TLS and QUIC: what must not connect ----------------------------------------
 
@@ -302,7 +302,7 @@ const REFUSED: Duration = Duration::from_secs(3);
 /// Both sides of `b` open, but no TLS or QUIC link comes up: each handshake ends in a time-out
 /// naming the partner after `REFUSED`, and both links still close cleanly.
 #[cfg(feature = "zenoh")]
-fn tls_refused(b: transport_support::ZenTls) {
+fn tls_refused(b: common::transport::ZenTls) {
     let run = Run::new("tlsno");
     let (b2, r2) = (b.clone(), run.clone());
     let connector = thread::spawn(move || -> Result<LinkError, LinkError> {
@@ -335,12 +335,12 @@ fn tls_refused(b: transport_support::ZenTls) {
 
 /// A connector that trusts another CA refuses the listener's certificate: no link.
 #[cfg(feature = "zenoh")]
-fn connector_trusting_another_ca_does_not_connect(b: transport_support::ZenTls) {
+fn connector_trusting_another_ca_does_not_connect(b: common::transport::ZenTls) {
     let other = Arc::new(Pki::generate(
         &cert_dir(&format!("{}-other-ca", b.protocol)),
         "other",
     ));
-    tls_refused(transport_support::ZenTls {
+    tls_refused(common::transport::ZenTls {
         trusted: other,
         ..b
     });
@@ -349,8 +349,8 @@ fn connector_trusting_another_ca_does_not_connect(b: transport_support::ZenTls) 
 /// Mutual TLS: a connector certificate signed by the listener's CA is accepted and the
 /// exchanges arrive exact, in order.
 #[cfg(feature = "zenoh")]
-fn mtls_exchanges_in_order_exact(b: transport_support::ZenTls, tag: f64) {
-    let b = transport_support::ZenTls { mtls: true, ..b };
+fn mtls_exchanges_in_order_exact(b: common::transport::ZenTls, tag: f64) {
+    let b = common::transport::ZenTls { mtls: true, ..b };
     let run = Run::new("mtls");
     let server = serve(b.clone(), run.clone(), tag);
     drive(&b, &run, 100, tag).expect("1D side");
@@ -360,12 +360,12 @@ fn mtls_exchanges_in_order_exact(b: transport_support::ZenTls, tag: f64) {
 /// Mutual TLS: the listener refuses a connector certificate signed by another CA, though the
 /// connector trusts the listener.
 #[cfg(feature = "zenoh")]
-fn mtls_connector_certificate_of_another_ca_does_not_connect(b: transport_support::ZenTls) {
+fn mtls_connector_certificate_of_another_ca_does_not_connect(b: common::transport::ZenTls) {
     let other = Arc::new(Pki::generate(
         &cert_dir(&format!("{}-other-client", b.protocol)),
         "intruder",
     ));
-    tls_refused(transport_support::ZenTls {
+    tls_refused(common::transport::ZenTls {
         shown: other,
         mtls: true,
         ..b
@@ -375,20 +375,20 @@ fn mtls_connector_certificate_of_another_ca_does_not_connect(b: transport_suppor
 #[cfg(feature = "zenoh")]
 #[test]
 fn zenoh_tls_connector_trusting_another_ca_does_not_connect() {
-    connector_trusting_another_ca_does_not_connect(transport_support::ZenTls::shared());
+    connector_trusting_another_ca_does_not_connect(common::transport::ZenTls::shared());
 }
 
 #[cfg(feature = "zenoh")]
 #[test]
 #[ignore = "zenoh 1.10 TLS links race reads against writes (eclipse-zenoh/zenoh#2557) and now and then drop under load"]
 fn zenoh_mtls_exchanges_in_order_exact() {
-    mtls_exchanges_in_order_exact(transport_support::ZenTls::shared(), 3.0);
+    mtls_exchanges_in_order_exact(common::transport::ZenTls::shared(), 3.0);
 }
 
 #[cfg(feature = "zenoh")]
 #[test]
 fn zenoh_mtls_connector_certificate_of_another_ca_does_not_connect() {
-    mtls_connector_certificate_of_another_ca_does_not_connect(transport_support::ZenTls::shared());
+    mtls_connector_certificate_of_another_ca_does_not_connect(common::transport::ZenTls::shared());
 }
 
 // The same over QUIC: the certificates are checked in QUIC's own TLS 1.3 handshake.
@@ -396,19 +396,19 @@ fn zenoh_mtls_connector_certificate_of_another_ca_does_not_connect() {
 #[cfg(feature = "zenoh")]
 #[test]
 fn zenoh_quic_connector_trusting_another_ca_does_not_connect() {
-    connector_trusting_another_ca_does_not_connect(transport_support::ZenTls::shared_quic());
+    connector_trusting_another_ca_does_not_connect(common::transport::ZenTls::shared_quic());
 }
 
 #[cfg(feature = "zenoh")]
 #[test]
 fn zenoh_quic_mtls_exchanges_in_order_exact() {
-    mtls_exchanges_in_order_exact(transport_support::ZenTls::shared_quic(), 3.5);
+    mtls_exchanges_in_order_exact(common::transport::ZenTls::shared_quic(), 3.5);
 }
 
 #[cfg(feature = "zenoh")]
 #[test]
 fn zenoh_quic_mtls_connector_certificate_of_another_ca_does_not_connect() {
     mtls_connector_certificate_of_another_ca_does_not_connect(
-        transport_support::ZenTls::shared_quic(),
+        common::transport::ZenTls::shared_quic(),
     );
 }

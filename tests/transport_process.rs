@@ -5,16 +5,17 @@
 //! `partner_process` test then plays the 2D side instead of returning at once.
 #![cfg(any(feature = "iceoryx2", feature = "zenoh"))]
 
-mod transport_support;
+mod common;
 
+#[allow(unused_imports)]
+use crate::common::reinvoke;
+use crate::common::transport::{respond, state, Backend, Run};
 use hemocosim::msgs::{flags, InterfaceState, Participant, RunId};
 #[allow(unused_imports)]
 use hemocosim::transport::{Link, LinkError};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Stdio};
 #[allow(unused_imports)]
 use std::time::{Duration, Instant};
-#[allow(unused_imports)]
-use transport_support::{respond, state, Backend, Run};
 
 const ENV_ROLE: &str = "HEMOCOSIM_TEST_PARTNER";
 const ENV_RUN: &str = "HEMOCOSIM_TEST_RUN";
@@ -55,9 +56,9 @@ fn partner_process() {
     };
     let result: Result<(), LinkError> = match role.as_str() {
         #[cfg(feature = "iceoryx2")]
-        "iceoryx2" => serve_in_child(transport_support::Iox, run),
+        "iceoryx2" => serve_in_child(common::transport::Iox, run),
         #[cfg(feature = "zenoh")]
-        "zenoh" => serve_in_child(transport_support::Zen, run),
+        "zenoh" => serve_in_child(common::transport::Zen, run),
         other => panic!("unknown partner backend {other}"),
     };
     if let Err(e) = result {
@@ -67,13 +68,7 @@ fn partner_process() {
 }
 
 fn spawn_partner(backend: &str, run: &Run) -> Child {
-    Command::new(std::env::current_exe().expect("test binary path"))
-        .args([
-            "--exact",
-            "partner_process",
-            "--nocapture",
-            "--test-threads=1",
-        ])
+    reinvoke(module_path!(), "partner_process")
         .env(ENV_ROLE, backend)
         .env(ENV_RUN, run.id.as_str())
         .env(ENV_PORT, run.port.to_string())
@@ -186,7 +181,7 @@ fn iceoryx2_two_processes() {
     if std::env::var(ENV_ROLE).is_ok() {
         return;
     }
-    two_processes(transport_support::Iox, "iceoryx2");
+    two_processes(common::transport::Iox, "iceoryx2");
 }
 
 #[cfg(feature = "iceoryx2")]
@@ -195,7 +190,7 @@ fn iceoryx2_kill_and_restart() {
     if std::env::var(ENV_ROLE).is_ok() {
         return;
     }
-    kill_and_restart(transport_support::Iox, "iceoryx2");
+    kill_and_restart(common::transport::Iox, "iceoryx2");
 }
 
 #[cfg(feature = "zenoh")]
@@ -204,7 +199,7 @@ fn zenoh_two_processes() {
     if std::env::var(ENV_ROLE).is_ok() {
         return;
     }
-    two_processes(transport_support::Zen, "zenoh");
+    two_processes(common::transport::Zen, "zenoh");
 }
 
 #[cfg(feature = "zenoh")]
@@ -213,5 +208,5 @@ fn zenoh_kill_and_restart() {
     if std::env::var(ENV_ROLE).is_ok() {
         return;
     }
-    kill_and_restart(transport_support::Zen, "zenoh");
+    kill_and_restart(common::transport::Zen, "zenoh");
 }

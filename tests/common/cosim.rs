@@ -1,17 +1,15 @@
-//! Helpers shared by the co-simulation tests: a cheap scenario, unique run ids, running the
-//! `hemocosim` binary with a time-out, reading recordings back.
-#![allow(dead_code)]
+//! Helpers of the co-simulation tests (and of `replay --drive`'s): cheap scenarios, unique run
+//! ids, running the `hemocosim` binary with a time-out, reading recordings back.
 
-use hemocosim::cosim::Scenario;
+use super::EXE;
+use hemocosim::cosim::{Scenario, SchemeName};
+use hemocosim::coupling::AcceleratorKind;
 use hemocosim::msgs::{InterfaceState, LesionResponse, Message, RunHeader, SCHEMA_VERSION};
 use hemocosim::record::RecordedRun;
 use hemocosim::transport::Link;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
-
-/// The binary under test.
-pub const EXE: &str = env!("CARGO_BIN_EXE_hemocosim");
 
 /// A cheap coupled scenario: coarse 2D mesh (3 cells per diameter, 4 radial), 1 ms windows
 /// and 2D steps, one warm-up and one coupled cycle of `arterial61` — 1000 windows, 1001
@@ -27,6 +25,22 @@ pub fn fast_scenario() -> Scenario {
     s
 }
 
+/// The cheap scenario coupled implicitly: the coarse mesh of [`fast_scenario`], 20 ms windows
+/// with two 10 ms 2D steps each (subcycling), IQN-ILS — 50 windows with implicit iterations and
+/// checkpoint restores.
+pub fn implicit_scenario() -> Scenario {
+    let mut s = fast_scenario();
+    s.coupling.window_s = 20e-3;
+    s.lesion.dt_s = 10e-3;
+    s.coupling.scheme = SchemeName::Implicit;
+    s.coupling.accelerator = AcceleratorKind::IqnIls {
+        omega0: 1.0,
+        reuse: 2,
+        filter: 1e-10,
+    };
+    s
+}
+
 /// A run id unique to this process and call: `<tag>-<pid>-<counter><nanos>`.
 pub fn run_id(tag: &str) -> String {
     use std::sync::atomic::{AtomicU32, Ordering};
@@ -38,14 +52,6 @@ pub fn run_id(tag: &str) -> String {
         .subsec_nanos()
         % 1_000_000;
     format!("{tag}-{}-{n}{t}", std::process::id())
-}
-
-/// A fresh temporary folder.
-pub fn tmp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("hemocosim-cosim-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 /// Writes scenario `s` into `dir/scenario-in.toml` and returns the path.

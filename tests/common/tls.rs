@@ -1,6 +1,8 @@
 //! Certificates for the zenoh-over-TLS tests, made by the test itself: a fresh CA and, signed
 //! by it, a listener certificate naming `127.0.0.1` and `localhost` (zenoh checks the name it
 //! dialled) and a connector certificate for mutual TLS, written as PEM files.
+//!
+//! Self-contained (the crate and `rcgen` only): `benches/transport.rs` includes this file too.
 
 use hemocosim::cosim::{SecureLink, ZenohTlsInput};
 use rcgen::{

@@ -1,11 +1,9 @@
-//! Shared pieces of the transport tests: one `Backend` per transport, unique run ids, free
-//! loopback ports, test certificates ([`tls`]), and the message values the conformance tests
-//! check bit for bit.
-#![allow(dead_code)]
+//! Shared pieces of the transport tests (and of the replay and recorder tests): one `Backend`
+//! per transport, unique run ids, free loopback ports, and the message values the conformance
+//! tests check bit for bit. The test certificates are in [`super::tls`].
 
 #[cfg(feature = "zenoh")]
-pub mod tls;
-
+use super::tls;
 use hemocosim::msgs::{flags, InterfaceState, LesionResponse, Participant, RunId};
 use hemocosim::transport::inproc::{Bus, InProcLink};
 use hemocosim::transport::{Link, LinkError, LinkOptions};
