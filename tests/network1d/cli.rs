@@ -1,8 +1,6 @@
 //! The `hemocosim net1d` command: output files exactly as issue #3 specifies, errors as one
 //! sentence with exit code 1, and the grid study.
 
-mod common;
-
 use crate::common::{command, tmp_dir};
 
 /// summary.json carries the required keys; probes.csv has `time_s` and one

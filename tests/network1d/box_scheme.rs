@@ -2,9 +2,8 @@
 //! explicit LCG scheme (a second, independent method) on the Boileau 2015 cases 2–4 and on
 //! `arterial61` at the seed's 100 points per segment, ADAN56 to periodic convergence with junction
 //! mass conserved to round-off, and its settings' errors. Its order of accuracy is checked in
-//! `network1d_schemes.rs`, its exact rest of a tapered vessel in `network1d_taper.rs`, its
-//! outlet, coronary and lumped-link steady states with LCG's in `network1d_outlets.rs`,
-//! `network1d_coronary.rs` and `network1d_lumped.rs`.
+//! `schemes.rs`, its exact rest of a tapered vessel in `taper.rs`, its outlet, coronary and
+//! lumped-link steady states with LCG's in `outlets.rs`, `coronary.rs` and `lumped.rs`.
 
 use hemocosim::network1d::solver::{OptionsError, Probe, Quantity, RunConfig, Site};
 use hemocosim::network1d::{builtin, Network, SchemeKind, Simulation, SolverOptions, VesselId};

@@ -133,7 +133,7 @@ fn steady(sim: &mut Simulation) {
 /// scheme.
 #[test]
 fn young_tsai_link_reproduces_svonedsolver_dp() {
-    let input = include_str!("data/network1d/tube_stenosis_r.in");
+    let input = include_str!("../data/network1d/tube_stenosis_r.in");
     assert!(input.contains("STENOSIS") && input.contains("1.06 0.04"));
     for scheme in [SchemeKind::Lcg, SchemeKind::Box] {
         let mut sim = Simulation::new(stenosis_tube(true), &with(scheme)).unwrap();

@@ -4,8 +4,6 @@
 //! are the Stergiopulos 1992 / Sherwin 2003 arteries in the same numbering with inlet and outlet
 //! nodes; and the six coronary segments against Reymond 2009's layout.
 
-mod common;
-
 use crate::common::data;
 use hemocosim::network1d::{builtin, Network, VesselId};
 

@@ -104,7 +104,7 @@ fn arterial61_local_equals_global_lcg() {
 /// local–global difference is the scheme's dependence on the Courant number, first order at the
 /// vessel ends, so it halves with Δx. Measured max relative L2 of mid flow: 9.6 % at 21
 /// points, 4.9 % at 41 (ratio 2.0). Asserted: < 12 % and < 6 %, ratio > 1.5. Slow (≈ 25 s, the global 41-point run):
-/// `cargo test --test network1d_local_time_stepping -- --ignored`.
+/// `cargo test --test network1d -- --ignored local_time_stepping::`.
 #[test]
 #[ignore]
 fn arterial61_muscl_difference_shrinks_with_the_grid() {

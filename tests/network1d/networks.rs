@@ -7,7 +7,8 @@ use hemocosim::units::MMHG_PA;
 
 /// ADAN56 (Boileau 2015 case 6, openBF parameters) at 7 points per segment reaches periodic
 /// convergence (cycle change < 0.1 mmHg) within 15 cycles with no junction failure and junction
-/// mass conserved to round-off. Slow (≈ 10 s): `cargo test --release -- --ignored adan56`.
+/// mass conserved to round-off. Slow (≈ 10 s):
+/// `cargo test --release --test network1d -- --ignored networks::adan56`.
 #[test]
 #[ignore]
 fn adan56_reaches_periodic_convergence() {
@@ -36,7 +37,8 @@ fn adan56_reaches_periodic_convergence() {
 }
 
 /// ADAN56 with openBF's own resolution (M per vessel, ≈ 1 point/mm): one cycle without junction
-/// failure. Slow (≈ 6 s release): `cargo test --release -- --ignored adan56_openbf`.
+/// failure. Slow (≈ 6 s release):
+/// `cargo test --release --test network1d -- --ignored adan56_openbf`.
 #[test]
 #[ignore]
 fn adan56_openbf_resolution_runs() {
@@ -61,7 +63,7 @@ fn adan56_openbf_resolution_runs() {
 /// never becomes periodic; it is stable at CFL 0.45 or from 21 points on.) (A reflected wave also gives a
 /// secondary systolic peak near 0.25 s, which these ranges do not judge.)
 /// Ranges: normal adult carotid pressure (Low et al., the seed's Fig. 4 shape).
-/// Slow (≈ 15 s): `cargo test --release -- --ignored carotid`.
+/// Slow (≈ 15 s): `cargo test --release --test network1d -- --ignored carotid`.
 #[test]
 #[ignore]
 fn right_carotid_waveform_is_physiological() {
