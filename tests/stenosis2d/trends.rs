@@ -1,8 +1,6 @@
 //! Physical trends and regularisation independence on a coronary-sized lesion (D = 3 mm,
 //! 2 ml/s), mesh level 0 for speed; the grid-convergence check is `#[ignore]`d.
 
-mod common;
-
 use crate::common::tmp_dir;
 use hemocosim::stenosis2d::case::{Case, CaseFile};
 use std::path::Path;
@@ -76,7 +74,7 @@ fn regularisation_independence() {
 
 /// Grid convergence on levels 0, 1, 2 (Carreau–Yasuda, 50 %): the level-1 → 2 change in ΔP and
 /// peak velocity is smaller than the level-0 → 1 change, and below 2 %.
-/// Slow: `cargo test --release --test stenosis2d_trends -- --ignored`.
+/// Slow: `cargo test --release --test stenosis2d -- --ignored trends::`.
 #[test]
 #[ignore]
 fn grid_convergence() {

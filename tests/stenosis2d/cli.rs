@@ -1,8 +1,6 @@
 //! `hemocosim local2d` as a user runs it: case files in, summary.json / solution.vtu out, one
 //! clear error sentence and exit code 1 on bad input.
 
-mod common;
-
 use crate::common::{command, tmp_dir};
 use std::path::Path;
 

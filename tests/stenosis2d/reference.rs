@@ -6,9 +6,7 @@
 //! The default suite runs the 75 % case on mesh level 1 (10 cells/D, 12 radial), which already
 //! meets the strict tolerances. The full set (40/50/70/75 % on level 1, and all four on level 2
 //! = the reference's own n20_24 mesh) is `#[ignore]`d:
-//! `cargo test --release --test stenosis2d_reference -- --ignored`.
-
-mod common;
+//! `cargo test --release --test stenosis2d -- --ignored reference::`.
 
 use crate::common::data;
 use hemocosim::stenosis2d::assembly::Physics;
@@ -96,7 +94,7 @@ fn varghese_75_re500_level1() {
 }
 
 /// 70/50/40 % area, Re 500, level 1.
-/// Slow (~30 s): `cargo test --release --test stenosis2d_reference -- --ignored`.
+/// Slow (~30 s): `cargo test --release --test stenosis2d -- --ignored reference::`.
 #[test]
 #[ignore]
 fn varghese_70_50_40_re500_level1() {
@@ -106,7 +104,7 @@ fn varghese_70_50_40_re500_level1() {
 }
 
 /// All four severities on level 2, the reference's own mesh layout (n20_24, 58 025 dofs).
-/// Slow (minutes): `cargo test --release --test stenosis2d_reference -- --ignored`.
+/// Slow (minutes): `cargo test --release --test stenosis2d -- --ignored reference::`.
 #[test]
 #[ignore]
 fn varghese_all_re500_level2() {
