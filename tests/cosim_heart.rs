@@ -23,13 +23,14 @@ fn heart_scenario() -> Scenario {
 }
 
 /// A heart-driven coupled run (in process) reaches a normal resting adult at the aortic root,
-/// in the documented ranges of `heart_inlet.rs` (`heart_driven_arterial61_is_physiological`):
-/// 100–140 / 60–90 mmHg (ESC/ESH 2018, widened below to 100/60), stroke volume 50–100 mL and
-/// cardiac output 4–8 L/min (Guyton & Hall, ch. 9 and 20); CO = SV × HR by definition (HR
-/// 75 /min from the heart's 0.8 s period); the run is paced by the heart's period (80 windows
-/// of 10 ms in one beat); the mean aortic pressure P_a lies between diastolic and systolic,
+/// in the documented ranges of `tests/heart/inlet.rs`
+/// (`heart_driven_arterial61_is_physiological`): 100–140 / 60–90 mmHg (ESC/ESH 2018, widened
+/// below to 100/60), stroke volume 50–100 mL and cardiac output 4–8 L/min (Guyton & Hall,
+/// ch. 9 and 20); CO = SV × HR by definition (HR 75 /min from the heart's 0.8 s period); the
+/// run is paced by the heart's period (80 windows of 10 ms in one beat); the mean aortic
+/// pressure P_a lies between diastolic and systolic,
 /// and the lesion still gives a pressure drop (FFR < 1). Measured: 127.8 / 80.1 mmHg, SV
-/// 68.6 mL, CO 5.15 L/min (the uncoupled heart-driven arterial61 of `heart_inlet.rs`, a
+/// 68.6 mL, CO 5.15 L/min (the uncoupled heart-driven arterial61 of `tests/heart/inlet.rs`, a
 /// second model of the same heart and network without the 2D lesion: 126.5 / 78.6 mmHg,
 /// 69.26 mL). Carreau–Yasuda blood (the scenario's default): this run is also the regression
 /// test of the 2D solver at the near-zero late-diastolic LAD flow (~1e-9 m³/s) of the

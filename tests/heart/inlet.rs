@@ -3,8 +3,6 @@
 //! balance across the interface, the interface gap of the iterated and of the explicit
 //! coupling, and the CLI's keys and errors.
 
-mod common;
-
 use crate::common::{hemocosim, tmp_dir};
 use hemocosim::heart::{
     run_heart_driven, CouplingParams, HeartDrivenConfig, HeartDrivenReport, HeartInlet, HeartParams,

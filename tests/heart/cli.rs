@@ -1,7 +1,5 @@
 //! `hemocosim heart` run as a user runs it: outputs, the `--beats` override, and bad input.
 
-mod common;
-
 use crate::common::{hemocosim, tmp_dir};
 
 /// `hemocosim heart ARGS…`, run to its end.
@@ -10,7 +8,7 @@ fn heart(args: &[&str]) -> std::process::Output {
 }
 
 /// Default run: `summary.json` has the keys with physiological values (see
-/// `tests/heart_model.rs` for the ranges' sources) and `waveforms.csv` one beat of samples.
+/// `tests/heart/model.rs` for the ranges' sources) and `waveforms.csv` one beat of samples.
 #[test]
 fn default_run_writes_summary_and_waveforms() {
     let dir = tmp_dir("default");
