@@ -9,8 +9,6 @@
 //! (a narrower or rougher lumen has more resistance), and the full-resolution study is the
 //! benchmark (`cargo run -p tools --release -- bench-study`).
 
-mod common;
-
 use crate::common::tmp_dir;
 use std::collections::HashMap;
 use std::path::Path;

@@ -1,7 +1,5 @@
 //! The study's output side: CSV tables, figures (SVG + PNG) and the summary table.
 
-mod common;
-
 use crate::common::tmp_dir;
 use hemocosim::clinical::study_output::{
     fig10_dp, fig5_waveforms, fig8_ffr, fig9_ifr, parse_study_csv, read_study_csv, read_table1_csv,

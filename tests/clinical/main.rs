@@ -1,0 +1,12 @@
+//! The clinical side: FFR, iFR and pressure drops on known waveforms (`hemocosim::clinical`),
+//! and the study runner with its outputs (`clinical::study`, `clinical::study_output`).
+//!
+//! One test binary, a module per file: `cargo test --test clinical [FILTER]`, e.g. the filter
+//! `study::` for one file's tests.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod indices;
+mod study;
+mod study_output;
