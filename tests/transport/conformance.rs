@@ -12,8 +12,7 @@
 //! Each participant runs in its own thread and opens its link there (iceoryx2 ports stay on their
 //! thread). Every wait has a timeout; run ids are unique per test and process.
 
-mod common;
-
+use crate::common;
 #[cfg(feature = "zenoh")]
 use crate::common::tls::{cert_dir, Pki};
 use crate::common::transport::{respond, state, Backend, Run};

@@ -5,10 +5,9 @@
 //! `partner_process` test then plays the 2D side instead of returning at once.
 #![cfg(any(feature = "iceoryx2", feature = "zenoh"))]
 
-mod common;
-
-#[allow(unused_imports)]
+use crate::common;
 use crate::common::reinvoke;
+#[allow(unused_imports)]
 use crate::common::transport::{respond, state, Backend, Run};
 use hemocosim::msgs::{flags, InterfaceState, Participant, RunId};
 #[allow(unused_imports)]
