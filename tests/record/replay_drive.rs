@@ -3,9 +3,7 @@
 //!
 //! The reference of every comparison is the recording itself: a drive of the unchanged solver
 //! must reproduce the recorded messages bit for bit (the co-simulation's determinism, which
-//! `cosim_transports` checks across transports), and a changed model must not.
-
-mod common;
+//! `tests/cosim/transports.rs` checks across transports), and a changed model must not.
 
 use crate::common::cosim::*;
 use crate::common::tmp_dir;

@@ -1,8 +1,6 @@
 //! MCAP recorder and reader: round trip, damaged files, schema-version refusal, and a recorder
 //! killed with SIGKILL in a child process.
 
-mod common;
-
 use crate::common::transport::{respond, state};
 use crate::common::{check_mcap_with_python, python, reinvoke, tmp_path};
 use hemocosim::msgs::{

@@ -7,8 +7,7 @@
 //! replayed or exported are compared with the same file read back through the typed reader
 //! (`RecordedRun::messages`), an independent decoding path.
 
-mod common;
-
+use crate::common;
 use crate::common::transport::{respond, state, Backend, InProc, Run};
 use crate::common::{command, tmp_path};
 use hemocosim::msgs::{
