@@ -3,6 +3,7 @@
 
 use crate::common::transport::{respond, state};
 use crate::common::{check_mcap_with_python, python, reinvoke, tmp_path};
+use crate::write_foreign_schema_mcap;
 use hemocosim::msgs::{
     self, CouplingIteration, InterfaceState, LesionResponse, Participant, RunHeader, RunId,
     StepTiming, Topic, SCHEMA_VERSION,
@@ -187,19 +188,7 @@ fn truncated_file_reads_up_to_the_damage() {
 #[test]
 fn other_schema_version_refused() {
     let path = tmp_path("foreign.mcap");
-    {
-        let file = std::fs::File::create(&path).expect("create");
-        let mut w = mcap::Writer::new(std::io::BufWriter::new(file)).expect("writer");
-        w.write_metadata(&mcap::records::Metadata {
-            name: META_RUN.into(),
-            metadata: BTreeMap::from([(
-                "schema_version".to_string(),
-                (SCHEMA_VERSION + 1).to_string(),
-            )]),
-        })
-        .expect("metadata");
-        w.finish().expect("finish");
-    }
+    write_foreign_schema_mcap(&path, None);
     let e = RecordedRun::open(&path).expect_err("must refuse");
     match &e {
         ReadError::SchemaVersion { file, ours, .. } => {

@@ -10,12 +10,13 @@
 use crate::common;
 use crate::common::transport::{respond, state, Backend, InProc, Run};
 use crate::common::{command, tmp_path};
+use crate::write_foreign_schema_mcap;
 use hemocosim::msgs::{
     self, CouplingIteration, InterfaceState, LesionResponse, Participant, RunHeader, RunId,
     StepTiming, SCHEMA_VERSION,
 };
 use hemocosim::record::replay::{self, Rate, ReplayOptions, ReplayPlan};
-use hemocosim::record::{RecordedRun, Recorder, RecorderOptions, META_RUN};
+use hemocosim::record::{RecordedRun, Recorder, RecorderOptions};
 use hemocosim::transport::inproc::Bus;
 use hemocosim::transport::{Link, LinkOptions, PartnerStatus};
 use std::collections::BTreeMap;
@@ -838,22 +839,7 @@ fn damaged_files_replay_up_to_the_damage() {
 #[test]
 fn other_schema_version_is_refused_naming_both() {
     let path = tmp_path("foreign.mcap");
-    {
-        let file = std::fs::File::create(&path).unwrap();
-        let mut w = mcap::Writer::new(std::io::BufWriter::new(file)).unwrap();
-        w.write_metadata(&mcap::records::Metadata {
-            name: META_RUN.into(),
-            metadata: BTreeMap::from([
-                (
-                    "schema_version".to_string(),
-                    (SCHEMA_VERSION + 1).to_string(),
-                ),
-                ("run_id".to_string(), "foreign".to_string()),
-            ]),
-        })
-        .unwrap();
-        w.finish().unwrap();
-    }
+    write_foreign_schema_mcap(&path, Some("foreign"));
     let p = path.to_str().unwrap();
     let dir = tmp_path("foreign-csv");
     for args in [

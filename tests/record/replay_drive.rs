@@ -7,11 +7,11 @@
 
 use crate::common::cosim::*;
 use crate::common::tmp_dir;
+use crate::write_foreign_schema_mcap;
 use hemocosim::cosim::{run_in_process, Net1dOptions, Scenario};
 use hemocosim::msgs::{flags, InterfaceState, RunId, SCHEMA_VERSION};
 use hemocosim::record::replay::drive::{drive, DriveError, DriveOptions, DriveReport, Driven};
-use hemocosim::record::{ReadError, RecordedRun, RecorderOptions, META_RUN};
-use std::collections::BTreeMap;
+use hemocosim::record::{ReadError, RecordedRun, RecorderOptions};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use std::time::Duration;
@@ -195,22 +195,7 @@ fn damaged_recording_drives_up_to_the_damage() {
 fn other_schema_version_is_refused() {
     let dir = tmp_dir("drive-foreign");
     let path = dir.join("foreign.mcap");
-    {
-        let file = std::fs::File::create(&path).unwrap();
-        let mut w = mcap::Writer::new(std::io::BufWriter::new(file)).unwrap();
-        w.write_metadata(&mcap::records::Metadata {
-            name: META_RUN.into(),
-            metadata: BTreeMap::from([
-                (
-                    "schema_version".to_string(),
-                    (SCHEMA_VERSION + 1).to_string(),
-                ),
-                ("run_id".to_string(), "foreign".to_string()),
-            ]),
-        })
-        .unwrap();
-        w.finish().unwrap();
-    }
+    write_foreign_schema_mcap(&path, Some("foreign"));
     let e = drive(
         &path,
         &DriveOptions {
