@@ -1,8 +1,6 @@
 //! Coupling behaviour of the co-simulation: implicit coupling converges with its residuals
 //! logged, subcycling, and one-way coupling reproducing the uncoupled 1D network.
 
-mod common;
-
 use crate::common::cosim::*;
 use crate::common::tmp_dir;
 use hemocosim::cosim::net1d::WARMUP_SLICES;

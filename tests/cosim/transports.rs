@@ -7,8 +7,6 @@
 //! different transport, a different process layout); equality is exact, so any message lost,
 //! duplicated, reordered or altered on the wire fails the test.
 
-mod common;
-
 use crate::common::cosim::*;
 #[cfg(feature = "zenoh")]
 use crate::common::tls::{cert_dir, Pki};

@@ -4,8 +4,6 @@
 //! (zenoh lease), which fail naming the lost partner instead of hanging.
 #![cfg(feature = "zenoh")]
 
-mod common;
-
 use crate::common::cosim::*;
 use crate::common::{tmp_dir, EXE};
 use hemocosim::cosim::Summary;

@@ -1,8 +1,6 @@
 //! `hemocosim run --inlet heart`: the coupled 1D network / 2D lesion run with the lumped heart
 //! as the 1D network's inlet.
 
-mod common;
-
 use crate::common::cosim::*;
 use crate::common::tmp_dir;
 use hemocosim::cosim::{run_in_process, InletKind, Net1dOptions, Scenario, Summary};

@@ -3,8 +3,6 @@
 //! wire-schema version. Every wait has a time-out; loss-detection times are measured and
 //! printed, not asserted (benchmarks measure speed).
 
-mod common;
-
 use crate::common::cosim::*;
 use crate::common::tmp_dir;
 use hemocosim::cosim::Summary;

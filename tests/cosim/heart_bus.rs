@@ -3,8 +3,6 @@
 //! `HeartOutput` pair per heart trial step with it, and the run gives the numbers of the
 //! in-process heart bit for bit.
 
-mod common;
-
 use crate::common::cosim::*;
 use crate::common::tmp_dir;
 use hemocosim::cosim::{run_in_process, InletKind, Net1dOptions, Scenario, SchemeName, Summary};
