@@ -9,7 +9,7 @@
 //! (a narrower or rougher lumen has more resistance), and the full-resolution study is the
 //! benchmark (`cargo run -p tools --release -- bench-study`).
 
-use crate::common::tmp_dir;
+use crate::common::{read_json, tmp_dir};
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -369,7 +369,7 @@ fn coupled_study_runs_two_way_and_agrees_with_one_way() {
         let summary = |state: &str| -> serde_json::Value {
             let p = dir.join(format!("coupled/{id}-{state}/summary.json"));
             assert!(dir.join(format!("coupled/{id}-{state}/run.mcap")).exists());
-            serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+            read_json(p)
         };
         let (rest, hyper) = (summary("rest"), summary("hyperaemia"));
         assert_eq!(r.row.ffr, hyper["ffr"].as_f64().unwrap());

@@ -43,6 +43,14 @@ pub fn data(rel: &str) -> PathBuf {
         .join(rel)
 }
 
+/// The JSON document in the file `path` (a `summary.json`, a saved case, …).
+pub fn read_json(path: impl AsRef<Path>) -> serde_json::Value {
+    let path = path.as_ref();
+    let text =
+        std::fs::read_to_string(path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("parsing {}: {e}", path.display()))
+}
+
 /// This process's folder for temporary files: `<tmp>/hemocosim-tests-<pid>`.
 fn tmp_root() -> PathBuf {
     std::env::temp_dir().join(format!("hemocosim-tests-{}", std::process::id()))

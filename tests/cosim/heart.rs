@@ -2,7 +2,7 @@
 //! as the 1D network's inlet.
 
 use crate::common::cosim::*;
-use crate::common::tmp_dir;
+use crate::common::{read_json, tmp_dir};
 use hemocosim::cosim::{run_in_process, InletKind, Net1dOptions, Scenario, Summary};
 use hemocosim::heart::DEFAULT_PERIOD;
 use hemocosim::msgs::RunId;
@@ -57,8 +57,7 @@ fn heart_driven_coupled_run_is_physiological() {
         "{sum:?}"
     );
     assert!(sum.ffr < 1.0 && sum.ffr > 0.5, "{sum:?}");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let json = read_json(dir.join("summary.json"));
     for key in [
         "aortic_systolic_mmhg",
         "aortic_diastolic_mmhg",

@@ -1,6 +1,6 @@
 //! `hemocosim heart` run as a user runs it: outputs, the `--beats` override, and bad input.
 
-use crate::common::{hemocosim, tmp_dir};
+use crate::common::{hemocosim, read_json, tmp_dir};
 
 /// `hemocosim heart ARGS…`, run to its end.
 fn heart(args: &[&str]) -> std::process::Output {
@@ -18,8 +18,7 @@ fn default_run_writes_summary_and_waveforms() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let s = read_json(dir.join("summary.json"));
     let get = |k: &str| {
         s[k].as_f64()
             .unwrap_or_else(|| panic!("{k} missing in {s}"))
@@ -54,8 +53,7 @@ fn beats_caps_the_run() {
     let dir = tmp_dir("beats");
     let out = heart(&["--beats", "3", "--out", dir.to_str().unwrap()]);
     assert!(out.status.success());
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let s = read_json(dir.join("summary.json"));
     assert_eq!(s["beats"], 3);
     assert_eq!(s["converged"], serde_json::Value::Bool(false));
     std::fs::remove_dir_all(&dir).unwrap();

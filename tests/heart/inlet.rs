@@ -3,7 +3,7 @@
 //! balance across the interface, the interface gap of the iterated and of the explicit
 //! coupling, and the CLI's keys and errors.
 
-use crate::common::{hemocosim, tmp_dir};
+use crate::common::{hemocosim, read_json, tmp_dir};
 use hemocosim::heart::{
     run_heart_driven, CouplingParams, HeartDrivenConfig, HeartDrivenReport, HeartInlet, HeartParams,
 };
@@ -185,9 +185,7 @@ fn cli_heart_inlet_writes_the_heart_keys() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
-            .unwrap();
+    let s = read_json(out_dir.join("summary.json"));
     let get = |k: &str| {
         s[k].as_f64()
             .unwrap_or_else(|| panic!("{k} missing in {s}"))

@@ -1,7 +1,7 @@
 //! The `hemocosim net1d` command: output files exactly as issue #3 specifies, errors as one
 //! sentence with exit code 1, and the grid study.
 
-use crate::common::{command, tmp_dir};
+use crate::common::{command, read_json, tmp_dir};
 
 /// summary.json carries the required keys; probes.csv has `time_s` and one
 /// `<vessel>.<inlet|mid|outlet>.<p|q|a|u>` column per probe.
@@ -25,8 +25,7 @@ fn net1d_writes_summary_and_probes() {
         .status()
         .unwrap();
     assert!(st.success());
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s = read_json(out.join("summary.json"));
     for key in [
         "network",
         "segments",
@@ -157,8 +156,7 @@ fn net1d_dx_sets_points_from_length() {
         .status()
         .unwrap();
     assert!(st.success());
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s = read_json(out.join("summary.json"));
     assert_eq!(s["points_total"], 64);
     let _ = std::fs::remove_dir_all(&out);
 }
@@ -231,8 +229,7 @@ fn net1d_box_scheme_and_its_errors() {
         .status()
         .unwrap();
     assert!(st.success());
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s = read_json(out.join("summary.json"));
     assert_eq!(s["scheme"], "box");
     for (args, needle) in [
         (vec!["--dt-ms", "0"], "field `dt` must be > 0"),

@@ -6,7 +6,7 @@
 //! `tests/cosim/transports.rs` checks across transports), and a changed model must not.
 
 use crate::common::cosim::*;
-use crate::common::tmp_dir;
+use crate::common::{read_json, tmp_dir};
 use crate::write_foreign_schema_mcap;
 use hemocosim::cosim::{run_in_process, Net1dOptions, Scenario};
 use hemocosim::msgs::{flags, InterfaceState, RunId, SCHEMA_VERSION};
@@ -48,7 +48,7 @@ fn drive_to(path: &Path, driven: Driven, name: &str, scenario: Option<Scenario>)
 
 fn read_summary(r: &DriveReport) -> serde_json::Value {
     let dir = r.new_recording.parent().unwrap();
-    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+    read_json(dir.join("summary.json"))
 }
 
 /// Driving the 2D side from the recorded interface states (implicit iterations with
@@ -184,8 +184,7 @@ fn damaged_recording_drives_up_to_the_damage() {
         err.contains("stopped early") && err.contains("damaged"),
         "{err}"
     );
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let json = read_json(out.join("summary.json"));
     assert_eq!(json["complete"], false);
     assert_eq!(json["max_abs_diff"].as_f64(), Some(0.0));
 }

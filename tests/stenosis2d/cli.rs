@@ -1,7 +1,7 @@
 //! `hemocosim local2d` as a user runs it: case files in, summary.json / solution.vtu out, one
 //! clear error sentence and exit code 1 on bad input.
 
-use crate::common::{command, tmp_dir};
+use crate::common::{command, read_json, tmp_dir};
 use std::path::Path;
 
 /// Writes `case` into `dir/case.toml` and runs `hemocosim -q local2d` on it, output in `dir/out`.
@@ -49,9 +49,7 @@ fn steady_case_writes_summary_and_vtu() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap())
-            .unwrap();
+    let s = read_json(dir.join("out/summary.json"));
     for key in [
         "dp_pa",
         "cells",
@@ -161,9 +159,7 @@ fn waveform_case_reports_cycle_figures() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap())
-            .unwrap();
+    let s = read_json(dir.join("out/summary.json"));
     let get = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k}"));
     let (mean, peak) = (get("dp_mean_pa"), get("dp_peak_pa"));
     assert!(peak > mean);
@@ -177,9 +173,7 @@ fn waveform_case_reports_cycle_figures() {
             &[],
         );
         assert!(out.status.success());
-        let s: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(d.join("out/summary.json")).unwrap())
-                .unwrap();
+        let s = read_json(d.join("out/summary.json"));
         s["dp_pa"].as_f64().unwrap()
     };
     let (lo, hi) = (steady_dp("wave-lo", "0.7"), steady_dp("wave-hi", "1.3"));
