@@ -5,6 +5,7 @@ use super::EXE;
 use hemocosim::cosim::{Scenario, SchemeName};
 use hemocosim::coupling::AcceleratorKind;
 use hemocosim::msgs::{InterfaceState, LesionResponse, Message, RunHeader, SCHEMA_VERSION};
+use hemocosim::record::replay::drive::{drive, DriveOptions, DriveReport, Driven};
 use hemocosim::record::RecordedRun;
 use hemocosim::transport::Link;
 use std::path::{Path, PathBuf};
@@ -114,6 +115,25 @@ pub fn messages<M: Message>(run: &RecordedRun) -> Vec<M> {
 pub fn exchanges(path: &Path) -> (Vec<InterfaceState>, Vec<LesionResponse>) {
     let run = RecordedRun::open(path).unwrap();
     (messages(&run), messages(&run))
+}
+
+/// `replay --drive` through the library: runs the `driven` side live against the recording
+/// `mcap`, with the recorded scenario or `scenario`, writing into `out`.
+pub fn drive_from(
+    mcap: &Path,
+    driven: Driven,
+    out: PathBuf,
+    scenario: Option<Scenario>,
+) -> DriveReport {
+    drive(
+        mcap,
+        &DriveOptions {
+            driven,
+            out_dir: out,
+            scenario,
+        },
+    )
+    .unwrap()
 }
 
 /// Children of process `pid` (Linux `/proc`).

@@ -6,7 +6,7 @@ use crate::common::{read_json, tmp_dir};
 use hemocosim::cosim::{run_in_process, InletKind, Net1dOptions, Scenario, Summary};
 use hemocosim::heart::DEFAULT_PERIOD;
 use hemocosim::msgs::RunId;
-use hemocosim::record::replay::drive::{drive, DriveOptions, Driven};
+use hemocosim::record::replay::drive::Driven;
 use std::time::Duration;
 
 /// The cheap coupled scenario with the heart at the inlet: 10 ms windows and 2D steps (80 per
@@ -71,15 +71,12 @@ fn heart_driven_coupled_run_is_physiological() {
 
     // The heart-driven 1D side replays bit for bit from its own recording (the heart's state
     // is part of the recorded scenario and of the 1D side's checkpoint).
-    let r = drive(
+    let r = drive_from(
         &dir.join("run.mcap"),
-        &DriveOptions {
-            driven: Driven::Net1d,
-            out_dir: dir.join("drive"),
-            scenario: None,
-        },
-    )
-    .unwrap();
+        Driven::Net1d,
+        dir.join("drive"),
+        None,
+    );
     assert!(r.complete, "{r:?}");
     assert_eq!(r.max_abs_diff, 0.0, "{r:?}");
     let again = Summary::read(&dir.join("drive/net1d_summary.json")).unwrap();

@@ -9,7 +9,7 @@ use hemocosim::cosim::{run_in_process, InletKind, Net1dOptions, Scenario, Scheme
 use hemocosim::msgs::{
     flags, HeartLoad, HeartOutput, InterfaceState, Participant, RunHeader, RunId,
 };
-use hemocosim::record::replay::drive::{drive, DriveOptions, Driven};
+use hemocosim::record::replay::drive::Driven;
 use hemocosim::record::RecordedRun;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -163,15 +163,12 @@ fn heart_participant_in_process_is_bit_identical() {
         );
         // `replay --drive net1d` of the heart-participant run runs the heart inside the driven
         // 1D side and meets every recorded state exactly.
-        let r = drive(
+        let r = drive_from(
             &dir_bus.join("run.mcap"),
-            &DriveOptions {
-                driven: Driven::Net1d,
-                out_dir: dir_bus.join("drive"),
-                scenario: None,
-            },
-        )
-        .unwrap();
+            Driven::Net1d,
+            dir_bus.join("drive"),
+            None,
+        );
         assert!(r.complete, "{r:?}");
         assert!(r.compared > 0);
         assert_eq!(r.max_abs_diff, 0.0, "{tag}: {r:?}");

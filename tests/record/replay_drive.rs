@@ -33,17 +33,9 @@ fn recording() -> &'static PathBuf {
     })
 }
 
+/// Drives `driven` from `path` (with the recorded scenario, or `scenario`) into a fresh folder.
 fn drive_to(path: &Path, driven: Driven, name: &str, scenario: Option<Scenario>) -> DriveReport {
-    let out = tmp_dir(name);
-    drive(
-        path,
-        &DriveOptions {
-            driven,
-            out_dir: out,
-            scenario,
-        },
-    )
-    .unwrap()
+    drive_from(path, driven, tmp_dir(name), scenario)
 }
 
 fn read_summary(r: &DriveReport) -> serde_json::Value {
