@@ -17,8 +17,7 @@ use hemocosim::msgs::{
 };
 use hemocosim::record::replay::{self, Rate, ReplayOptions, ReplayPlan};
 use hemocosim::record::{RecordedRun, Recorder, RecorderOptions};
-use hemocosim::transport::inproc::Bus;
-use hemocosim::transport::{Link, LinkOptions, PartnerStatus};
+use hemocosim::transport::{Link, PartnerStatus};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, ExitStatus, Stdio};
@@ -378,7 +377,7 @@ fn republish_delivers_every_message_in_order<B: Backend>(backend: B, tag: &str) 
 
 #[test]
 fn republish_in_process() {
-    republish_delivers_every_message_in_order(InProc(Bus::new()), "inproc");
+    republish_delivers_every_message_in_order(InProc::default(), "inproc");
 }
 
 #[cfg(feature = "iceoryx2")]
@@ -413,22 +412,14 @@ fn recorded_headers_carry_the_replay_run_id() {
         ..Default::default()
     };
     let plan = ReplayPlan::new(&recorded, &options).unwrap();
-    let bus = Bus::new();
+    let bus = InProc::default();
     let run = Run::new("hdr");
     // As a live local2d would listen to a replayed net1d.
     let mut sub = bus
-        .open(LinkOptions::new(
-            run.id,
-            Participant::Local2d,
-            Participant::Net1d,
-        ))
+        .open(&run, Participant::Local2d, Participant::Net1d)
         .unwrap();
     let mut link = bus
-        .open(LinkOptions::new(
-            run.id,
-            Participant::Replay,
-            Participant::Local2d,
-        ))
+        .open(&run, Participant::Replay, Participant::Local2d)
         .unwrap();
     let report = replay::replay(&mut link, &plan, &options, &AtomicBool::new(false)).unwrap();
     assert_eq!(report.published, 1);
@@ -518,7 +509,7 @@ fn topic_filters_and_time_windows_select_exactly() {
     assert_eq!(p.counts(), [5, 5, 0, 5, 5, 0, 0]);
 
     // Delivered over the bus too.
-    let bus = InProc(Bus::new());
+    let bus = InProc::default();
     let run = Run::new("filt");
     let options = ReplayOptions {
         topics: vec!["interface".into(), "timing".into()],
@@ -555,15 +546,11 @@ fn rate_max_never_waits_and_rates_pace_within_5_percent() {
     let id = RunId::new("pace").unwrap();
     record(&path, &id, 201, 10_000_000, &RecorderOptions::default());
     let recorded = RecordedRun::open(&path).unwrap();
-    let bus = Bus::new();
+    let bus = InProc::default();
     let run = Run::new("pace");
     // Nobody listens: the link accepts and drops every message.
     let mut link = bus
-        .open(LinkOptions::new(
-            run.id,
-            Participant::Replay,
-            Participant::Net1d,
-        ))
+        .open(&run, Participant::Replay, Participant::Net1d)
         .unwrap();
     let stop = AtomicBool::new(false);
 
@@ -623,18 +610,14 @@ fn loop_repeats_until_stopped() {
         ..Default::default()
     };
     let plan = ReplayPlan::new(&recorded, &options).unwrap();
-    let bus = Bus::new();
+    let bus = InProc::default();
     let run = Run::new("loop");
     let stop = Arc::new(AtomicBool::new(false));
     let sub = {
         let (bus, run, stop) = (bus.clone(), run.clone(), stop.clone());
         std::thread::spawn(move || {
             let mut link = bus
-                .open(LinkOptions::new(
-                    run.id,
-                    Participant::Local2d,
-                    Participant::Replay,
-                ))
+                .open(&run, Participant::Local2d, Participant::Replay)
                 .unwrap();
             link.handshake(Duration::from_secs(10)).unwrap();
             let mut got = Vec::new();
@@ -653,11 +636,7 @@ fn loop_repeats_until_stopped() {
         })
     };
     let mut link = bus
-        .open(LinkOptions::new(
-            run.id,
-            Participant::Replay,
-            Participant::Local2d,
-        ))
+        .open(&run, Participant::Replay, Participant::Local2d)
         .unwrap();
     let report = replay::replay(&mut link, &plan, &options, &stop).unwrap();
     link.close().unwrap();
@@ -749,13 +728,9 @@ fn damaged_files_replay_up_to_the_damage() {
         .collect();
     cases.push(("flipped".into(), flipped));
 
-    let bus = Bus::new();
+    let bus = InProc::default();
     let mut link = bus
-        .open(LinkOptions::new(
-            run.id,
-            Participant::Replay,
-            Participant::Net1d,
-        ))
+        .open(&run, Participant::Replay, Participant::Net1d)
         .unwrap();
     for (name, data) in cases {
         let p = tmp_path(&format!("damaged-{name}.mcap"));
