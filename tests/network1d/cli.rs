@@ -3,6 +3,22 @@
 
 use crate::common::{command, read_json, tmp_dir};
 
+/// A 5 cm vessel with a 50 % area stenosis in its middle, ending in a resistance.
+const STENOSED: &str = r#"name = "sten"
+[inlet]
+kind = "sigmoid_pressure"
+[[vessel]]
+name = "a"
+from = 1
+to = 2
+length = 0.05
+radius_in = 2e-3
+wall_thickness = 3e-4
+young_modulus = 8e5
+stenosis = { centre = 0.025, length = 0.01, severity = 0.5, kind = "area" }
+outlet = { kind = "resistance", r = 1e10 }
+"#;
+
 /// summary.json carries the required keys; probes.csv has `time_s` and one
 /// `<vessel>.<inlet|mid|outlet>.<p|q|a|u>` column per probe.
 #[test]
@@ -116,11 +132,7 @@ fn net1d_bad_input_is_one_sentence() {
 fn net1d_grid_study_prints_table() {
     let dir = tmp_dir("grid");
     let f = dir.join("sten.toml");
-    std::fs::write(
-        &f,
-        "name = \"sten\"\n[inlet]\nkind = \"sigmoid_pressure\"\n[[vessel]]\nname = \"a\"\nfrom = 1\nto = 2\nlength = 0.05\nradius_in = 2e-3\nwall_thickness = 3e-4\nyoung_modulus = 8e5\nstenosis = { centre = 0.025, length = 0.01, severity = 0.5, kind = \"area\" }\noutlet = { kind = \"resistance\", r = 1e10 }\n",
-    )
-    .unwrap();
+    std::fs::write(&f, STENOSED).unwrap();
     let o = command()
         .args(["-q", "net1d"])
         .arg(&f)
@@ -167,11 +179,7 @@ fn net1d_dx_sets_points_from_length() {
 fn net1d_stenosis_option_needs_kind_and_acts() {
     let dir = tmp_dir("sten");
     let f = dir.join("sten.toml");
-    std::fs::write(
-        &f,
-        "name = \"sten\"\n[inlet]\nkind = \"sigmoid_pressure\"\n[[vessel]]\nname = \"a\"\nfrom = 1\nto = 2\nlength = 0.05\nradius_in = 2e-3\nwall_thickness = 3e-4\nyoung_modulus = 8e5\nstenosis = { centre = 0.025, length = 0.01, severity = 0.5, kind = \"area\" }\noutlet = { kind = \"resistance\", r = 1e10 }\n",
-    )
-    .unwrap();
+    std::fs::write(&f, STENOSED).unwrap();
     let peak = |extra: &[&str]| -> f64 {
         let o = command()
             .args(["-q", "net1d"])
