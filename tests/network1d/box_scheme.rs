@@ -5,6 +5,8 @@
 //! `schemes.rs`, its exact rest of a tapered vessel in `taper.rs`, its outlet, coronary and
 //! lumped-link steady states with LCG's in `outlets.rs`, `coronary.rs` and `lumped.rs`.
 
+use crate::assert_adan56_reaches_periodic_convergence;
+use crate::scheme_options;
 use hemocosim::network1d::solver::{OptionsError, Probe, Quantity, RunConfig, Site};
 use hemocosim::network1d::{builtin, Network, SchemeKind, Simulation, SolverOptions, VesselId};
 use hemocosim::units::MMHG_PA;
@@ -46,19 +48,16 @@ fn rel_l2(a: &[f64], b: &[f64]) -> f64 {
     (num / den).sqrt()
 }
 
-fn opts(scheme: SchemeKind, points: usize) -> SolverOptions {
-    SolverOptions {
-        scheme,
-        points: Some(points),
-        ..Default::default()
-    }
-}
-
 /// Largest relative L2 difference of mid pressure and of mid flow, box against LCG.
 fn box_vs_lcg(name: &str, points: usize, cycles: usize, tol: Option<f64>) -> (f64, f64) {
     let net = builtin::by_name(name).unwrap();
-    let l = last_cycle(net.clone(), opts(SchemeKind::Lcg, points), cycles, tol);
-    let b = last_cycle(net, opts(SchemeKind::Box, points), cycles, tol);
+    let l = last_cycle(
+        net.clone(),
+        scheme_options(SchemeKind::Lcg, points),
+        cycles,
+        tol,
+    );
+    let b = last_cycle(net, scheme_options(SchemeKind::Box, points), cycles, tol);
     let (mut dp, mut dq) = (0.0f64, 0.0f64);
     for (k, (x, y)) in b.iter().zip(&l).enumerate() {
         let d = rel_l2(x, y);
@@ -104,28 +103,11 @@ fn box_agrees_with_lcg_on_arterial61_at_100_points() {
 /// every junction to round-off.
 #[test]
 fn box_runs_adan56_to_periodic_convergence() {
-    let net = builtin::by_name("adan56").unwrap();
-    let mut sim = Simulation::new(
-        net,
-        &SolverOptions {
-            scheme: SchemeKind::Box,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let cfg = RunConfig {
-        max_cycles: 15,
-        tolerance: Some(0.1 * MMHG_PA),
-        samples_per_cycle: 100,
-        probes: vec![],
+    let opts = SolverOptions {
+        scheme: SchemeKind::Box,
+        ..Default::default()
     };
-    let r = sim.run(&cfg, |_, _| {}).unwrap();
-    eprintln!(
-        "adan56 box: {} cycles, changes {:?} Pa, iterations ≤ {}, mass {:.1e}",
-        r.cycles_run, r.cycle_change, r.max_junction_iterations, r.max_junction_mass_error
-    );
-    assert!(r.converged);
-    assert!(r.max_junction_mass_error < 1e-11);
+    assert_adan56_reaches_periodic_convergence("adan56 box", &opts);
 }
 
 /// Bad box settings are refused with the field and the range.

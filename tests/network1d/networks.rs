@@ -1,6 +1,8 @@
 //! Whole-network runs: ADAN56 to periodic convergence and the right-carotid waveform of the default
 //! network (the seed's Fig. 4 check against documented physiological ranges).
 
+use crate::assert_adan56_reaches_periodic_convergence;
+use crate::scheme_options;
 use hemocosim::network1d::solver::{Probe, Quantity, RunConfig, Site};
 use hemocosim::network1d::{builtin, SchemeKind, Simulation, SolverOptions};
 use hemocosim::units::MMHG_PA;
@@ -12,28 +14,11 @@ use hemocosim::units::MMHG_PA;
 #[test]
 #[ignore]
 fn adan56_reaches_periodic_convergence() {
-    let net = builtin::by_name("adan56").unwrap();
-    let mut sim = Simulation::new(
-        net,
-        &SolverOptions {
-            points: Some(7),
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let cfg = RunConfig {
-        max_cycles: 15,
-        tolerance: Some(0.1 * MMHG_PA),
-        samples_per_cycle: 100,
-        probes: vec![],
+    let opts = SolverOptions {
+        points: Some(7),
+        ..Default::default()
     };
-    let r = sim.run(&cfg, |_, _| {}).unwrap();
-    eprintln!(
-        "adan56: {} cycles, changes {:?} Pa, junction iterations ≤ {}, mass {:.1e}",
-        r.cycles_run, r.cycle_change, r.max_junction_iterations, r.max_junction_mass_error
-    );
-    assert!(r.converged);
-    assert!(r.max_junction_mass_error < 1e-11);
+    assert_adan56_reaches_periodic_convergence("adan56", &opts);
 }
 
 /// ADAN56 with openBF's own resolution (M per vessel, ≈ 1 point/mm): one cycle without junction
@@ -73,15 +58,7 @@ fn right_carotid_waveform_is_physiological() {
         site: Site::Mid,
         quantity: Quantity::P,
     };
-    let mut sim = Simulation::new(
-        net,
-        &SolverOptions {
-            scheme: SchemeKind::Muscl,
-            points: Some(21),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut sim = Simulation::new(net, &scheme_options(SchemeKind::Muscl, 21)).unwrap();
     let cfg = RunConfig {
         max_cycles: 6,
         tolerance: Some(0.05 * MMHG_PA),

@@ -1,13 +1,12 @@
 //! LCG against the independent MUSCL finite-volume scheme (a second method) on the Boileau 2015
 //! benchmark cases 2–4, and the observed order of convergence of both schemes on a smooth case.
 
+use crate::scheme_options;
 use hemocosim::network1d::boundary::{Inlet, Outlet};
 use hemocosim::network1d::network::{Blood, NetworkSpec};
 use hemocosim::network1d::solver::{Probe, Quantity, RunConfig, Site};
 use hemocosim::network1d::vessel::VesselSpec;
-use hemocosim::network1d::{
-    builtin, Network, SchemeKind, Simulation, Solver, SolverOptions, VesselId,
-};
+use hemocosim::network1d::{builtin, Network, SchemeKind, Simulation, Solver, VesselId};
 
 fn last_cycle(
     name: &str,
@@ -25,15 +24,7 @@ fn last_cycle(
             })
         })
         .collect();
-    let mut sim = Simulation::new(
-        net,
-        &SolverOptions {
-            scheme,
-            points: Some(points),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut sim = Simulation::new(net, &scheme_options(scheme, points)).unwrap();
     let cfg = RunConfig {
         max_cycles: cycles,
         tolerance: Some(1e-2 * hemocosim::units::MMHG_PA),
@@ -119,15 +110,7 @@ fn both_schemes_converge_at_second_order() {
         let mut sols = Vec::new();
         let dt0 = 2e-3;
         for (level, n) in [41usize, 81, 161, 321].into_iter().enumerate() {
-            let mut solver = Solver::new(
-                &net,
-                &SolverOptions {
-                    scheme,
-                    points: Some(n),
-                    ..Default::default()
-                },
-            )
-            .unwrap();
+            let mut solver = Solver::new(&net, &scheme_options(scheme, n)).unwrap();
             let mut st = solver.initial_state(&net);
             let dt = dt0 / (1 << level) as f64;
             let steps = (0.2 / dt).round() as usize;
@@ -177,15 +160,7 @@ fn tapered_windkessel_outlet_is_second_order_lcg_and_box() {
     for (scheme, dt0) in [(SchemeKind::Lcg, 4e-4), (SchemeKind::Box, 4e-3)] {
         let mut sols = Vec::new();
         for (level, n) in [41usize, 81, 161, 321].into_iter().enumerate() {
-            let mut solver = Solver::new(
-                &net,
-                &SolverOptions {
-                    scheme,
-                    points: Some(n),
-                    ..Default::default()
-                },
-            )
-            .unwrap();
+            let mut solver = Solver::new(&net, &scheme_options(scheme, n)).unwrap();
             let mut st = solver.initial_state(&net);
             let dt = dt0 / (1 << level) as f64;
             for _ in 0..(0.16 / dt).round() as usize {

@@ -1,8 +1,9 @@
 //! Boileau et al. 2015 benchmark case 1 (single pulse in a 10 m inviscid tube): the analytic
 //! answer is a pulse travelling at the linear wave speed c0 = √(β√A0/(2ρ)) without reflection.
 
+use crate::scheme_options;
 use hemocosim::network1d::solver::{Probe, Quantity, RunConfig, Site};
-use hemocosim::network1d::{builtin, tube, SchemeKind, Simulation, SolverOptions, VesselId};
+use hemocosim::network1d::{builtin, tube, SchemeKind, Simulation, VesselId};
 
 struct Pulse {
     t_peak_mid: f64,
@@ -15,15 +16,7 @@ fn run(scheme: SchemeKind, points: usize) -> Pulse {
     let v = &net.vessels[0];
     let (a0, beta) = v.wall(0.0);
     let c0 = tube::wave_speed(a0, beta, net.blood.density);
-    let mut sim = Simulation::new(
-        net,
-        &SolverOptions {
-            scheme,
-            points: Some(points),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let mut sim = Simulation::new(net, &scheme_options(scheme, points)).unwrap();
     let probe = Probe {
         vessel: VesselId(0),
         site: Site::Mid,

@@ -1,10 +1,11 @@
 //! Tapered vessels: the tapering source term keeps a tapered vessel at uniform pressure at rest
 //! (an exact equilibrium of the continuous equations), for both schemes.
 
+use crate::scheme_options;
 use hemocosim::network1d::boundary::{Inlet, Outlet, Waveform};
 use hemocosim::network1d::network::{Blood, NetworkSpec};
 use hemocosim::network1d::vessel::VesselSpec;
-use hemocosim::network1d::{Network, SchemeKind, Solver, SolverOptions};
+use hemocosim::network1d::{Network, SchemeKind, Solver};
 
 fn tapered(p0: f64) -> Network {
     Network::new(NetworkSpec {
@@ -46,15 +47,7 @@ fn tapered_vessel_at_rest_stays_at_rest() {
         let mut errs = Vec::new();
         for n in [11usize, 21, 41] {
             let net = tapered(10_000.0);
-            let mut solver = Solver::new(
-                &net,
-                &SolverOptions {
-                    scheme,
-                    points: Some(n),
-                    ..Default::default()
-                },
-            )
-            .unwrap();
+            let mut solver = Solver::new(&net, &scheme_options(scheme, n)).unwrap();
             let mut st = solver.initial_state(&net);
             while st.t < 0.2 {
                 let dt = solver.stable_dt(&net, &st);
@@ -77,15 +70,7 @@ fn tapered_vessel_at_rest_stays_at_rest() {
 fn box_scheme_keeps_a_tapered_vessel_exactly_at_rest() {
     for n in [11usize, 41] {
         let net = tapered(10_000.0);
-        let mut solver = Solver::new(
-            &net,
-            &SolverOptions {
-                scheme: SchemeKind::Box,
-                points: Some(n),
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let mut solver = Solver::new(&net, &scheme_options(SchemeKind::Box, n)).unwrap();
         let mut st = solver.initial_state(&net);
         let a0 = st.a.clone();
         while st.t < 1.0 - 1e-9 {
@@ -155,15 +140,7 @@ fn stenosis_resolved_schemes_agree() {
         },
     ];
     let run = |scheme| {
-        let mut sim = Simulation::new(
-            net.clone(),
-            &SolverOptions {
-                scheme,
-                points: Some(81),
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let mut sim = Simulation::new(net.clone(), &scheme_options(scheme, 81)).unwrap();
         let r = sim
             .run(
                 &RunConfig {
