@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 #[serde(default, deny_unknown_fields)]
 pub struct RunParams {
     /// Time steps per beat, ≥ 100; Δt = T / steps_per_beat. Default 1600 (Δt = 0.5 ms at
-    /// 75 bpm; halving it changes pressures by < 0.01 %, see `tests/heart_model.rs`).
+    /// 75 bpm; halving it changes pressures by < 0.01 %, see `tests/heart/model.rs`).
     pub steps_per_beat: u32,
     /// Maximum number of beats, ≥ 2. Default 60.
     pub max_beats: u32,

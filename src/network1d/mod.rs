@@ -39,7 +39,7 @@
 //! stepping. The box scheme has no such bound; use it, or a target spacing
 //! ([`SolverOptions::dx`]) with the explicit ones. The verification cases (single pulse, order of
 //! convergence, LCG against MUSCL and the box scheme, junction mass, outlet steady states,
-//! Young–Tsai against svOneDSolver) are the integration tests `tests/network1d_*`.
+//! Young–Tsai against svOneDSolver) are the integration tests `tests/network1d/`.
 //!
 //! ```
 //! use hemocosim::network1d::{builtin, RunConfig, Simulation, SolverOptions};

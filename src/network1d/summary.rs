@@ -2,7 +2,7 @@
 //!
 //! The file is written with its keys in alphabetical order (a JSON object), one key per line.
 
-use super::solver::{RunReport, Simulation};
+use super::simulation::{RunReport, Simulation};
 use crate::units::MMHG_PA;
 use serde::{Deserialize, Serialize};
 use std::path::Path;

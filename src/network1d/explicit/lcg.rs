@@ -12,7 +12,7 @@
 //! the grid ([`crate::network1d::grid::FluxCoefficients`]): no allocation, no bounds checks in the loops, two
 //! square roots and two divisions per point and step.
 //!
-//! Second order in space and time on smooth solutions (checked by `tests/network1d_schemes.rs`).
+//! Second order in space and time on smooth solutions (checked by `tests/network1d/schemes.rs`).
 
 use super::{flux_and_source, Scheme};
 use crate::network1d::grid::VesselGrid;

@@ -1,0 +1,148 @@
+//! Coupling behaviour of the co-simulation: implicit coupling converges with its residuals
+//! logged, subcycling, and one-way coupling reproducing the uncoupled 1D network.
+
+use crate::common::cosim::*;
+use crate::common::tmp_dir;
+use hemocosim::cosim::net1d::WARMUP_SLICES;
+use hemocosim::cosim::{run_in_process, setup, Net1dOptions, SchemeName};
+use hemocosim::msgs::{flags, CouplingIteration, InterfaceState, LesionResponse, RunId};
+use hemocosim::network1d::Simulation;
+use hemocosim::network1d::StepStats;
+use hemocosim::record::RecordedRun;
+
+/// Implicit coupling (IQN-ILS) with 20 ms windows and a 10 ms 2D step (two subcycles per window)
+/// converges in every window: each window's last logged iteration is flagged converged with
+/// both residuals (pressure, flow) at or below the tolerance, the earlier ones are not; every
+/// exchange but the closing one logs one iteration; the 2D side restored its checkpoint once
+/// per repeated iteration and took two steps per solve. The accepted solution agrees with
+/// explicit coupling of the same windows (an independent second method, whose splitting error
+/// is first order in the window) to 5 % in the mean pressure drop and 1e-3 in FFR.
+#[test]
+fn implicit_coupling_converges_and_logs_its_residuals() {
+    let mut s = implicit_scenario();
+    let tol = s.coupling.convergence.rel_tol;
+    let dir = tmp_dir("implicit");
+    let id = RunId::new(&run_id("impl")).unwrap();
+    let (sum, rep) = run_in_process(&s, id, &Net1dOptions::new(&dir)).unwrap();
+    eprintln!(
+        "implicit: {} windows, {} exchanges, {:.2} iterations per window (max {}), {} restores",
+        sum.windows, sum.exchanges, sum.iterations_mean, sum.iterations_max, rep.restores
+    );
+    assert_eq!(sum.windows, 50);
+    assert!(sum.iterations_max > 1, "implicit coupling iterates");
+    let run = RecordedRun::open(dir.join("run.mcap")).unwrap();
+    let its: Vec<CouplingIteration> = messages(&run);
+    assert_eq!(its.len() as u64, sum.exchanges - 1);
+    assert_eq!(rep.restores, sum.exchanges - 1 - sum.windows);
+    assert_eq!(rep.solver_steps, 2 * (sum.exchanges - 1));
+    for step in 0..sum.windows {
+        let w: Vec<&CouplingIteration> = its.iter().filter(|i| i.step == step).collect();
+        let (last, rest) = w.split_last().expect("every window logs iterations");
+        assert!(last.flags & flags::CONVERGED != 0, "step {step}");
+        assert!(last.residual_p <= tol && last.residual_q <= tol, "{last:?}");
+        for (k, i) in rest.iter().enumerate() {
+            assert_eq!(i.iteration as usize, k);
+            assert!(i.flags & flags::CONVERGED == 0);
+            assert!(i.residual_p > tol || i.residual_q > tol, "{i:?}");
+        }
+    }
+    let states: Vec<InterfaceState> = messages(&run);
+    let responses: Vec<LesionResponse> = messages(&run);
+    assert!(states
+        .iter()
+        .filter(|s| s.iteration > 0)
+        .all(|s| s.flags & flags::RESTORED != 0));
+    assert!(states
+        .iter()
+        .zip(&responses)
+        .all(|(s, r)| s.step == r.step && s.iteration == r.iteration));
+
+    s.coupling.scheme = SchemeName::Explicit;
+    let dir = tmp_dir("explicit10");
+    let id = RunId::new(&run_id("expl")).unwrap();
+    let (exp, _) = run_in_process(&s, id, &Net1dOptions::new(&dir)).unwrap();
+    eprintln!(
+        "ffr implicit {:.6} explicit {:.6}; mean dp {:.3} / {:.3} Pa",
+        sum.ffr, exp.ffr, sum.dp_mean_pa, exp.dp_mean_pa
+    );
+    assert!((sum.ffr - exp.ffr).abs() < 1e-3);
+    assert!((sum.dp_mean_pa - exp.dp_mean_pa).abs() < 0.05 * exp.dp_mean_pa.abs());
+}
+
+/// One-way coupling: the 1D side keeps its Young–Tsai link, so every interface state it sends
+/// equals, bit for bit, the uncoupled network (the same split network, simulated here without
+/// any transport, warm-up slices and window ends landed on the same times); the 2D side still
+/// answers every state and the states carry the ONE_WAY flag.
+#[test]
+fn one_way_reproduces_the_uncoupled_network() {
+    let mut s = fast_scenario();
+    s.coupling.one_way = true;
+    s.coupling.window_s = 5e-3;
+    s.lesion.dt_s = 5e-3;
+    let dir = tmp_dir("oneway");
+    let id = RunId::new(&run_id("oneway")).unwrap();
+    let (sum, rep) = run_in_process(&s, id, &Net1dOptions::new(&dir)).unwrap();
+    assert!(sum.one_way);
+    let run = RecordedRun::open(dir.join("run.mcap")).unwrap();
+    let states: Vec<InterfaceState> = messages(&run);
+    assert_eq!(states.len() as u64, rep.exchanges);
+    assert!(states
+        .iter()
+        .all(|s| s.flags & flags::ONE_WAY != 0 || s.flags & flags::FINAL != 0));
+
+    let (net, site) = setup::coupled_network(&s).unwrap();
+    let mut sim = Simulation::new(net, &setup::solver_options(&s)).unwrap();
+    let period = sim.period();
+    let mut acc = StepStats::default();
+    for k in 1..=WARMUP_SLICES * s.run.warmup_cycles as usize {
+        sim.advance_to(period * k as f64 / WARMUP_SLICES as f64, &mut acc)
+            .unwrap();
+    }
+    let t0 = sim.state.t;
+    let w = s.coupling.window_s;
+    for (k, st) in states.iter().take(sum.windows as usize).enumerate() {
+        // Window ends exactly as the coupler forms them: (t0 + k·Δt) + Δt.
+        let t = t0 + k as f64 * w;
+        sim.advance_to(t + w, &mut acc).unwrap();
+        let u = sim
+            .solver
+            .interface_state(&sim.network, &sim.state, site.link);
+        assert_eq!(st.q_in_m3_s.to_bits(), u.q_in_m3_s.to_bits(), "window {k}");
+        assert_eq!(st.p_proximal_pa.to_bits(), u.p_proximal_pa.to_bits());
+        assert_eq!(st.p_distal_pa.to_bits(), u.p_distal_pa.to_bits());
+    }
+}
+
+/// Hyperaemia (coronary microvascular resistances divided by 4, the study's default) raises the
+/// lesion flow, so the coupled run's pressure drop grows and FFR falls below the resting Pd/Pa —
+/// the physiological reason FFR is measured in hyperaemia. The hyperaemic value is checked
+/// against an independent second method, the one-way study of `clinical::study` (same network,
+/// lesion and factor): FFR 0.887–0.933 for the 70 % lesions across rheologies and geometries
+/// (docs/study.md); the coarse coupled mesh here must land in the same band widened by
+/// 0.03. Measured: rest 0.982 (ΔP 222 Pa), hyperaemia 0.914 (ΔP 1033 Pa). A network without
+/// resistive outlets cannot be made hyperaemic: refused naming the field.
+#[test]
+fn hyperaemia_lowers_ffr_and_raises_the_pressure_drop() {
+    let rest_s = fast_scenario();
+    let mut hyp_s = fast_scenario();
+    hyp_s.network.hyperaemia_factor = Some(4.0);
+    let run = |s: &hemocosim::cosim::Scenario, tag: &str| {
+        let dir = tmp_dir(tag);
+        let id = RunId::new(&run_id(tag)).unwrap();
+        run_in_process(s, id, &Net1dOptions::new(&dir)).unwrap().0
+    };
+    let rest = run(&rest_s, "rest");
+    let hyp = run(&hyp_s, "hyperaemia");
+    eprintln!("{}\n{}", rest.table(), hyp.table());
+    assert!(rest.physiological_state.starts_with("rest"));
+    assert!(hyp.physiological_state.starts_with("hyperaemia"));
+    assert!(hyp.dp_mean_pa > 2.0 * rest.dp_mean_pa, "{rest:?} {hyp:?}");
+    assert!(hyp.ffr < rest.ffr - 0.03, "{rest:?} {hyp:?}");
+    assert!((0.857..0.963).contains(&hyp.ffr), "{hyp:?}");
+
+    let mut bad = fast_scenario();
+    bad.network.name = "arterial61".into();
+    bad.network.hyperaemia_factor = Some(4.0);
+    let e = setup::coupled_network(&bad).unwrap_err();
+    assert!(e.to_string().contains("network.hyperaemia_factor"), "{e}");
+}
