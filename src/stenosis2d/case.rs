@@ -6,22 +6,13 @@
 //! solution at t = 0, separation and reattachment at the last cycle's peak inflow → the summary
 //! figures of the final state and of the last cycle.
 
-use super::file::CaseFile;
+pub use super::file::Case;
 use super::mesh::{MeshError, MeshSpec};
 use super::model::{LesionModel, LesionState};
 use super::simulation::{PeriodicRun, Simulation};
 use super::solver::SolveError;
-use super::spec::{Flow, LesionSpec};
+use super::spec::Flow;
 use super::summary::{Summary, TimeSample};
-
-/// A validated case file.
-#[derive(Debug, Clone)]
-pub struct Case {
-    /// The inputs with every default filled in (echoed in summary.json).
-    pub input: CaseFile,
-    /// The case in SI.
-    pub spec: LesionSpec,
-}
 
 /// Result of a case run.
 #[derive(Debug, Clone)]

@@ -6,7 +6,6 @@
 //! the conversion checks what only the file has (names, the file's units, the CSV files it
 //! refers to), then the spec checks the rest, and the error names the file's key.
 
-use super::case::Case;
 use super::geometry::{GeometryError, LesionShape, SeverityKind, Vessel};
 use super::mesh::MeshSpec;
 use super::rheology::Rheology;
@@ -318,6 +317,15 @@ fn field(field: &str, constraint: &'static str, value: impl ToString) -> CaseErr
         constraint,
         value: value.to_string(),
     }
+}
+
+/// A validated case file: the inputs and the case in SI (its runner is in [`super::case`]).
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// The inputs with every default filled in (echoed in summary.json).
+    pub input: CaseFile,
+    /// The case in SI.
+    pub spec: LesionSpec,
 }
 
 impl CaseFile {

@@ -7,8 +7,8 @@ use crate::clinical::{ffr, ifr, pressure_drop, Record};
 use crate::network1d::builtin::{arterial61, CoronaryOutlets};
 use crate::network1d::lumped::{PressureDrop as _, YoungTsai};
 use crate::network1d::tube::Blood;
-use crate::network1d::{Probe, Quantity, RunConfig, Site};
 use crate::network1d::{Network, Simulation, SolverOptions};
+use crate::network1d::{Probe, Quantity, RunConfig, Site};
 use crate::stenosis2d::{
     self, Flow, LesionSpec, PeriodicRun, SolveError, SpecError, TimeSample, Waveform,
 };

@@ -2,10 +2,10 @@
 //! ids, running the `hemocosim` binary with a time-out, reading recordings back.
 
 use super::EXE;
+use hemocosim::cosim::drive::{drive, DriveOptions, DriveReport, Driven};
 use hemocosim::cosim::{Scenario, SchemeName};
 use hemocosim::coupling::AcceleratorKind;
 use hemocosim::msgs::{InterfaceState, LesionResponse, Message, RunHeader, SCHEMA_VERSION};
-use hemocosim::cosim::drive::{drive, DriveOptions, DriveReport, Driven};
 use hemocosim::record::RecordedRun;
 use hemocosim::transport::Link;
 use std::path::{Path, PathBuf};

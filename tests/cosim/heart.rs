@@ -3,10 +3,10 @@
 
 use crate::common::cosim::*;
 use crate::common::{read_json, tmp_dir};
+use hemocosim::cosim::drive::Driven;
 use hemocosim::cosim::{run_in_process, InletKind, Net1dOptions, Scenario, Summary};
 use hemocosim::heart::DEFAULT_PERIOD;
 use hemocosim::msgs::RunId;
-use hemocosim::cosim::drive::Driven;
 use std::time::Duration;
 
 /// The cheap coupled scenario with the heart at the inlet: 10 ms windows and 2D steps (80 per

@@ -5,11 +5,11 @@
 
 use crate::common::cosim::*;
 use crate::common::tmp_dir;
+use hemocosim::cosim::drive::Driven;
 use hemocosim::cosim::{run_in_process, InletKind, Net1dOptions, Scenario, SchemeName, Summary};
 use hemocosim::msgs::{
     flags, HeartLoad, HeartOutput, InterfaceState, Participant, RunHeader, RunId,
 };
-use hemocosim::cosim::drive::Driven;
 use hemocosim::record::RecordedRun;
 use std::path::Path;
 use std::time::{Duration, Instant};

@@ -7,8 +7,8 @@
 
 use crate::assert_adan56_reaches_periodic_convergence;
 use crate::scheme_options;
-use hemocosim::network1d::{OptionsError, Probe, Quantity, RunConfig, Site};
 use hemocosim::network1d::{builtin, Network, SchemeKind, Simulation, SolverOptions, VesselId};
+use hemocosim::network1d::{OptionsError, Probe, Quantity, RunConfig, Site};
 use hemocosim::units::MMHG_PA;
 
 fn mid_probes(net: &Network) -> Vec<Probe> {

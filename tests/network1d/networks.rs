@@ -3,8 +3,8 @@
 
 use crate::assert_adan56_reaches_periodic_convergence;
 use crate::scheme_options;
-use hemocosim::network1d::{Probe, Quantity, RunConfig, Site};
 use hemocosim::network1d::{builtin, SchemeKind, Simulation, SolverOptions};
+use hemocosim::network1d::{Probe, Quantity, RunConfig, Site};
 use hemocosim::units::MMHG_PA;
 
 /// ADAN56 (Boileau 2015 case 6, openBF parameters) at 7 points per segment reaches periodic

@@ -2,8 +2,8 @@
 //! answer is a pulse travelling at the linear wave speed c0 = √(β√A0/(2ρ)) without reflection.
 
 use crate::scheme_options;
-use hemocosim::network1d::{Probe, Quantity, RunConfig, Site};
 use hemocosim::network1d::{builtin, tube, SchemeKind, Simulation, VesselId};
+use hemocosim::network1d::{Probe, Quantity, RunConfig, Site};
 
 struct Pulse {
     t_peak_mid: f64,

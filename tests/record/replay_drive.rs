@@ -8,9 +8,9 @@
 use crate::common::cosim::*;
 use crate::common::{read_json, tmp_dir};
 use crate::write_foreign_schema_mcap;
+use hemocosim::cosim::drive::{drive, DriveError, DriveOptions, DriveReport, Driven};
 use hemocosim::cosim::{run_in_process, Net1dOptions, Scenario};
 use hemocosim::msgs::{flags, InterfaceState, RunId, SCHEMA_VERSION};
-use hemocosim::cosim::drive::{drive, DriveError, DriveOptions, DriveReport, Driven};
 use hemocosim::record::{ReadError, RecordedRun, RecorderOptions};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;

@@ -54,7 +54,6 @@ pub fn outgoing_characteristic(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::network1d::network::Network;
     use crate::network1d::options::SolverOptions;
     use crate::network1d::{builtin, grid};
 
@@ -97,16 +96,7 @@ mod tests {
     /// u ± 4c.
     #[test]
     fn riemann_invariants_of_a_uniform_state_are_kept() {
-        let mut spec = builtin::by_name("boileau-cca").unwrap().into_spec();
-        spec.blood.viscosity = 0.0;
-        spec.vessels[0].radius_out = None;
-        spec.vessels[0].stenosis = None;
-        let net = Network::new(spec).unwrap();
-        let opts = SolverOptions {
-            points: Some(21),
-            ..Default::default()
-        };
-        let grids = grid::build(&net, &opts);
+        let (net, grids) = crate::network1d::explicit::frictionless_cca();
         let g = &grids[0];
         let rho = net.blood.density;
         let a_uniform = 1.1 * g.profile.a0[0];

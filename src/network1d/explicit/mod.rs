@@ -373,27 +373,35 @@ fn merge(stats: &mut StepStats, js: &JunctionStats) {
     stats.max_junction_residual = stats.max_junction_residual.max(js.residual);
 }
 
+/// The test vessel of the schemes' closed-form checks: `boileau-cca` without friction, taper or
+/// stenosis, at 21 points.
+#[cfg(test)]
+pub(super) fn frictionless_cca() -> (Network, Vec<VesselGrid>) {
+    use crate::network1d::options::SolverOptions;
+    use crate::network1d::{builtin, grid};
+    let mut spec = builtin::by_name("boileau-cca").unwrap().into_spec();
+    spec.blood.viscosity = 0.0;
+    spec.vessels[0].radius_out = None;
+    spec.vessels[0].stenosis = None;
+    let net = Network::new(spec).unwrap();
+    let opts = SolverOptions {
+        points: Some(21),
+        ..Default::default()
+    };
+    let grids = grid::build(&net, &opts);
+    (net, grids)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::network1d::options::SolverOptions;
-    use crate::network1d::{builtin, grid};
 
     /// A uniform flow in an untapered vessel without friction is an exact steady solution
     /// (closed form: F constant, S = 0): one step of LCG and of MUSCL leaves every interior
     /// point unchanged, bit for bit.
     #[test]
     fn uniform_flow_is_steady() {
-        let mut spec = builtin::by_name("boileau-cca").unwrap().into_spec();
-        spec.blood.viscosity = 0.0;
-        spec.vessels[0].radius_out = None;
-        spec.vessels[0].stenosis = None;
-        let net = Network::new(spec).unwrap();
-        let opts = SolverOptions {
-            points: Some(21),
-            ..Default::default()
-        };
-        let grids = grid::build(&net, &opts);
+        let (net, grids) = frictionless_cca();
         let g = &grids[0];
         let n = g.n;
         let a_old = vec![1.1 * g.profile.a0[0]; n];
