@@ -127,3 +127,97 @@ impl HeartDrivenSummary {
         write_json(path, &self.to_json())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn heart() -> HeartSummary {
+        HeartSummary {
+            aortic_systolic_mmhg: 120.0,
+            aortic_diastolic_mmhg: 80.0,
+            aortic_mean_mmhg: 95.0,
+            cardiac_output_l_min: 5.0,
+            stroke_volume_ml: 70.0,
+            mitral_volume_ml: 70.0,
+            ejection_fraction: 0.6,
+            lv_pressure_min_mmhg: 5.0,
+            lv_pressure_max_mmhg: 122.0,
+            lv_volume_min_ml: 50.0,
+            lv_volume_max_ml: 120.0,
+            heart_rate_bpm: 72.0,
+            dt_s: 1e-4,
+            beats: 9,
+            converged: false,
+            periodicity_change: 0.25,
+            max_newton_iterations: 4,
+        }
+    }
+
+    fn summary() -> HeartDrivenSummary {
+        HeartDrivenSummary {
+            network: "arterial61".into(),
+            segments: 61,
+            nodes: 62,
+            scheme: "lcg".into(),
+            inlet: "heart".into(),
+            points_total: 610,
+            cycles_run: 3,
+            period_s: 0.8333,
+            sim_time_s: 2.5,
+            wall_time_s: 1.25,
+            real_time_factor: 2.0,
+            converged: true,
+            tolerance_mmhg: 0.5,
+            steps: 1000,
+            max_junction_iterations: 3,
+            max_junction_mass_error: 1e-12,
+            inlet_volume_ml: 69.0,
+            max_interface_gap_pa: 1e-6,
+            max_coupling_iterations: Some(5),
+            beat_systolic_mmhg: vec![125.0, 126.0, 126.5],
+            beat_diastolic_mmhg: vec![78.0, 78.5, 78.6],
+            heart: Some(heart()),
+        }
+    }
+
+    /// The merge rule of the file: the run's keys, then every key of the heart's summary the
+    /// run has not (its values unchanged); `converged` is the run's. Without a heart summary
+    /// the file holds the run's keys alone.
+    #[test]
+    fn the_file_is_the_runs_keys_then_the_hearts() {
+        let s = summary();
+        let v = s.to_json();
+        let obj = v.as_object().unwrap();
+        let run = serde_json::to_value(&s).unwrap();
+        let run = run.as_object().unwrap();
+        let h = serde_json::to_value(heart()).unwrap();
+        let h = h.as_object().unwrap();
+        for (k, x) in run {
+            assert_eq!(&obj[k], x, "{k}");
+        }
+        for (k, x) in h.iter().filter(|(k, _)| !run.contains_key(*k)) {
+            assert_eq!(&obj[k], x, "{k}");
+        }
+        assert_eq!(obj["converged"], serde_json::Value::Bool(true));
+        assert_eq!(obj["stroke_volume_ml"], serde_json::json!(70.0));
+        assert_eq!(obj.len(), run.len() + h.len() - 1);
+
+        let alone = HeartDrivenSummary {
+            heart: None,
+            ..summary()
+        };
+        assert_eq!(alone.to_json().as_object().unwrap().len(), run.len());
+
+        let path = std::env::temp_dir().join(format!(
+            "hemocosim-heart-summary-{}.json",
+            std::process::id()
+        ));
+        s.write(&path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        let back: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, v);
+        assert!(text.ends_with("}\n"));
+    }
+}

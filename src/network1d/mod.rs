@@ -21,10 +21,12 @@
 //! Layers point downward, each module importing only from those above it:
 //! 1. data: [`tube`] (tube law, [`Blood`]), [`boundary`] (inlet and outlet models: parameters,
 //!    explicit solves, box linearisations), [`lumped`], [`vessel`], [`network`], [`io`],
-//!    [`builtin`];
+//!    [`builtin`], [`edit`] (changes to a built network);
 //! 2. the discretisation and the step's data: [`options`], [`grid`], [`state`], [`probe`];
 //! 3. node conditions and schemes: [`junction`], [`explicit`], [`implicit`];
-//! 4. [`solver`] (one [`Solver`] over both implementations), then [`simulation`].
+//! 4. [`solver`] (one [`Solver`] over both implementations), then [`simulation`];
+//! 5. over whole runs: [`summary`] (`summary.json` of a run) and [`grid_study`] (one run per
+//!    resolution).
 //!
 //! ## Conventions
 //! - SI inside: m, s, Pa, m³/s. β is Sherwin's, `β = (4/3)√π E h / A0` [Pa/m]; openBF's
@@ -54,6 +56,7 @@ pub mod builtin;
 pub mod edit;
 pub mod explicit;
 pub mod grid;
+pub mod grid_study;
 pub mod implicit;
 pub mod io;
 pub mod junction;

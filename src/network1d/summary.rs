@@ -81,3 +81,60 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> std::io::Result<()> {
     let text = serde_json::to_string_pretty(&v).map_err(std::io::Error::other)?;
     std::fs::write(path, text + "\n")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network1d::{builtin, RunConfig, SolverOptions};
+
+    /// The summary of a two-cycle run of the aortic bifurcation holds the run's own figures
+    /// (counts from the network and the solver, the cycle change converted to mmHg, the
+    /// real-time factor as simulated over wall time), and its file has sorted keys, a final
+    /// newline and reads back to the same summary.
+    #[test]
+    fn summary_of_a_run_is_its_figures_and_reads_back() {
+        let net = builtin::by_name("boileau-aortic-bifurcation").unwrap();
+        let opts = SolverOptions {
+            points: Some(21),
+            ..Default::default()
+        };
+        let mut sim = Simulation::new(net, &opts).unwrap();
+        let cfg = RunConfig {
+            max_cycles: 2,
+            tolerance: None,
+            samples_per_cycle: 10,
+            probes: vec![],
+        };
+        let report = sim.run(&cfg, |_, _| {}).unwrap();
+        let s = RunSummary::new(&sim, &report, 0.5, 2.0);
+        assert_eq!(s.network, sim.network.name);
+        assert_eq!((s.segments, s.nodes), (3, sim.network.nodes.len()));
+        assert_eq!(s.scheme, "lcg");
+        assert_eq!(s.points_total, 3 * 21);
+        assert_eq!(s.cycles_run, 2);
+        assert_eq!(s.sim_time_s, sim.state.t);
+        assert!((s.sim_time_s - 2.0 * s.period_s).abs() < 1e-9);
+        assert_eq!(s.real_time_factor, sim.state.t / 2.0);
+        assert_eq!(s.cycle_change_mmhg.len(), 1);
+        assert_eq!(s.cycle_change_mmhg[0], report.cycle_change[0] / MMHG_PA);
+        assert_eq!(s.steps, report.steps);
+
+        let path =
+            std::env::temp_dir().join(format!("hemocosim-summary-{}.json", std::process::id()));
+        s.write(&path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert!(text.ends_with("}\n"));
+        let keys: Vec<&str> = text
+            .lines()
+            .filter(|l| l.starts_with("  \""))
+            .map(|l| l.trim().split('"').nth(1).unwrap())
+            .collect();
+        let mut sorted = keys.clone();
+        sorted.sort_unstable();
+        assert_eq!(keys, sorted);
+        assert_eq!(keys.len(), 16);
+        let back: RunSummary = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, s);
+    }
+}

@@ -8,7 +8,7 @@ use anyhow::{bail, Context, Result};
 use hemocosim::cosim::InletKind;
 use hemocosim::network1d::summary::RunSummary;
 use hemocosim::network1d::{
-    builtin, edit, io, Network, SchemeKind, Simulation, SolverOptions, VesselId,
+    builtin, edit, grid_study, io, Network, SchemeKind, Simulation, SolverOptions, VesselId,
 };
 use hemocosim::network1d::{Probe, Quantity, RunConfig, Site};
 use hemocosim::units::MMHG_PA;
@@ -311,59 +311,39 @@ fn heart_inlet(
     Ok(())
 }
 
+/// `--grid-study`: the peak velocity at the middle of the stenosed vessel per resolution.
 fn grid_study(net: Network, scheme: SchemeKind, args: &Args, list: &[usize]) -> Result<()> {
-    let Some(k) = net.vessels.iter().position(|v| v.stenosis.is_some()) else {
-        bail!(
-            "network `{}` has no stenosed vessel for the grid study",
-            net.name
-        );
+    let opts = SolverOptions {
+        scheme,
+        cfl: args.cfl,
+        points: None,
+        dx: None,
+        dt: args.dt_ms.map(|d| d * 1e-3),
+        theta: args.theta,
     };
-    let probe = Probe {
-        vessel: VesselId(k as u32),
-        site: Site::Mid,
-        quantity: Quantity::U,
+    let cfg = RunConfig {
+        max_cycles: args.cycles,
+        tolerance: Some(args.tolerance_mmhg * MMHG_PA),
+        samples_per_cycle: args.samples,
+        probes: vec![],
     };
-    let mut peaks = Vec::new();
-    for &n in list {
-        let mut sim = Simulation::new(
-            net.clone(),
-            &SolverOptions {
-                scheme,
-                cfl: args.cfl,
-                points: Some(n),
-                dx: None,
-                dt: args.dt_ms.map(|d| d * 1e-3),
-                theta: args.theta,
-            },
-        )
-        .context("solver options")?;
-        let cfg = RunConfig {
-            max_cycles: args.cycles,
-            tolerance: Some(args.tolerance_mmhg * MMHG_PA),
-            samples_per_cycle: args.samples,
-            probes: vec![probe],
-        };
-        let r = sim
-            .run(&cfg, |_, _| {})
-            .with_context(|| format!("grid study at {n} points"))?;
-        peaks.push((n, r.samples[0].iter().cloned().fold(f64::MIN, f64::max)));
-    }
-    let finest = peaks
-        .iter()
-        .max_by_key(|p| p.0)
-        .map(|p| p.1)
-        .unwrap_or(f64::NAN);
+    let study = grid_study::run(&net, &opts, &cfg, list)?;
     println!(
         "grid study: peak velocity at the middle of `{}` ({})",
-        net.vessels[k].name,
+        net.vessels[study.vessel.0 as usize].name,
         scheme.name()
     );
     println!(
         "{:>8} {:>14} {:>14}",
         "points", "peak u [m/s]", "vs finest [%]"
     );
-    for (n, u) in peaks {
-        println!("{n:>8} {u:>14.5} {:>14.3}", 100.0 * (u - finest) / finest);
+    for r in &study.runs {
+        println!(
+            "{:>8} {:>14.5} {:>14.3}",
+            r.points,
+            r.peak_u,
+            study.percent_from_finest(r)
+        );
     }
     Ok(())
 }
