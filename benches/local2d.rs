@@ -62,7 +62,7 @@ fn main() {
     };
     println!("local2d benchmark: mesh level {level}, {threads} LU threads");
     let coronary = format!(
-        "[lesion]\nseverity = 0.5\n[blood]\nrheology = \"carreau-yasuda\"\n[flow]\nflow_ml_s = 2.0\n[mesh]\nlevel = {level}\n"
+        "[lesion]\nseverity = 0.5\nseverity_kind = \"area\"\n[blood]\nrheology = \"carreau-yasuda\"\n[flow]\nflow_ml_s = 2.0\n[mesh]\nlevel = {level}\n"
     );
     let case = CaseFile::parse(&coronary)
         .unwrap()
@@ -141,7 +141,7 @@ fn main() {
         }
         std::fs::write(dir.join("wave.csv"), csv).unwrap();
         let text = format!(
-            "[lesion]\nseverity = 0.5\n[blood]\nrheology = \"carreau-yasuda\"\n[flow]\nmode = \"waveform\"\nwaveform_csv = \"wave.csv\"\ninlet_profile = \"womersley\"\ncycles = 1\nsteps_per_cycle = {steps}\n[mesh]\nlevel = {level}\n"
+            "[lesion]\nseverity = 0.5\nseverity_kind = \"area\"\n[blood]\nrheology = \"carreau-yasuda\"\n[flow]\nmode = \"waveform\"\nwaveform_csv = \"wave.csv\"\ninlet_profile = \"womersley\"\ncycles = 1\nsteps_per_cycle = {steps}\n[mesh]\nlevel = {level}\n"
         );
         let case = CaseFile::parse(&text).unwrap().validate(&dir).unwrap();
         let model = case.spec.model(&case.spec.mesh).unwrap();

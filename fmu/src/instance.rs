@@ -643,7 +643,7 @@ mod tests {
                 ["newtonian", "power-law", "carreau-yasuda", "casson"][rheology as usize]
                     .to_string(),
             );
-            c.mesh.level = 0;
+            c.mesh.level = Some(0);
             let via_file = c.validate(std::path::Path::new(".")).unwrap().spec;
             assert_eq!(inst.lesion_spec(), via_file, "r = {r}, L = {l}");
         }

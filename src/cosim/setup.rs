@@ -7,7 +7,7 @@ use crate::network1d::lumped::YoungTsai;
 use crate::network1d::network::LinkSpec;
 use crate::network1d::{builtin, io, Network, SolverOptions};
 use crate::stenosis2d::{
-    LesionShape, LesionSpec, MeshSpec, NewtonParams, Rheology, Simulation, Vessel,
+    LesionShape, LesionSpec, MeshSpec, NewtonParams, Rheology, Simulation, UniformSpec, Vessel,
 };
 use crate::units::MM_M;
 use std::f64::consts::PI;
@@ -160,13 +160,14 @@ pub fn lesion_spec(
         field: "lesion.rheology",
         detail: format!("{:?} is no rheology", l.rheology),
     })?;
-    let mut mesh = MeshSpec::level(l.mesh_level);
+    let mut uniform = UniformSpec::level(l.mesh_level);
     if let Some(c) = l.cells_per_d {
-        mesh.cells_per_d = c;
+        uniform.cells_per_d = c;
     }
     if let Some(c) = l.radial_cells {
-        mesh.radial_cells = c;
+        uniform.radial_cells = c;
     }
+    let mesh = MeshSpec::Uniform(uniform);
     let spec = LesionSpec {
         vessel: Vessel {
             radius,

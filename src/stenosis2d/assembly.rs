@@ -559,7 +559,7 @@ fn element(
 mod tests {
     use super::*;
     use crate::stenosis2d::geometry::{LesionShape, SeverityKind, Vessel};
-    use crate::stenosis2d::mesh::MeshSpec;
+    use crate::stenosis2d::mesh::{MeshSpec, UniformSpec};
 
     /// The assembled Jacobian equals a finite-difference derivative of the residual (independent
     /// check of the Newton linearisation), for a shear-thinning model with convection and a
@@ -576,11 +576,11 @@ mod tests {
             severity_kind: SeverityKind::Area,
             shape: LesionShape::Cosine,
         };
-        let spec = MeshSpec {
+        let spec = MeshSpec::Uniform(UniformSpec {
             cells_per_d: 2,
             radial_cells: 3,
-            ..MeshSpec::level(0)
-        };
+            ..UniformSpec::level(0)
+        });
         let mesh = Mesh::build(&v, &spec).unwrap();
         let asm = Assembler::new(&mesh);
         let n = asm.pattern.n;

@@ -36,6 +36,16 @@ pub enum RunError {
     /// The solver.
     #[error(transparent)]
     Solve(#[from] SolveError),
+    /// The recirculation past the lesion does not reattach inside the domain.
+    #[error("the recirculation past the lesion reaches the outlet ({when}: separation {separation_d:.2} D past the lesion centre, the outlet {outlet_d:.2} D past it): the answer would depend on the outlet condition; lengthen vessel.downstream_d")]
+    RecirculationAtOutlet {
+        /// Steady, or the pulsatile time it was found at.
+        when: String,
+        /// Separation point past the lesion centre / D.
+        separation_d: f64,
+        /// Outlet past the lesion centre / D.
+        outlet_d: f64,
+    },
 }
 
 impl Case {
@@ -97,6 +107,17 @@ impl Case {
         };
         let out = sim.outputs();
         let (sep, reat) = separation;
+        if let (Some(s), None) = (sep, reat) {
+            let when = match &spec.flow {
+                Flow::Steady { .. } => "steady flow".to_string(),
+                Flow::Waveform(_) => "at the last cycle's peak inflow".to_string(),
+            };
+            return Err(RunError::RecirculationAtOutlet {
+                when,
+                separation_d: (s - zc) / d,
+                outlet_d: (spec.vessel.length() - zc) / d,
+            });
+        }
         let mean = |f: fn(&TimeSample) -> f64| {
             if series.is_empty() {
                 None

@@ -7,7 +7,7 @@
 //! refers to), then the spec checks the rest, and the error names the file's key.
 
 use super::geometry::{GeometryError, LesionShape, SeverityKind, Vessel};
-use super::mesh::MeshSpec;
+use super::mesh::{GradedSpec, MeshSpec, UniformSpec};
 use super::rheology::Rheology;
 use super::solver::NewtonParams;
 use super::spec::{Flow, InletSpec, LesionSpec, SpecError};
@@ -144,7 +144,7 @@ pub struct FlowInput {
     pub cycles: u32,
     /// Time steps per cycle (default 200).
     pub steps_per_cycle: u32,
-    /// Harmonics of the Womersley inlet (default 16).
+    /// Harmonics of the Womersley inlet (default 40).
     pub harmonics: u32,
 }
 
@@ -183,25 +183,92 @@ impl Default for FlowInput {
     }
 }
 
-/// `[mesh]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// `[mesh]`: the graded layout by default (every key optional, see [`GradedSpec`]); `level`
+/// selects the uniform reference layout instead (see [`UniformSpec::level`]).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MeshInput {
-    /// Resolution level 0–6 (default 2; see [`MeshSpec::level`]).
-    pub level: u32,
-    /// Override of the axial cells per diameter.
+    /// Uniform reference layout at this level 0–6 (default: the graded layout).
+    pub level: Option<u32>,
+    /// Uniform layout: override of the axial cells per diameter of the refined zone.
     pub cells_per_d: Option<u32>,
-    /// Override of the radial cells.
+    /// Override of the radial cells (either layout).
     pub radial_cells: Option<u32>,
+    /// Graded: multiplies every cell count (default 1).
+    pub refinement: Option<f64>,
+    /// Graded: axial cells per diameter over the lesion (default 40).
+    pub lesion_cells_per_d: Option<f64>,
+    /// Graded: wall vertices per ripple wavelength, ≥ 8 (default 32).
+    pub wall_points_per_ripple: Option<f64>,
+    /// Graded: axial cells per diameter at least in the jet zone (default 3).
+    pub jet_cells_per_d: Option<f64>,
+    /// Graded: jet zone length past the lesion, in diameters (default 10).
+    pub jet_d: Option<f64>,
+    /// Graded: largest axial cell, in diameters (default 1).
+    pub max_cell_d: Option<f64>,
+    /// Graded: growth ratio of neighbouring axial cells (default 1.12).
+    pub growth: Option<f64>,
 }
 
-impl Default for MeshInput {
-    fn default() -> Self {
-        MeshInput {
-            level: 2,
-            cells_per_d: None,
-            radial_cells: None,
+impl MeshInput {
+    /// The mesh spec these keys describe; a key of the other layout is an error naming it.
+    pub fn spec(&self) -> Result<MeshSpec, CaseError> {
+        if let Some(level) = self.level {
+            if level > 6 {
+                return Err(field("mesh.level", "in 0..=6", level));
+            }
+            let graded_keys = [
+                ("mesh.refinement", self.refinement.is_some()),
+                ("mesh.lesion_cells_per_d", self.lesion_cells_per_d.is_some()),
+                (
+                    "mesh.wall_points_per_ripple",
+                    self.wall_points_per_ripple.is_some(),
+                ),
+                ("mesh.jet_cells_per_d", self.jet_cells_per_d.is_some()),
+                ("mesh.jet_d", self.jet_d.is_some()),
+                ("mesh.max_cell_d", self.max_cell_d.is_some()),
+                ("mesh.growth", self.growth.is_some()),
+            ];
+            if let Some((name, _)) = graded_keys.iter().find(|k| k.1) {
+                return Err(field(
+                    name,
+                    "absent with mesh.level (graded layout only)",
+                    "set",
+                ));
+            }
+            let mut u = UniformSpec::level(level);
+            if let Some(c) = self.cells_per_d {
+                u.cells_per_d = c;
+            }
+            if let Some(c) = self.radial_cells {
+                u.radial_cells = c;
+            }
+            return Ok(MeshSpec::Uniform(u));
         }
+        if self.cells_per_d.is_some() {
+            return Err(field(
+                "mesh.cells_per_d",
+                "absent without mesh.level (uniform layout only; graded: lesion_cells_per_d)",
+                "set",
+            ));
+        }
+        let mut g = GradedSpec::default();
+        let set = |v: &mut f64, o: Option<f64>| {
+            if let Some(x) = o {
+                *v = x;
+            }
+        };
+        set(&mut g.refinement, self.refinement);
+        set(&mut g.lesion_cells_per_d, self.lesion_cells_per_d);
+        set(&mut g.wall_points_per_ripple, self.wall_points_per_ripple);
+        set(&mut g.jet_cells_per_d, self.jet_cells_per_d);
+        set(&mut g.jet_d, self.jet_d);
+        set(&mut g.max_cell_d, self.max_cell_d);
+        set(&mut g.growth, self.growth);
+        if let Some(c) = self.radial_cells {
+            g.radial_cells = c;
+        }
+        Ok(MeshSpec::Graded(g))
     }
 }
 
@@ -460,16 +527,7 @@ impl CaseFile {
                 harmonics: f.harmonics,
             },
         };
-        if self.mesh.level > 6 {
-            return Err(field("mesh.level", "in 0..=6", self.mesh.level));
-        }
-        let mut mesh = MeshSpec::level(self.mesh.level);
-        if let Some(c) = self.mesh.cells_per_d {
-            mesh.cells_per_d = c;
-        }
-        if let Some(c) = self.mesh.radial_cells {
-            mesh.radial_cells = c;
-        }
+        let mesh = self.mesh.spec()?;
         let s = &self.solver;
         let spec = LesionSpec {
             vessel,

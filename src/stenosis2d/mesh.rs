@@ -3,20 +3,87 @@
 //! A mapped grid of `nz × nr` quadrilaterals follows the wall: vertex column `i` sits at `z_i`,
 //! vertex row `j` at `r = η_j R(z_i)` with η clustered towards the wall. Each quad is cut along
 //! the diagonal (i, j)–(i+1, j+1). The P2 nodes form the `(2nz+1) × (2nr+1)` grid of vertices and
-//! edge midpoints, placed at the true midpoints so the triangles are straight-sided (affine).
-//! Boundaries are topological: row 0 is the axis, row `2nr` the wall, column 0 the inlet,
-//! column `2nz` the outlet.
+//! edge midpoints, placed at the true midpoints so the triangles are straight-sided (affine): the
+//! wall is resolved by its vertices only. Boundaries are topological: row 0 is the axis, row
+//! `2nr` the wall, column 0 the inlet, column `2nz` the outlet.
 //!
-//! Axial spacing: uniform `cells_per_d` per diameter from 1.5 D before to 8 D after the lesion
-//! centre, growing geometrically (ratio 1.05) outside — the layout of the scikit-fem reference.
+//! Two axial layouts ([`MeshSpec`]):
+//! - [`GradedSpec`], the default: a target cell size h(z) that is smallest over the lesion (and
+//!   at least `wall_points_per_ripple` wall vertices per ripple wavelength of an irregular
+//!   lesion), grows geometrically away from it, is capped in the jet downstream, and the
+//!   vertices equidistributed in ∫dz/h. `refinement` scales every count, so three refinements
+//!   of one spec are a systematic family for Richardson extrapolation (`docs/grid-convergence.md`).
+//! - [`UniformSpec`] (the levels 0–6): uniform `cells_per_d` per diameter from 1.5 D before to
+//!   8 D after the lesion centre, growing geometrically (ratio 1.05) outside — the layout of the
+//!   scikit-fem reference.
 
-use super::geometry::Vessel;
-use serde::{Deserialize, Serialize};
+use super::geometry::{LesionShape, Vessel};
+use serde::Serialize;
 
-/// Mesh resolution.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct MeshSpec {
+/// Mesh resolution: the graded default or the uniform reference layout.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "layout", rename_all = "snake_case")]
+pub enum MeshSpec {
+    /// Graded to the lesion and its jet (the default).
+    Graded(GradedSpec),
+    /// Uniform refined zone (the reference layout, levels 0–6).
+    Uniform(UniformSpec),
+}
+
+impl Default for MeshSpec {
+    fn default() -> Self {
+        MeshSpec::Graded(GradedSpec::default())
+    }
+}
+
+/// The graded layout: cells where the lesion and its jet are.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GradedSpec {
+    /// Axial cells per diameter over the lesion (≥ 4).
+    pub lesion_cells_per_d: f64,
+    /// Wall vertices per ripple wavelength Ls/N of an irregular lesion (≥ 8: fewer
+    /// underestimates the irregular effect severalfold).
+    pub wall_points_per_ripple: f64,
+    /// Axial cells per diameter at least, in the jet zone past the lesion (≥ 1).
+    pub jet_cells_per_d: f64,
+    /// Length of the jet zone past the lesion end, in diameters (≥ 0).
+    pub jet_d: f64,
+    /// Largest axial cell anywhere, in diameters (> 0, ≤ 5).
+    pub max_cell_d: f64,
+    /// Geometric growth ratio of neighbouring axial cells away from the lesion (1 < g ≤ 1.5).
+    pub growth: f64,
+    /// Radial cells from axis to wall (≥ 2).
+    pub radial_cells: u32,
+    /// Wall clustering β of the radial map η = tanh(βξ)/tanh(β) (0 = uniform, ≤ 3).
+    pub wall_clustering: f64,
+    /// Multiplies every cell count, axial and radial (in [0.25, 8]; 1 is the default
+    /// resolution, the grid study uses 1, 1.5 and 2.25).
+    pub refinement: f64,
+}
+
+impl Default for GradedSpec {
+    /// The default resolution, chosen by the grid study of `docs/grid-convergence.md`: the
+    /// lesion's axial resolution dominates the ΔP error (at 70 % diameter, 16 → 32 cells/D
+    /// moved ΔP by 1.2 %, the jet and radial counts by < 0.1 % each for a smooth lesion), the
+    /// ripple of an irregular one needs ≫ 8 points per wavelength and 16 radial cells.
+    fn default() -> Self {
+        GradedSpec {
+            lesion_cells_per_d: 40.0,
+            wall_points_per_ripple: 32.0,
+            jet_cells_per_d: 3.0,
+            jet_d: 10.0,
+            max_cell_d: 1.0,
+            growth: 1.12,
+            radial_cells: 16,
+            wall_clustering: 1.0,
+            refinement: 1.0,
+        }
+    }
+}
+
+/// The uniform reference layout.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct UniformSpec {
     /// Axial cells per diameter in the refined zone (≥ 1).
     pub cells_per_d: u32,
     /// Radial cells from axis to wall (≥ 2).
@@ -29,12 +96,6 @@ pub struct MeshSpec {
     pub refine_from_d: f64,
     /// Refined zone end relative to the lesion centre, in diameters (≥ 0).
     pub refine_to_d: f64,
-}
-
-impl Default for MeshSpec {
-    fn default() -> Self {
-        MeshSpec::level(2)
-    }
 }
 
 /// Why a mesh spec or mesh is not usable.
@@ -62,11 +123,228 @@ pub enum MeshError {
     },
 }
 
+fn param(field: &'static str, constraint: &'static str, value: f64) -> Result<(), MeshError> {
+    Err(MeshError::Param {
+        field,
+        constraint,
+        value,
+    })
+}
+
+/// The radial fractions η_j = tanh(βξ_j)/tanh(β), ξ_j = j/nr (uniform for β → 0).
+fn radial_map(nr: usize, beta: f64) -> Vec<f64> {
+    (0..=nr)
+        .map(|j| {
+            let xi = j as f64 / nr as f64;
+            if beta < 1e-6 {
+                xi
+            } else {
+                (beta * xi).tanh() / beta.tanh()
+            }
+        })
+        .collect()
+}
+
 impl MeshSpec {
+    /// The uniform reference layout at a documented level (see [`UniformSpec::level`]).
+    pub fn level(level: u32) -> MeshSpec {
+        MeshSpec::Uniform(UniformSpec::level(level))
+    }
+
+    /// The default graded layout at `refinement` (1: the default resolution).
+    pub fn graded(refinement: f64) -> MeshSpec {
+        MeshSpec::Graded(GradedSpec {
+            refinement,
+            ..GradedSpec::default()
+        })
+    }
+
+    /// Checks every field that does not depend on the vessel.
+    pub fn validate(&self) -> Result<(), MeshError> {
+        match self {
+            MeshSpec::Graded(g) => g.validate(),
+            MeshSpec::Uniform(u) => u.validate(),
+        }
+    }
+
+    /// Checks every field against `vessel` as well.
+    pub fn validate_for(&self, vessel: &Vessel) -> Result<(), MeshError> {
+        self.validate()?;
+        let _ = vessel;
+        Ok(())
+    }
+
+    /// The same layout with every cell count multiplied by `factor` (the grid study's family).
+    pub fn refined(&self, factor: f64) -> MeshSpec {
+        match *self {
+            MeshSpec::Graded(g) => MeshSpec::Graded(GradedSpec {
+                refinement: g.refinement * factor,
+                ..g
+            }),
+            MeshSpec::Uniform(u) => MeshSpec::Uniform(UniformSpec {
+                cells_per_d: ((u.cells_per_d as f64 * factor).round() as u32).max(1),
+                radial_cells: ((u.radial_cells as f64 * factor).round() as u32).max(2),
+                ..u
+            }),
+        }
+    }
+
+    /// The radial cells.
+    pub fn radial_cells(&self) -> u32 {
+        match self {
+            MeshSpec::Graded(g) => ((g.radial_cells as f64 * g.refinement).round() as u32).max(2),
+            MeshSpec::Uniform(u) => u.radial_cells,
+        }
+    }
+}
+
+impl GradedSpec {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), MeshError> {
+        let g = self;
+        if !(g.lesion_cells_per_d >= 4.0 && g.lesion_cells_per_d <= 1000.0) {
+            return param("lesion_cells_per_d", "in [4, 1000]", g.lesion_cells_per_d);
+        }
+        if !(g.wall_points_per_ripple >= 8.0 && g.wall_points_per_ripple <= 1000.0) {
+            return param(
+                "wall_points_per_ripple",
+                "in [8, 1000] (fewer underestimates the irregular effect)",
+                g.wall_points_per_ripple,
+            );
+        }
+        if !(g.jet_cells_per_d >= 1.0 && g.jet_cells_per_d <= g.lesion_cells_per_d) {
+            return param(
+                "jet_cells_per_d",
+                "in [1, lesion_cells_per_d]",
+                g.jet_cells_per_d,
+            );
+        }
+        if !(g.jet_d >= 0.0 && g.jet_d <= 1000.0) {
+            return param("jet_d", "in [0, 1000]", g.jet_d);
+        }
+        if !(g.max_cell_d > 0.0 && g.max_cell_d <= 5.0) {
+            return param("max_cell_d", "in (0, 5]", g.max_cell_d);
+        }
+        if !(g.growth > 1.0 && g.growth <= 1.5) {
+            return param("growth", "in (1, 1.5]", g.growth);
+        }
+        if g.radial_cells < 2 || g.radial_cells > 1000 {
+            return param("radial_cells", "in [2, 1000]", g.radial_cells as f64);
+        }
+        if !(0.0..=3.0).contains(&g.wall_clustering) {
+            return param("wall_clustering", "in [0, 3]", g.wall_clustering);
+        }
+        if !(0.25..=8.0).contains(&g.refinement) {
+            return param("refinement", "in [0.25, 8]", g.refinement);
+        }
+        Ok(())
+    }
+
+    /// The axial span [z0, z1] of the lesion [m]: the cosine envelope, or for a table the
+    /// stretch narrower than 98 % of the larger end radius.
+    fn lesion_span(vessel: &Vessel) -> (f64, f64) {
+        match &vessel.shape {
+            LesionShape::Table(t) => {
+                let z0 = t[0].0;
+                let r_ref = t[0].1.max(t[t.len() - 1].1);
+                let inside: Vec<f64> = t
+                    .iter()
+                    .filter(|p| p.1 < 0.98 * r_ref)
+                    .map(|p| p.0 - z0)
+                    .collect();
+                match (inside.first(), inside.last()) {
+                    (Some(&a), Some(&b)) => (a, b),
+                    _ => {
+                        let zc = vessel.lesion_centre();
+                        (zc, zc)
+                    }
+                }
+            }
+            _ => {
+                let zc = vessel.lesion_centre();
+                (
+                    zc - 0.5 * vessel.lesion_length,
+                    zc + 0.5 * vessel.lesion_length,
+                )
+            }
+        }
+    }
+
+    /// The target axial cell size over the lesion [m], before `refinement`.
+    pub fn lesion_cell(&self, vessel: &Vessel) -> f64 {
+        let d = vessel.diameter();
+        let mut h = d / self.lesion_cells_per_d;
+        if let LesionShape::Irregular { ripples, .. } = vessel.shape {
+            if ripples > 0 {
+                h = h.min(vessel.lesion_length / ripples as f64 / self.wall_points_per_ripple);
+            }
+        }
+        h
+    }
+
+    /// The target axial cell size h(z) [m] before `refinement`.
+    fn cell_size(&self, vessel: &Vessel, z: f64) -> f64 {
+        let d = vessel.diameter();
+        let (a, b) = GradedSpec::lesion_span(vessel);
+        let h0 = self.lesion_cell(vessel);
+        let hmax = self.max_cell_d * d;
+        let hjet = (d / self.jet_cells_per_d).min(hmax).max(h0);
+        let rate = self.growth - 1.0;
+        let zjet = b + self.jet_d * d;
+        if z < a {
+            (h0 + rate * (a - z)).min(hmax)
+        } else if z <= b {
+            h0
+        } else if z <= zjet {
+            (h0 + rate * (z - b)).min(hjet)
+        } else {
+            ((h0 + rate * (z - b)).min(hjet) + rate * (z - zjet)).min(hmax)
+        }
+    }
+
+    /// Axial vertex positions [m]: the cells equidistributed in ∫dz/h(z), their count
+    /// `refinement` × that integral, rounded up.
+    pub fn axial_vertices(&self, vessel: &Vessel) -> Vec<f64> {
+        let l = vessel.length();
+        let m = 20_000;
+        let dz = l / m as f64;
+        // cumulative ∫ dz/h, trapezoidal on a fine sampling
+        let mut cum = vec![0.0; m + 1];
+        let mut prev = 1.0 / self.cell_size(vessel, 0.0);
+        for k in 1..=m {
+            let w = 1.0 / self.cell_size(vessel, k as f64 * dz);
+            cum[k] = cum[k - 1] + 0.5 * (prev + w) * dz;
+            prev = w;
+        }
+        let total = cum[m];
+        let n = ((self.refinement * total).ceil() as usize).max(1);
+        let mut z = Vec::with_capacity(n + 1);
+        z.push(0.0);
+        let mut k = 0;
+        for i in 1..n {
+            let target = total * i as f64 / n as f64;
+            while cum[k + 1] < target {
+                k += 1;
+            }
+            let f = (target - cum[k]) / (cum[k + 1] - cum[k]);
+            z.push((k as f64 + f) * dz);
+        }
+        z.push(l);
+        z
+    }
+
+    /// The radial fractions.
+    pub fn radial_map(&self) -> Vec<f64> {
+        let nr = ((self.radial_cells as f64 * self.refinement).round() as usize).max(2);
+        radial_map(nr, self.wall_clustering)
+    }
+}
+
+impl UniformSpec {
     /// The documented resolution levels: 0 (5/D, 6 radial), 1 (10/D, 12), 2 (20/D, 24 — the
     /// reference `n20_24`), 3 (40/D, 40 — the reference `n40_40`), 4 (60/D, 56); higher levels
     /// keep growing by 1.5×.
-    pub fn level(level: u32) -> MeshSpec {
+    pub fn level(level: u32) -> UniformSpec {
         let (cells_per_d, radial_cells) = match level {
             0 => (5, 6),
             1 => (10, 12),
@@ -78,7 +356,7 @@ impl MeshSpec {
                 ((60.0 * f) as u32, (56.0 * f) as u32)
             }
         };
-        MeshSpec {
+        UniformSpec {
             cells_per_d,
             radial_cells,
             growth: 1.05,
@@ -90,32 +368,64 @@ impl MeshSpec {
 
     /// Checks every field.
     pub fn validate(&self) -> Result<(), MeshError> {
-        let err = |field, constraint, value| {
-            Err(MeshError::Param {
-                field,
-                constraint,
-                value,
-            })
-        };
         if self.cells_per_d < 1 {
-            return err("cells_per_d", "≥ 1", self.cells_per_d as f64);
+            return param("cells_per_d", "≥ 1", self.cells_per_d as f64);
         }
         if self.radial_cells < 2 {
-            return err("radial_cells", "≥ 2", self.radial_cells as f64);
+            return param("radial_cells", "≥ 2", self.radial_cells as f64);
         }
         if !(1.0..=1.5).contains(&self.growth) {
-            return err("growth", "in [1, 1.5]", self.growth);
+            return param("growth", "in [1, 1.5]", self.growth);
         }
         if !(0.0..=3.0).contains(&self.wall_clustering) {
-            return err("wall_clustering", "in [0, 3]", self.wall_clustering);
+            return param("wall_clustering", "in [0, 3]", self.wall_clustering);
         }
         if !(self.refine_from_d <= 0.0) {
-            return err("refine_from_d", "≤ 0", self.refine_from_d);
+            return param("refine_from_d", "≤ 0", self.refine_from_d);
         }
         if !(self.refine_to_d >= 0.0) {
-            return err("refine_to_d", "≥ 0", self.refine_to_d);
+            return param("refine_to_d", "≥ 0", self.refine_to_d);
         }
         Ok(())
+    }
+
+    /// Axial vertex positions [m].
+    pub fn axial_vertices(&self, vessel: &Vessel) -> Vec<f64> {
+        let spec = self;
+        let d = vessel.diameter();
+        let l = vessel.length();
+        let zc = vessel.lesion_centre();
+        let h = d / spec.cells_per_d as f64;
+        let a = (zc + spec.refine_from_d * d).clamp(0.0, l);
+        let b = (zc + spec.refine_to_d * d).clamp(0.0, l);
+        let n_fine = (((b - a) / h).round() as usize).max(1);
+        let mut z = vec![0.0];
+        let mut up = graded(a, h, spec.growth);
+        up.reverse();
+        for c in up {
+            let last = z[z.len() - 1];
+            z.push(last + c);
+        }
+        z.pop();
+        z.push(a);
+        if b > a {
+            for k in 1..=n_fine {
+                z.push(a + (b - a) * k as f64 / n_fine as f64);
+            }
+        }
+        for c in graded(l - b, (b - a) / n_fine as f64, spec.growth) {
+            let last = z[z.len() - 1];
+            z.push(last + c);
+        }
+        let last = z.len() - 1;
+        z[last] = l;
+        z.dedup_by(|x, y| (*x - *y).abs() < 1e-12 * l);
+        z
+    }
+
+    /// The radial fractions.
+    pub fn radial_map(&self) -> Vec<f64> {
+        radial_map(self.radial_cells as usize, self.wall_clustering)
     }
 }
 
@@ -169,48 +479,19 @@ fn graded(len: f64, h0: f64, growth: f64) -> Vec<f64> {
 impl Mesh {
     /// Builds the mesh for `vessel` at resolution `spec` and checks its quality.
     pub fn build(vessel: &Vessel, spec: &MeshSpec) -> Result<Mesh, MeshError> {
-        spec.validate()?;
-        let d = vessel.diameter();
-        let l = vessel.length();
-        let zc = vessel.lesion_centre();
-        let h = d / spec.cells_per_d as f64;
-        let a = (zc + spec.refine_from_d * d).clamp(0.0, l);
-        let b = (zc + spec.refine_to_d * d).clamp(0.0, l);
-        let n_fine = (((b - a) / h).round() as usize).max(1);
-        let mut z = vec![0.0];
-        let mut up = graded(a, h, spec.growth);
-        up.reverse();
-        for c in up {
-            let last = z[z.len() - 1];
-            z.push(last + c);
-        }
-        z.pop();
-        z.push(a);
-        if b > a {
-            for k in 1..=n_fine {
-                z.push(a + (b - a) * k as f64 / n_fine as f64);
-            }
-        }
-        for c in graded(l - b, (b - a) / n_fine as f64, spec.growth) {
-            let last = z[z.len() - 1];
-            z.push(last + c);
-        }
-        let last = z.len() - 1;
-        z[last] = l;
-        z.dedup_by(|x, y| (*x - *y).abs() < 1e-12 * l);
+        spec.validate_for(vessel)?;
+        let (z, eta) = match spec {
+            MeshSpec::Graded(g) => (g.axial_vertices(vessel), g.radial_map()),
+            MeshSpec::Uniform(u) => (u.axial_vertices(vessel), u.radial_map()),
+        };
+        Mesh::from_axes(vessel, z, &eta)
+    }
+
+    /// The mesh on axial vertex positions `z` (increasing, from 0 to L) and radial fractions
+    /// `eta` (increasing, from 0 at the axis to 1 at the wall).
+    pub fn from_axes(vessel: &Vessel, z: Vec<f64>, eta: &[f64]) -> Result<Mesh, MeshError> {
         let nz = z.len() - 1;
-        let nr = spec.radial_cells as usize;
-        let beta = spec.wall_clustering;
-        let eta: Vec<f64> = (0..=nr)
-            .map(|j| {
-                let xi = j as f64 / nr as f64;
-                if beta < 1e-6 {
-                    xi
-                } else {
-                    (beta * xi).tanh() / beta.tanh()
-                }
-            })
-            .collect();
+        let nr = eta.len() - 1;
         let nj = 2 * nr + 1;
         let ni = 2 * nz + 1;
         let mut nodes = vec![[0.0; 2]; ni * nj];

@@ -64,7 +64,7 @@ pub struct LesionSpec {
     pub cycles: u32,
     /// Time steps per cycle of a waveform run, ≥ 8 (default 200).
     pub steps_per_cycle: u32,
-    /// Mesh resolution (default level 2).
+    /// Mesh resolution (default the graded layout at refinement 1).
     pub mesh: MeshSpec,
     /// Newton controls (default [`NewtonParams::default`]).
     pub newton: NewtonParams,
@@ -103,7 +103,7 @@ impl Default for LesionSpec {
             inlet: InletSpec::Parabolic,
             cycles: 2,
             steps_per_cycle: 200,
-            mesh: MeshSpec::level(2),
+            mesh: MeshSpec::default(),
             newton: NewtonParams::default(),
             backflow_beta: 1.0,
             threads: 1,
@@ -138,7 +138,20 @@ pub enum SpecError {
     /// The waveform of a pulsatile case.
     #[error("flow waveform: {0}")]
     Waveform(#[from] WaveformError),
+    /// The flow is far outside the laminar axisymmetric model's range.
+    #[error("flow.q: the throat Reynolds number 4ρQ/(π D_throat μ_ref) at the largest flow is {re:.4e}, above {limit}: the steady/periodic laminar axisymmetric model does not apply (check the flow's units)")]
+    Reynolds {
+        /// The throat Reynolds number.
+        re: f64,
+        /// The largest accepted.
+        limit: f64,
+    },
 }
+
+/// The largest throat Reynolds number a case may have: twice the ~2 000 of a 70 % diameter
+/// lesion at hyperaemic coronary flow; beyond it the jet is turbulent in any real vessel and an
+/// answer of this model would be meaningless.
+pub const MAX_THROAT_REYNOLDS: f64 = 4000.0;
 
 fn field(field: &'static str, constraint: &'static str, value: impl ToString) -> SpecError {
     SpecError::Field {
@@ -149,6 +162,22 @@ fn field(field: &'static str, constraint: &'static str, value: impl ToString) ->
 }
 
 impl LesionSpec {
+    /// The throat Reynolds number 4ρQ/(π D_t μ_ref) at the largest |Q| of the flow, D_t the
+    /// smallest wall diameter (sampled every 1/4000 of the vessel), μ_ref the high-shear
+    /// viscosity.
+    pub fn throat_reynolds(&self) -> f64 {
+        let q = match &self.flow {
+            Flow::Steady { q, .. } => q.abs(),
+            Flow::Waveform(w) => w.q.iter().fold(0.0f64, |m, q| m.max(q.abs())),
+        };
+        let l = self.vessel.length();
+        let n = 4000;
+        let r_t = (0..=n)
+            .map(|k| self.vessel.wall_radius(l * k as f64 / n as f64))
+            .fold(f64::INFINITY, f64::min);
+        4.0 * self.density * q / (std::f64::consts::PI * 2.0 * r_t * self.rheology.mu_reference())
+    }
+
     /// Checks every field; the error names the field and the broken constraint.
     pub fn validate(&self) -> Result<(), SpecError> {
         self.vessel.validate()?;
@@ -172,6 +201,13 @@ impl LesionSpec {
             }
             Flow::Waveform(w) => w.validate()?,
         }
+        let re = self.throat_reynolds();
+        if !(re <= MAX_THROAT_REYNOLDS) {
+            return Err(SpecError::Reynolds {
+                re,
+                limit: MAX_THROAT_REYNOLDS,
+            });
+        }
         if self.cycles < 1 {
             return Err(field("flow.cycles", "≥ 1", self.cycles));
         }
@@ -183,7 +219,7 @@ impl LesionSpec {
                 return Err(field("flow.harmonics", "≥ 1", harmonics));
             }
         }
-        self.mesh.validate()?;
+        self.mesh.validate_for(&self.vessel)?;
         let n = &self.newton;
         if !(n.tol > 0.0 && n.tol < 1e-2) {
             return Err(field("solver.tol", "in (0, 1e-2)", n.tol));
@@ -277,6 +313,7 @@ impl LesionSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::stenosis2d::mesh::GradedSpec;
 
     /// The default case is valid, and each broken constraint is reported with the field's name
     /// (the case-file name where the unit is the same, the SI name otherwise).
@@ -337,7 +374,10 @@ mod tests {
         s.vessel.severity = 1.0;
         assert_eq!(s.validate(), Err(GeometryError::Severity(1.0).into()));
         let mut s = d();
-        s.mesh.radial_cells = 1;
+        s.mesh = MeshSpec::Graded(GradedSpec {
+            radial_cells: 1,
+            ..GradedSpec::default()
+        });
         assert!(matches!(s.validate(), Err(SpecError::Mesh(_))));
     }
 

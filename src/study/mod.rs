@@ -409,7 +409,7 @@ mod tests {
                         ..FlowInput::default()
                     },
                     mesh: MeshInput {
-                        level: l.mesh_level,
+                        level: Some(l.mesh_level),
                         ..MeshInput::default()
                     },
                     solver: Default::default(),

@@ -209,13 +209,13 @@ fn grid_study_writes_table() {
     assert!(rows[0][4].abs() < 5.0, "{csv}");
 }
 
-/// A flow the solver cannot converge (Re ≈ 10⁵ with two Newton iterations allowed) ends with
+/// A flow the solver cannot converge (throat Re ≈ 1 800 with two Newton iterations allowed) ends with
 /// exit code 1 and one sentence giving the time and the residual, and writes no summary.
 #[test]
 fn divergence_is_reported_not_written() {
     let dir = tmp_dir("diverge");
     let case = SMALL
-        .replace("flow_ml_s = 1.0", "flow_ml_s = 1000.0")
+        .replace("flow_ml_s = 1.0", "flow_ml_s = 10.0")
         .replace("threads = 1", "threads = 1\nmax_iter = 2");
     let out = run(&dir, &case, &[]);
     assert_eq!(out.status.code(), Some(1));

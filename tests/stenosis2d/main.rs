@@ -8,6 +8,7 @@
 mod common;
 
 mod cli;
+mod grid;
 mod poiseuille;
 mod reference;
 mod trends;

@@ -3,7 +3,7 @@
 use hemocosim::stenosis2d::assembly::Physics;
 use hemocosim::stenosis2d::{
     InletProfile, LesionModel, LesionShape, LesionSolver, Mesh, MeshSpec, NewtonParams, Rheology,
-    SeverityKind, Vessel,
+    SeverityKind, UniformSpec, Vessel,
 };
 use std::f64::consts::PI;
 
@@ -53,13 +53,13 @@ fn solve(rheology: Rheology, q: f64, length: f64, spec: MeshSpec) -> (LesionMode
 fn newtonian_poiseuille_dp_profile_wss() {
     let q = 2e-6;
     let l = 20.0 * R;
-    let spec = MeshSpec {
+    let spec = MeshSpec::Uniform(UniformSpec {
         cells_per_d: 4,
         radial_cells: 8,
         refine_from_d: 0.0,
         refine_to_d: 20.0,
-        ..MeshSpec::level(1)
-    };
+        ..UniformSpec::level(1)
+    });
     let (model, x, _) = solve(Rheology::newtonian(), q, l, spec);
     let mu = 0.00345;
     let dp_exact = 8.0 * mu * q * l / (PI * R.powi(4));
@@ -131,13 +131,13 @@ fn power_law_flow(g: f64) -> f64 {
 fn power_law_poiseuille_matches_exact_profile() {
     let q = 0.5e-6;
     let l = 40.0 * R;
-    let spec = MeshSpec {
+    let spec = MeshSpec::Uniform(UniformSpec {
         cells_per_d: 3,
         radial_cells: 10,
         refine_from_d: 0.0,
         refine_to_d: 20.0,
-        ..MeshSpec::level(1)
-    };
+        ..UniformSpec::level(1)
+    });
     let (model, x, iterations) = solve(Rheology::power_law(), q, l, spec);
     assert!(iterations < 40, "{iterations}");
     // the exact gradient for this Q, by bisection on Q(G)

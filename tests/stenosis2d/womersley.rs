@@ -21,13 +21,13 @@ fn setup(steps: u32) -> (LesionModel, LesionSolver, Womersley) {
         severity_kind: SeverityKind::Area,
         shape: LesionShape::Table(vec![(0.0, R), (l, R)]),
     };
-    let spec = MeshSpec {
+    let spec = MeshSpec::Uniform(UniformSpec {
         cells_per_d: 2,
         radial_cells: 8,
         refine_from_d: 0.0,
         refine_to_d: 4.0,
-        ..MeshSpec::level(0)
-    };
+        ..UniformSpec::level(0)
+    });
     let mesh = Mesh::build(&v, &spec).unwrap();
     let mu = 0.00345;
     let w = Womersley::new(
