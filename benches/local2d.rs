@@ -2,10 +2,13 @@
 //! numeric factorisation times, assembly time, Newton iterations and wall times for
 //! 1. the steady coronary lesion (D = 3 mm, 50 % area, 2 ml/s, Carreau–Yasuda),
 //! 2. the steady Varghese 75 % area case at Re 500 (the reference comparison),
-//! 3. one pulsatile cycle (T = 0.8 s) of the coronary lesion, Womersley inlet.
+//! 3. one pulsatile cycle (T = 0.8 s) of the coronary lesion, Womersley inlet,
+//! 4. the steady irregular 70 % diameter lesion (Newtonian, 2 ml/s, 50 D downstream), the
+//!    hardest case of the grid study.
 //!
-//! Environment: `LOCAL2D_LEVEL` (mesh level, default 2), `LOCAL2D_STEPS` (steps per cycle,
-//! default 100), `LOCAL2D_THREADS` (LU threads, default 1), `LOCAL2D_SKIP` (comma list of 1,2,3).
+//! Environment: `LOCAL2D_LEVEL` (the uniform layout at this level; default: the graded
+//! default resolution), `LOCAL2D_STEPS` (steps per cycle,
+//! default 100), `LOCAL2D_THREADS` (LU threads, default 1), `LOCAL2D_SKIP` (comma list of 1,2,3,4).
 
 use hemocosim::stenosis2d::assembly::Physics;
 use hemocosim::stenosis2d::*;
@@ -51,7 +54,11 @@ fn report(name: &str, model: &LesionModel, solver: &LesionSolver, stats: &str, w
 }
 
 fn main() {
-    let level: u32 = env("LOCAL2D_LEVEL", 2);
+    let level: Option<u32> = std::env::var("LOCAL2D_LEVEL")
+        .ok()
+        .and_then(|v| v.parse().ok());
+    let mesh_toml = level.map_or(String::new(), |l| format!("[mesh]\nlevel = {l}\n"));
+    let mesh_spec = level.map_or(MeshSpec::default(), MeshSpec::level);
     let steps: u32 = env("LOCAL2D_STEPS", 100);
     let threads: usize = env("LOCAL2D_THREADS", 1);
     let skip: String = env("LOCAL2D_SKIP", String::new());
@@ -60,9 +67,14 @@ fn main() {
     } else {
         faer::Par::Seq
     };
-    println!("local2d benchmark: mesh level {level}, {threads} LU threads");
+    println!(
+        "local2d benchmark: mesh {}, {threads} LU threads",
+        level.map_or("graded (default)".to_string(), |l| format!(
+            "uniform level {l}"
+        ))
+    );
     let coronary = format!(
-        "[lesion]\nseverity = 0.5\nseverity_kind = \"area\"\n[blood]\nrheology = \"carreau-yasuda\"\n[flow]\nflow_ml_s = 2.0\n[mesh]\nlevel = {level}\n"
+        "[lesion]\nseverity = 0.5\nseverity_kind = \"area\"\n[blood]\nrheology = \"carreau-yasuda\"\n[flow]\nflow_ml_s = 2.0\n{mesh_toml}"
     );
     let case = CaseFile::parse(&coronary)
         .unwrap()
@@ -102,7 +114,7 @@ fn main() {
             severity_kind: SeverityKind::Area,
             shape: LesionShape::Cosine,
         };
-        let mesh = Mesh::build(&v, &MeshSpec::level(level)).unwrap();
+        let mesh = Mesh::build(&v, &mesh_spec).unwrap();
         let phys = Physics {
             density: 1.0,
             rheology: Rheology::Newtonian { mu: 1.0 / 500.0 },
@@ -141,7 +153,7 @@ fn main() {
         }
         std::fs::write(dir.join("wave.csv"), csv).unwrap();
         let text = format!(
-            "[lesion]\nseverity = 0.5\nseverity_kind = \"area\"\n[blood]\nrheology = \"carreau-yasuda\"\n[flow]\nmode = \"waveform\"\nwaveform_csv = \"wave.csv\"\ninlet_profile = \"womersley\"\ncycles = 1\nsteps_per_cycle = {steps}\n[mesh]\nlevel = {level}\n"
+            "[lesion]\nseverity = 0.5\nseverity_kind = \"area\"\n[blood]\nrheology = \"carreau-yasuda\"\n[flow]\nmode = \"waveform\"\nwaveform_csv = \"wave.csv\"\ninlet_profile = \"womersley\"\ncycles = 1\nsteps_per_cycle = {steps}\n{mesh_toml}"
         );
         let case = CaseFile::parse(&text).unwrap().validate(&dir).unwrap();
         let model = case.spec.model(&case.spec.mesh).unwrap();
@@ -177,5 +189,30 @@ fn main() {
             wall,
         );
         let _ = std::fs::remove_dir_all(&dir);
+    }
+    if !skip.contains('4') {
+        let text = format!(
+            "[vessel]\ndownstream_d = 50.0\n[lesion]\nseverity = 0.7\nseverity_kind = \"diameter\"\nshape = \"irregular\"\n[flow]\nflow_ml_s = 2.0\n{mesh_toml}"
+        );
+        let case = CaseFile::parse(&text)
+            .unwrap()
+            .validate(Path::new("."))
+            .unwrap();
+        let t0 = Instant::now();
+        let model = case.spec.model(&case.spec.mesh).unwrap();
+        let mut solver = LesionSolver::new(&model, 0.0, case.spec.newton, par).unwrap();
+        let (_, stats) = solver.solve_steady(&model, 2e-6, 0.0, 0.0).unwrap();
+        let wall = t0.elapsed().as_secs_f64();
+        let f = format!(
+            "Newton iterations {}, factorisations {}, continuation steps {}",
+            stats.iterations, stats.factorizations, stats.continuation_steps
+        );
+        report(
+            "4. steady irregular 70 % diameter, Newtonian, 2 ml/s, 50 D downstream",
+            &model,
+            &solver,
+            &f,
+            wall,
+        );
     }
 }

@@ -12,6 +12,11 @@
 //!    linearly in time between the window's start and end (subcycling,
 //!    [`WindowInterpolant::at_fraction`] over the interface vector of [`super::interface`]);
 //! 5. answer with [`StepReport::to_response`](crate::stenosis2d::StepReport::to_response).
+//!
+//! Each accepted step's state is checked against the domain: the recirculation past the lesion
+//! must reattach before the 2D outlet. The longest reattachment and the steps at which the
+//! recirculation reached the outlet are in the [`Local2dReport`], and the latter is a warning
+//! at the end of the run (lengthen `lesion.downstream_d`).
 
 use super::interface::{InterfaceSample, Y_LEN, Y_P_DISTAL, Y_Q};
 use super::pacing::Heartbeat;
@@ -37,6 +42,42 @@ pub struct Local2dReport {
     pub restores: u64,
     /// Unknowns of the 2D model.
     pub dofs: usize,
+    /// The longest reattachment past the lesion centre over the accepted steps / D (None:
+    /// no recirculation that reattaches).
+    pub reattachment_max_d: Option<f64>,
+    /// Accepted steps whose recirculation reached the 2D outlet (no reattachment inside).
+    pub recirculation_at_outlet_steps: u64,
+    /// The 2D outlet past the lesion centre / D.
+    pub outlet_d: f64,
+}
+
+impl Local2dReport {
+    /// Checks the accepted state `x` of `sim`: where its recirculation reattaches.
+    fn check_recirculation(&mut self, sim: &crate::stenosis2d::Simulation) {
+        let model = sim.model();
+        let d = model.vessel.diameter();
+        let zc = model.vessel.lesion_centre();
+        match model.separation(&sim.state().x) {
+            (Some(_), None) => self.recirculation_at_outlet_steps += 1,
+            (_, Some(r)) => {
+                let r = (r - zc) / d;
+                self.reattachment_max_d = Some(self.reattachment_max_d.map_or(r, |m| m.max(r)));
+            }
+            _ => {}
+        }
+    }
+
+    /// The end-of-run warning when the recirculation reached the outlet.
+    fn warn_recirculation(&self) {
+        if self.recirculation_at_outlet_steps > 0 {
+            tracing::warn!(
+                "the recirculation past the lesion reached the 2D outlet ({:.1} D past the lesion centre) at {} of {} coupling steps: the 2D answer depends on the outlet condition there; lengthen lesion.downstream_d",
+                self.outlet_d,
+                self.recirculation_at_outlet_steps,
+                self.steps
+            );
+        }
+    }
 }
 
 /// Runs the 2D side of scenario `s` over `link` until the 1D side sends [`flags::FINAL`],
@@ -66,6 +107,12 @@ fn serve<L: Link>(
         solver_steps: 0,
         restores: 0,
         dofs: sim.model().dofs(),
+        reattachment_max_d: None,
+        recirculation_at_outlet_steps: 0,
+        outlet_d: {
+            let v = &sim.model().vessel;
+            (v.length() - v.lesion_centre()) / v.diameter()
+        },
     };
     let mut started = false;
     let mut checkpoint = sim.checkpoint();
@@ -97,7 +144,9 @@ fn serve<L: Link>(
             if current_step.is_some() {
                 timing.exchange_ns += waited;
                 link.send(&timing)?;
+                report.check_recirculation(&sim);
             }
+            report.warn_recirculation();
             let mut r = last;
             r.step = msg.step;
             r.iteration = msg.iteration;
@@ -117,6 +166,7 @@ fn serve<L: Link>(
             if current_step.is_some() {
                 link.send(&timing)?;
                 report.steps += 1;
+                report.check_recirculation(&sim);
             }
             timing = StepTiming {
                 step: msg.step,

@@ -22,6 +22,14 @@ use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu, Symbolic
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par};
 
+/// Steady continuation steps: an attempt whose relative update is still above
+/// [`STALL_UPDATE`] after this many exact Newton iterations is abandoned and the step shortened
+/// (converging attempts are below 0.05 by then: measured on the 70 % diameter lesions).
+pub const STALL_ITERATIONS: u32 = 6;
+
+/// See [`STALL_ITERATIONS`].
+pub const STALL_UPDATE: f64 = 0.3;
+
 /// Newton controls.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -315,6 +323,16 @@ impl LesionSolver {
             }
             if update <= self.update_tolerance(a0) {
                 return Ok(stats);
+            }
+            if full_newton && it >= STALL_ITERATIONS && update > STALL_UPDATE {
+                // a continuation step too long for Newton's basin: give it up early (the
+                // continuation shortens it) instead of spending max_iter factorisations
+                return Err(SolveError::Diverged {
+                    t,
+                    q,
+                    residual: update,
+                    iterations: it,
+                });
             }
             // modified Newton: keep the factorisation while it contracts well
             // steady solves: exact Newton until the update is small, then keep the last

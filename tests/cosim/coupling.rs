@@ -146,3 +146,31 @@ fn hyperaemia_lowers_ffr_and_raises_the_pressure_drop() {
     let e = setup::coupled_network(&bad).unwrap_err();
     assert!(e.to_string().contains("network.hyperaemia_factor"), "{e}");
 }
+
+/// The 2D side checks every accepted step against its domain: with the co-simulation's 6 D
+/// downstream, the recirculation past the 70 % (area) lesion reattaches inside at every step
+/// (the longest reattachment is reported and lies before the outlet); with 1 D downstream it
+/// reaches the outlet, and the report counts the steps where it did.
+#[test]
+fn recirculation_is_checked_against_the_2d_domain() {
+    for (downstream_d, inside) in [(6.0, true), (1.0, false)] {
+        let mut s = implicit_scenario();
+        s.lesion.downstream_d = downstream_d;
+        let dir = tmp_dir(&format!("recirculation-{downstream_d}"));
+        let id = RunId::new(&run_id("recirc")).unwrap();
+        let (_, rep) = run_in_process(&s, id, &Net1dOptions::new(&dir)).unwrap();
+        eprintln!(
+            "{downstream_d} D: longest reattachment {:?} D, outlet {} D, {} steps at the outlet",
+            rep.reattachment_max_d, rep.outlet_d, rep.recirculation_at_outlet_steps
+        );
+        if inside {
+            assert_eq!(rep.recirculation_at_outlet_steps, 0);
+            let r = rep
+                .reattachment_max_d
+                .expect("a recirculation past a 70 % lesion");
+            assert!(r < rep.outlet_d, "{r} vs {}", rep.outlet_d);
+        } else {
+            assert!(rep.recirculation_at_outlet_steps > 0);
+        }
+    }
+}

@@ -95,11 +95,15 @@ fn participant(who: Participant, c: &CoupleArgs, out: &Path) -> Result<()> {
     match process::run_participant_process(who, &s, run_id, out, stop_flag())? {
         Outcome::Net1d(summary) => println!("{}", summary.table()),
         Outcome::Local2d(report) => tracing::info!(
-            "local2d: {} exchanges, {} 2D steps, {} restores, {} dofs",
+            "local2d: {} exchanges, {} 2D steps, {} restores, {} dofs, longest reattachment {} (outlet {:.1} D past the lesion centre)",
             report.exchanges,
             report.solver_steps,
             report.restores,
-            report.dofs
+            report.dofs,
+            report
+                .reattachment_max_d
+                .map_or("none".to_string(), |r| format!("{r:.2} D")),
+            report.outlet_d
         ),
         Outcome::Heart(report) => tracing::info!(
             "heart: {} loads, {} commits, {} restores",
