@@ -53,6 +53,28 @@ fn report(name: &str, model: &LesionModel, solver: &LesionSolver, stats: &str, w
     );
 }
 
+/// Solves the steady `text` case (Q = 2 ml/s, P_out = 0) from scratch and reports it.
+fn steady(name: &str, text: &str, par: faer::Par) {
+    let case = CaseFile::parse(text)
+        .unwrap()
+        .validate(Path::new("."))
+        .unwrap();
+    let t0 = Instant::now();
+    let model = case.spec.model(&case.spec.mesh).unwrap();
+    let mut solver = LesionSolver::new(&model, 0.0, case.spec.newton, par).unwrap();
+    let (_, stats) = solver.solve_steady(&model, 2e-6, 0.0, 0.0).unwrap();
+    let wall = t0.elapsed().as_secs_f64();
+    let f = format!(
+        "Newton iterations {}, factorisations {}, continuation steps {}",
+        stats.iterations, stats.factorizations, stats.continuation_steps
+    );
+    report(name, &model, &solver, &f, wall);
+    println!(
+        "  per factorisation {:.3} s",
+        solver.time_factor / stats.factorizations.max(1) as f64
+    );
+}
+
 fn main() {
     let level: Option<u32> = std::env::var("LOCAL2D_LEVEL")
         .ok()
@@ -76,30 +98,11 @@ fn main() {
     let coronary = format!(
         "[lesion]\nseverity = 0.5\nseverity_kind = \"area\"\n[blood]\nrheology = \"carreau-yasuda\"\n[flow]\nflow_ml_s = 2.0\n{mesh_toml}"
     );
-    let case = CaseFile::parse(&coronary)
-        .unwrap()
-        .validate(Path::new("."))
-        .unwrap();
     if !skip.contains('1') {
-        let t0 = Instant::now();
-        let model = case.spec.model(&case.spec.mesh).unwrap();
-        let mut solver = LesionSolver::new(&model, 0.0, case.spec.newton, par).unwrap();
-        let (_, stats) = solver.solve_steady(&model, 2e-6, 0.0, 0.0).unwrap();
-        let wall = t0.elapsed().as_secs_f64();
-        let f = format!(
-            "Newton iterations {}, factorisations {}, continuation steps {}",
-            stats.iterations, stats.factorizations, stats.continuation_steps
-        );
-        report(
+        steady(
             "1. steady coronary lesion, 50 % area, Carreau-Yasuda, 2 ml/s",
-            &model,
-            &solver,
-            &f,
-            wall,
-        );
-        println!(
-            "  per factorisation {:.3} s",
-            solver.time_factor / stats.factorizations.max(1) as f64
+            &coronary,
+            par,
         );
     }
     if !skip.contains('2') {
@@ -191,28 +194,12 @@ fn main() {
         let _ = std::fs::remove_dir_all(&dir);
     }
     if !skip.contains('4') {
-        let text = format!(
-            "[vessel]\ndownstream_d = 50.0\n[lesion]\nseverity = 0.7\nseverity_kind = \"diameter\"\nshape = \"irregular\"\n[flow]\nflow_ml_s = 2.0\n{mesh_toml}"
-        );
-        let case = CaseFile::parse(&text)
-            .unwrap()
-            .validate(Path::new("."))
-            .unwrap();
-        let t0 = Instant::now();
-        let model = case.spec.model(&case.spec.mesh).unwrap();
-        let mut solver = LesionSolver::new(&model, 0.0, case.spec.newton, par).unwrap();
-        let (_, stats) = solver.solve_steady(&model, 2e-6, 0.0, 0.0).unwrap();
-        let wall = t0.elapsed().as_secs_f64();
-        let f = format!(
-            "Newton iterations {}, factorisations {}, continuation steps {}",
-            stats.iterations, stats.factorizations, stats.continuation_steps
-        );
-        report(
+        steady(
             "4. steady irregular 70 % diameter, Newtonian, 2 ml/s, 50 D downstream",
-            &model,
-            &solver,
-            &f,
-            wall,
+            &format!(
+                "[vessel]\ndownstream_d = 50.0\n[lesion]\nseverity = 0.7\nseverity_kind = \"diameter\"\nshape = \"irregular\"\n[flow]\nflow_ml_s = 2.0\n{mesh_toml}"
+            ),
+            par,
         );
     }
 }
