@@ -698,7 +698,7 @@ mod tests {
                 q: 2.0 * ML_M3,
                 p_out: 0.0,
             },
-            mesh: MeshSpec::level(2),
+            mesh: MeshSpec::default(),
             ..LesionSpec::default()
         };
         assert_eq!(example("lesion_steady.toml").spec, si);

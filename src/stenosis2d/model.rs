@@ -170,6 +170,18 @@ impl LesionModel {
         self.mesh.nodes[self.mesh.node(0, 2 * self.mesh.nr)][0]
     }
 
+    /// The throat Reynolds number 4ρ|q|/(π D_t μ_ref) at flow `q` [m³/s], D_t the smallest
+    /// wall diameter of the mesh.
+    pub fn throat_reynolds(&self, q: f64) -> f64 {
+        let r_t = self
+            .mesh
+            .wall_nodes()
+            .map(|n| self.mesh.nodes[n][0])
+            .fold(f64::INFINITY, f64::min);
+        4.0 * self.phys.density * q.abs()
+            / (std::f64::consts::PI * 2.0 * r_t * self.phys.rheology.mu_reference())
+    }
+
     /// A state at time `t` with zero velocity and pressure.
     pub fn zero_state(&self, t: f64) -> LesionState {
         LesionState {

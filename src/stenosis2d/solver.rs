@@ -30,6 +30,12 @@ pub const STALL_ITERATIONS: u32 = 6;
 /// See [`STALL_ITERATIONS`].
 pub const STALL_UPDATE: f64 = 0.3;
 
+/// Steady solves from rest: the first continuation step is cut to reach at most this throat
+/// Reynolds number 4ρQ/(π D_t μ_ref) (Newton from Stokes flow converged up to ≈ 350 and failed
+/// at ≈ 870 on the 70 % diameter lesion; each failed attempt costs [`STALL_ITERATIONS`]
+/// factorisations).
+pub const FIRST_STEP_REYNOLDS: f64 = 400.0;
+
 /// Newton controls.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -44,10 +50,13 @@ pub struct NewtonParams {
     /// step doubles after an easy solve and shrinks after a failed one.
     pub first_continuation_step: f64,
     /// Pulsatile steps: refactor the Jacobian when a modified-Newton update shrinks by less
-    /// than this factor (0 < f < 1).
+    /// than this factor (0 < f < 1; default 0.7: on the pulsatile coronary lesion 0.5 → 0.7
+    /// took 65 → 45 factorisations per 100-step cycle for 494 → 571 iterations, 0.85 more
+    /// iterations than it saved).
     pub refactor_ratio: f64,
     /// Pulsatile steps: converged when max|δu| ≤ step_tol · max|u| (> 0; the BDF2 error is
-    /// far larger, so this can be looser than `tol`).
+    /// far larger, so this can be looser than `tol`; default 1e-6: 1e-7 → 1e-6 took 20 %
+    /// fewer iterations and moved the cycle's mean ΔP by 6e-10 relative).
     pub step_tol: f64,
 }
 
@@ -58,8 +67,8 @@ impl Default for NewtonParams {
             max_iter: 25,
             max_continuation: 40,
             first_continuation_step: 1.0,
-            refactor_ratio: 0.5,
-            step_tol: 1e-7,
+            refactor_ratio: 0.7,
+            step_tol: 1e-6,
         }
     }
 }
@@ -514,7 +523,14 @@ impl LesionSolver {
         let mut state = model.zero_state(t);
         let mut total = SolveStats::default();
         let mut done = 0.0f64;
-        let mut step = self.newton.first_continuation_step;
+        let re = model.throat_reynolds(q);
+        let mut step = if re > FIRST_STEP_REYNOLDS {
+            self.newton
+                .first_continuation_step
+                .min(FIRST_STEP_REYNOLDS / re)
+        } else {
+            self.newton.first_continuation_step
+        };
         let mut last_err = None;
         let mut backup = state.x.clone();
         let stalled = |done: f64, e: &Option<SolveError>| match e {

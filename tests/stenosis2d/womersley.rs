@@ -153,5 +153,5 @@ fn checkpoint_restore_and_derivative() {
     let msg = a.to_response(4, 0);
     assert_eq!(msg.dp_pa, a.outputs.dp);
     assert_eq!(msg.ddp_dq_pa_s_m3, a.ddp_dq);
-    assert!(msg.residual <= 1e-7);
+    assert!(msg.residual <= NewtonParams::default().step_tol);
 }
