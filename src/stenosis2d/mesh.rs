@@ -167,13 +167,6 @@ impl MeshSpec {
         }
     }
 
-    /// Checks every field against `vessel` as well.
-    pub fn validate_for(&self, vessel: &Vessel) -> Result<(), MeshError> {
-        self.validate()?;
-        let _ = vessel;
-        Ok(())
-    }
-
     /// The same layout with every cell count multiplied by `factor` (the grid study's family).
     pub fn refined(&self, factor: f64) -> MeshSpec {
         match *self {
@@ -479,7 +472,7 @@ fn graded(len: f64, h0: f64, growth: f64) -> Vec<f64> {
 impl Mesh {
     /// Builds the mesh for `vessel` at resolution `spec` and checks its quality.
     pub fn build(vessel: &Vessel, spec: &MeshSpec) -> Result<Mesh, MeshError> {
-        spec.validate_for(vessel)?;
+        spec.validate()?;
         let (z, eta) = match spec {
             MeshSpec::Graded(g) => (g.axial_vertices(vessel), g.radial_map()),
             MeshSpec::Uniform(u) => (u.axial_vertices(vessel), u.radial_map()),

@@ -219,7 +219,7 @@ impl LesionSpec {
                 return Err(field("flow.harmonics", "≥ 1", harmonics));
             }
         }
-        self.mesh.validate_for(&self.vessel)?;
+        self.mesh.validate()?;
         let n = &self.newton;
         if !(n.tol > 0.0 && n.tol < 1e-2) {
             return Err(field("solver.tol", "in (0, 1e-2)", n.tol));
