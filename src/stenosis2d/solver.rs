@@ -31,10 +31,15 @@ pub const STALL_ITERATIONS: u32 = 6;
 pub const STALL_UPDATE: f64 = 0.3;
 
 /// Steady solves from rest: the first continuation step is cut to reach at most this throat
-/// Reynolds number 4ρQ/(π D_t μ_ref) (Newton from Stokes flow converged up to ≈ 350 and failed
-/// at ≈ 870 on the 70 % diameter lesion; each failed attempt costs [`STALL_ITERATIONS`]
-/// factorisations).
-pub const FIRST_STEP_REYNOLDS: f64 = 400.0;
+/// Reynolds number 4ρQ/(π D_t μ_ref) (Newton from Stokes flow converged at ≈ 350 and at ≈ 750
+/// with Carreau–Yasuda blood, and failed at ≈ 870 with Newtonian blood, on 70 % lesions; each
+/// failed attempt costs [`STALL_ITERATIONS`] factorisations).
+pub const FIRST_STEP_REYNOLDS: f64 = 600.0;
+
+/// Steady solves: past exact Newton (update ≤ 1e-4), refactor when an update shrinks by less
+/// than this factor (a steady solve is done once; a slow linear tail costs more than a
+/// factorisation: 0.7 took 19 iterations where this takes 10 on the irregular 70 % area lesion).
+pub const STEADY_REFACTOR_RATIO: f64 = 0.25;
 
 /// Newton controls.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -346,8 +351,12 @@ impl LesionSolver {
             // modified Newton: keep the factorisation while it contracts well
             // steady solves: exact Newton until the update is small, then keep the last
             // factorisation (its contraction is then of the order of the update itself)
-            need_jac =
-                (full_newton && update > 1e-4) || update > self.newton.refactor_ratio * prev_update;
+            let ratio = if full_newton {
+                STEADY_REFACTOR_RATIO
+            } else {
+                self.newton.refactor_ratio
+            };
+            need_jac = (full_newton && update > 1e-4) || update > ratio * prev_update;
             prev_update = update;
         }
         Err(SolveError::Diverged {
