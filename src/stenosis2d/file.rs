@@ -208,6 +208,8 @@ pub struct MeshInput {
     pub max_cell_d: Option<f64>,
     /// Graded: growth ratio of neighbouring axial cells (default 1.12).
     pub growth: Option<f64>,
+    /// Wall clustering β of the radial map, in [0, 3] (either layout; default 1).
+    pub wall_clustering: Option<f64>,
 }
 
 impl MeshInput {
@@ -243,6 +245,9 @@ impl MeshInput {
             if let Some(c) = self.radial_cells {
                 u.radial_cells = c;
             }
+            if let Some(b) = self.wall_clustering {
+                u.wall_clustering = b;
+            }
             return Ok(MeshSpec::Uniform(u));
         }
         if self.cells_per_d.is_some() {
@@ -265,6 +270,7 @@ impl MeshInput {
         set(&mut g.jet_d, self.jet_d);
         set(&mut g.max_cell_d, self.max_cell_d);
         set(&mut g.growth, self.growth);
+        set(&mut g.wall_clustering, self.wall_clustering);
         if let Some(c) = self.radial_cells {
             g.radial_cells = c;
         }

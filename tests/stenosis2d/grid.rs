@@ -82,6 +82,7 @@ fn bad_mesh_settings_name_the_field() {
         ("growth = 1.0", "mesh.growth"),
         ("refinement = 20.0", "mesh.refinement"),
         ("jet_cells_per_d = 0.5", "mesh.jet_cells_per_d"),
+        ("wall_clustering = 5.0", "mesh.wall_clustering"),
         ("cells_per_d = 10", "mesh.cells_per_d"),
         ("level = 1\nrefinement = 2.0", "mesh.refinement"),
     ] {
