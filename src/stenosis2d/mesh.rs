@@ -646,6 +646,50 @@ mod tests {
         }
     }
 
+    /// A table lesion (the cosine profile sampled every 0.1 mm) gets its finest cells where the
+    /// table narrows below 98 % of its end radii, as the cosine lesion gets them over its
+    /// envelope: the smallest axial cell of both meshes is the lesion cell D/40 (to the
+    /// equidistribution's rounding), and both have it at the throat.
+    #[test]
+    fn graded_table_lesion_is_refined_where_it_narrows() {
+        let cosine = Vessel {
+            radius: 1.5e-3,
+            outlet_radius: 1.5e-3,
+            upstream: 15e-3,
+            lesion_length: 6e-3,
+            downstream: 30e-3,
+            severity: 0.5,
+            severity_kind: SeverityKind::Area,
+            shape: LesionShape::Cosine,
+        };
+        let l = cosine.length();
+        let table: Vec<(f64, f64)> = (0..=(l / 1e-4).round() as usize)
+            .map(|k| {
+                let z = (k as f64 * 1e-4).min(l);
+                (z, cosine.wall_radius(z))
+            })
+            .collect();
+        let tabled = Vessel {
+            shape: LesionShape::Table(table),
+            ..cosine.clone()
+        };
+        let g = GradedSpec::default();
+        for v in [&cosine, &tabled] {
+            let z = g.axial_vertices(v);
+            let (k, h) = z
+                .windows(2)
+                .enumerate()
+                .map(|(k, w)| (k, w[1] - w[0]))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            let d = v.diameter();
+            assert!((h - d / 40.0).abs() < 0.05 * d / 40.0, "{h}");
+            let zc = v.lesion_centre();
+            let near = z.iter().any(|&x| (x - zc).abs() < 0.5 * d);
+            assert!(near && (z[k] - zc).abs() < 1.5 * d, "{} vs {zc}", z[k]);
+        }
+    }
+
     /// Level 2 reproduces the reference mesh counts (12 576 triangles, 262 × 24 cells, from the
     /// reference summary.json) and the wall nodes lie on R(z).
     #[test]
