@@ -144,7 +144,7 @@ pub struct FlowInput {
     pub cycles: u32,
     /// Time steps per cycle (default 200).
     pub steps_per_cycle: u32,
-    /// Harmonics of the Womersley inlet (default 40).
+    /// Harmonics of the Womersley inlet (default 16).
     pub harmonics: u32,
 }
 

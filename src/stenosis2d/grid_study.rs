@@ -91,28 +91,28 @@ pub enum GridStudyError {
 /// Richardson extrapolation of `f` (coarse to fine, three values) with refinement ratio `r`.
 pub fn richardson(f: [f64; 3], r: f64) -> Extrapolation {
     let (d21, d32) = (f[1] - f[0], f[2] - f[1]);
-    let observed = if d32 == 0.0 {
-        Some(f64::INFINITY)
-    } else {
-        let q = d21 / d32;
-        (q > 0.0).then(|| q.ln() / r.ln())
-    };
-    match observed {
-        Some(p) if p.is_infinite() => Extrapolation {
+    if d32 == 0.0 {
+        // the finest two agree: converged
+        return Extrapolation {
             value: f[2],
-            order: p,
+            order: f64::INFINITY,
             observed: true,
-        },
-        Some(p) if (ORDER_RANGE.0..=ORDER_RANGE.1).contains(&p) => Extrapolation {
+        };
+    }
+    let q = d21 / d32;
+    let p = q.ln() / r.ln();
+    if q > 0.0 && (ORDER_RANGE.0..=ORDER_RANGE.1).contains(&p) {
+        Extrapolation {
             value: f[2] + d32 / (r.powf(p) - 1.0),
             order: p,
             observed: true,
-        },
-        _ => Extrapolation {
+        }
+    } else {
+        Extrapolation {
             value: f[2] + d32 / (r.powf(FORMAL_ORDER) - 1.0),
             order: FORMAL_ORDER,
             observed: false,
-        },
+        }
     }
 }
 

@@ -151,14 +151,6 @@ impl MeshSpec {
         MeshSpec::Uniform(UniformSpec::level(level))
     }
 
-    /// The default graded layout at `refinement` (1: the default resolution).
-    pub fn graded(refinement: f64) -> MeshSpec {
-        MeshSpec::Graded(GradedSpec {
-            refinement,
-            ..GradedSpec::default()
-        })
-    }
-
     /// Checks every field that does not depend on the vessel.
     pub fn validate(&self) -> Result<(), MeshError> {
         match self {
@@ -179,14 +171,6 @@ impl MeshSpec {
                 radial_cells: ((u.radial_cells as f64 * factor).round() as u32).max(2),
                 ..u
             }),
-        }
-    }
-
-    /// The radial cells.
-    pub fn radial_cells(&self) -> u32 {
-        match self {
-            MeshSpec::Graded(g) => ((g.radial_cells as f64 * g.refinement).round() as u32).max(2),
-            MeshSpec::Uniform(u) => u.radial_cells,
         }
     }
 }
@@ -275,8 +259,9 @@ impl GradedSpec {
         h
     }
 
-    /// The target axial cell size h(z) [m] before `refinement`.
-    fn cell_size(&self, vessel: &Vessel, z: f64) -> f64 {
+    /// The target axial cell size h(z) [m] before `refinement`, its vessel-dependent constants
+    /// (the lesion span, the lesion, jet and largest cells) computed once.
+    fn cell_size(&self, vessel: &Vessel) -> impl Fn(f64) -> f64 {
         let d = vessel.diameter();
         let (a, b) = GradedSpec::lesion_span(vessel);
         let h0 = self.lesion_cell(vessel);
@@ -284,14 +269,16 @@ impl GradedSpec {
         let hjet = (d / self.jet_cells_per_d).min(hmax).max(h0);
         let rate = self.growth - 1.0;
         let zjet = b + self.jet_d * d;
-        if z < a {
-            (h0 + rate * (a - z)).min(hmax)
-        } else if z <= b {
-            h0
-        } else if z <= zjet {
-            (h0 + rate * (z - b)).min(hjet)
-        } else {
-            ((h0 + rate * (z - b)).min(hjet) + rate * (z - zjet)).min(hmax)
+        move |z| {
+            if z < a {
+                (h0 + rate * (a - z)).min(hmax)
+            } else if z <= b {
+                h0
+            } else if z <= zjet {
+                (h0 + rate * (z - b)).min(hjet)
+            } else {
+                ((h0 + rate * (z - b)).min(hjet) + rate * (z - zjet)).min(hmax)
+            }
         }
     }
 
@@ -302,10 +289,11 @@ impl GradedSpec {
         let m = 20_000;
         let dz = l / m as f64;
         // cumulative ∫ dz/h, trapezoidal on a fine sampling
+        let h = self.cell_size(vessel);
         let mut cum = vec![0.0; m + 1];
-        let mut prev = 1.0 / self.cell_size(vessel, 0.0);
+        let mut prev = 1.0 / h(0.0);
         for k in 1..=m {
-            let w = 1.0 / self.cell_size(vessel, k as f64 * dz);
+            let w = 1.0 / h(k as f64 * dz);
             cum[k] = cum[k - 1] + 0.5 * (prev + w) * dz;
             prev = w;
         }

@@ -87,6 +87,12 @@ pub struct LesionModel {
     probe: Vec<(usize, [f64; 3], f64)>,
 }
 
+/// The throat Reynolds number 4ρ|q|/(π D_t μ) of flow `q` [m³/s] through a throat of radius
+/// `r_throat` [m] (D_t = 2 r_throat) for density `density` and viscosity `mu`.
+pub fn throat_reynolds(density: f64, q: f64, r_throat: f64, mu: f64) -> f64 {
+    4.0 * density * q.abs() / (std::f64::consts::PI * 2.0 * r_throat * mu)
+}
+
 impl LesionModel {
     /// Sets up the problem. `probe_z` [m] from the inlet is clamped into the vessel.
     pub fn new(
@@ -178,8 +184,7 @@ impl LesionModel {
             .wall_nodes()
             .map(|n| self.mesh.nodes[n][0])
             .fold(f64::INFINITY, f64::min);
-        4.0 * self.phys.density * q.abs()
-            / (std::f64::consts::PI * 2.0 * r_t * self.phys.rheology.mu_reference())
+        throat_reynolds(self.phys.density, q, r_t, self.phys.rheology.mu_reference())
     }
 
     /// A state at time `t` with zero velocity and pressure.

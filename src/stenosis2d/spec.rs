@@ -11,7 +11,7 @@
 use super::assembly::Physics;
 use super::geometry::{GeometryError, LesionShape, SeverityKind, Vessel};
 use super::mesh::{Mesh, MeshError, MeshSpec};
-use super::model::{InletProfile, LesionModel};
+use super::model::{throat_reynolds, InletProfile, LesionModel};
 use super::rheology::{Rheology, RheologyError};
 use super::solver::NewtonParams;
 use super::waveform::{Waveform, WaveformError};
@@ -175,7 +175,7 @@ impl LesionSpec {
         let r_t = (0..=n)
             .map(|k| self.vessel.wall_radius(l * k as f64 / n as f64))
             .fold(f64::INFINITY, f64::min);
-        4.0 * self.density * q / (std::f64::consts::PI * 2.0 * r_t * self.rheology.mu_reference())
+        throat_reynolds(self.density, q, r_t, self.rheology.mu_reference())
     }
 
     /// Checks every field; the error names the field and the broken constraint.

@@ -5,7 +5,7 @@ use crate::common::{command, read_json, tmp_dir};
 use std::path::Path;
 
 /// Writes `case` into `dir/case.toml` and runs `hemocosim -q local2d` on it, output in `dir/out`.
-fn run(dir: &Path, case: &str, extra: &[&str]) -> std::process::Output {
+pub(super) fn run(dir: &Path, case: &str, extra: &[&str]) -> std::process::Output {
     std::fs::write(dir.join("case.toml"), case).unwrap();
     command()
         .arg("-q")

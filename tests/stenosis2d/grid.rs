@@ -3,7 +3,8 @@
 //! resolution against Richardson extrapolation (`#[ignore]`d, slow:
 //! `cargo test --test stenosis2d -- --ignored grid::`).
 
-use crate::common::{command, tmp_dir};
+use super::cli::run;
+use crate::common::tmp_dir;
 use hemocosim::stenosis2d::grid_study::{self, REFINEMENTS};
 use hemocosim::stenosis2d::{
     Case, CaseFile, GradedSpec, LesionShape, Mesh, MeshSpec, RunError, SeverityKind, Vessel,
@@ -99,19 +100,12 @@ fn bad_mesh_settings_name_the_field() {
 #[test]
 fn absurd_flow_is_refused_up_front() {
     let dir = tmp_dir("absurd-flow");
-    std::fs::write(
-        dir.join("case.toml"),
-        "[lesion]\nseverity_kind = \"area\"\n[flow]\nflow_ml_s = 1e9\n",
-    )
-    .unwrap();
     let t0 = std::time::Instant::now();
-    let out = command()
-        .args(["-q", "local2d"])
-        .arg(dir.join("case.toml"))
-        .arg("--out")
-        .arg(dir.join("out"))
-        .output()
-        .unwrap();
+    let out = run(
+        &dir,
+        "[lesion]\nseverity_kind = \"area\"\n[flow]\nflow_ml_s = 1e9\n",
+        &[],
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(
@@ -145,19 +139,11 @@ fn recirculation_reaching_the_outlet_is_refused() {
 #[test]
 fn grid_study_extrapolates_a_converging_case() {
     let dir = tmp_dir("grid-study");
-    std::fs::write(
-        dir.join("case.toml"),
+    let out = run(
+        &dir,
         "[vessel]\nupstream_d = 3.0\ndownstream_d = 8.0\n[lesion]\nseverity_kind = \"area\"\n[flow]\nflow_ml_s = 1.0\n[output]\nvtk = false\n",
-    )
-    .unwrap();
-    let out = command()
-        .args(["-q", "local2d"])
-        .arg(dir.join("case.toml"))
-        .arg("--out")
-        .arg(dir.join("out"))
-        .args(["--grid-study", "--refinements", "0.5,0.75,1.125"])
-        .output()
-        .unwrap();
+        &["--grid-study", "--refinements", "0.5,0.75,1.125"],
+    );
     assert!(
         out.status.success(),
         "{}",
