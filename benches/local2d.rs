@@ -8,7 +8,10 @@
 //!
 //! Environment: `LOCAL2D_LEVEL` (the uniform layout at this level; default: the graded
 //! default resolution), `LOCAL2D_STEPS` (steps per cycle,
-//! default 100), `LOCAL2D_THREADS` (LU threads, default 1), `LOCAL2D_SKIP` (comma list of 1,2,3,4).
+//! default 100), `LOCAL2D_THREADS` (LU threads, default 1), `LOCAL2D_ANDERSON` (the Newton
+//! Anderson depth, default the solver's; 0 = plain modified Newton), `LOCAL2D_REFACTOR`,
+//! `LOCAL2D_STEP_TOL` (the refactor ratio and time-step tolerance), `LOCAL2D_SKIP` (comma list
+//! of 1,2,3,4).
 
 use hemocosim::stenosis2d::assembly::Physics;
 use hemocosim::stenosis2d::*;
@@ -20,6 +23,17 @@ fn env<T: std::str::FromStr>(k: &str, d: T) -> T {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(d)
+}
+
+/// The Newton controls of `base`, overridden by `LOCAL2D_ANDERSON` (Anderson depth),
+/// `LOCAL2D_REFACTOR` (refactor ratio) and `LOCAL2D_STEP_TOL` (time-step tolerance).
+fn newton(base: NewtonParams) -> NewtonParams {
+    NewtonParams {
+        anderson_depth: env("LOCAL2D_ANDERSON", base.anderson_depth),
+        refactor_ratio: env("LOCAL2D_REFACTOR", base.refactor_ratio),
+        step_tol: env("LOCAL2D_STEP_TOL", base.step_tol),
+        ..base
+    }
 }
 
 fn peak_rss_mb() -> f64 {
@@ -61,7 +75,7 @@ fn steady(name: &str, text: &str, par: faer::Par) {
         .unwrap();
     let t0 = Instant::now();
     let model = case.spec.model(&case.spec.mesh).unwrap();
-    let mut solver = LesionSolver::new(&model, 0.0, case.spec.newton, par).unwrap();
+    let mut solver = LesionSolver::new(&model, 0.0, newton(case.spec.newton), par).unwrap();
     let (_, stats) = solver.solve_steady(&model, 2e-6, 0.0, 0.0).unwrap();
     let wall = t0.elapsed().as_secs_f64();
     let f = format!(
@@ -124,7 +138,8 @@ fn main() {
             backflow_beta: 1.0,
         };
         let model = LesionModel::new(v, mesh, phys, InletProfile::Parabolic, 13.0);
-        let mut solver = LesionSolver::new(&model, 0.0, NewtonParams::default(), par).unwrap();
+        let mut solver =
+            LesionSolver::new(&model, 0.0, newton(NewtonParams::default()), par).unwrap();
         let (_, stats) = solver
             .solve_steady(&model, std::f64::consts::PI * 0.25, 0.0, 0.0)
             .unwrap();
@@ -161,12 +176,13 @@ fn main() {
         let case = CaseFile::parse(&text).unwrap().validate(&dir).unwrap();
         let model = case.spec.model(&case.spec.mesh).unwrap();
         let mut solver =
-            LesionSolver::new(&model, 0.8 / steps as f64, case.spec.newton, par).unwrap();
+            LesionSolver::new(&model, 0.8 / steps as f64, newton(case.spec.newton), par).unwrap();
         let (mut state, s0) = solver
             .solve_steady(&model, 1.5e-6 * 1.2, 12000.0, 0.0)
             .unwrap();
         let t0 = Instant::now();
         let (mut it, mut fac) = (0u64, 0u64);
+        let mut per_step = [0u32; 26];
         let wave = case.spec.flow.clone();
         for k in 1..=steps {
             let t = k as f64 * 0.8 / steps as f64;
@@ -176,6 +192,7 @@ fn main() {
             };
             let rep = solver.step(&model, &mut state, q, p).unwrap();
             it += rep.stats.iterations as u64;
+            per_step[(rep.stats.iterations as usize).min(25)] += 1;
             fac += rep.stats.factorizations as u64;
         }
         let wall = t0.elapsed().as_secs_f64();
@@ -191,6 +208,13 @@ fn main() {
             &f,
             wall,
         );
+        let hist: Vec<String> = per_step
+            .iter()
+            .enumerate()
+            .filter(|(_, &c)| c > 0)
+            .map(|(k, c)| format!("{k}: {c}"))
+            .collect();
+        println!("  steps by Newton iterations: {}", hist.join(", "));
         let _ = std::fs::remove_dir_all(&dir);
     }
     if !skip.contains('4') {

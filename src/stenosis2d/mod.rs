@@ -34,6 +34,7 @@ pub mod case;
 pub mod file;
 pub mod geometry;
 pub mod grid_study;
+pub mod lu;
 pub mod mesh;
 pub mod model;
 pub mod output;

@@ -5,22 +5,23 @@
 //! `clone` of the state and a restore is `clone_from` (no allocation).
 //!
 //! Steady solves (`LesionSolver::solve_steady`): Newton with continuation in the flow rate from
-//! Stokes flow, the continuation step growing after easy solves and shrinking after failed ones.
+//! Stokes flow, the continuation step growing after easy solves and shrinking after failed ones;
+//! exact Newton down to a relative update of [`STEADY_EXACT_UPDATE`], then the factorisation
+//! kept and the iteration Anderson-accelerated.
 //!
 //! Stages of a pulsatile step (`LesionSolver::step`): set the inlet profile for Q and the
 //! outlet traction for P_out → BDF2 history (BDF1 on the first step) → Newton iterations, each
 //! an assembly into the fixed pattern and an LU solve; the numeric factorisation is kept
-//! between iterations and steps (modified Newton) while the contraction stays below
+//! between iterations and steps (modified Newton, Anderson-accelerated over the last
+//! `anderson_depth` corrections of one factorisation) while the contraction stays below
 //! `refactor_ratio` → if that fails, again from the old state with a fresh Jacobian, and last
 //! exact Newton with a line search → outputs (ΔP, probe, WSS) and ∂ΔP/∂Q by one extra solve with
 //! the current factorisation.
 
 use super::assembly::TimeTerm;
+use super::lu::{Ordering, SparseLu};
 use super::model::{LesionModel, LesionState, Outputs};
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu, SymbolicLu};
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
-use faer::{Conj, MatMut, Par};
+use faer::Par;
 
 /// Steady continuation steps: an attempt whose relative update is still above
 /// [`STALL_UPDATE`] after this many exact Newton iterations is abandoned and the step shortened
@@ -36,7 +37,13 @@ pub const STALL_UPDATE: f64 = 0.3;
 /// failed attempt costs [`STALL_ITERATIONS`] factorisations).
 pub const FIRST_STEP_REYNOLDS: f64 = 600.0;
 
-/// Steady solves: past exact Newton (update ≤ 1e-4), refactor when an update shrinks by less
+/// Steady solves: exact Newton while the relative update is larger than this; below it the
+/// factorisation is kept and the iteration Anderson-accelerated (1e-4 → 1e-2 took 8 → 7, 15 →
+/// 12 and 21 → 17 factorisations on the coronary, Varghese and irregular 70 % diameter
+/// benchmark cases; 1e-1 saved one more on two of them for 10–40 % more iterations).
+pub const STEADY_EXACT_UPDATE: f64 = 1e-2;
+
+/// Steady solves: past exact Newton (update ≤ [`STEADY_EXACT_UPDATE`]), refactor when an update shrinks by less
 /// than this factor (a steady solve is done once; a slow linear tail costs more than a
 /// factorisation: 0.7 took 19 iterations where this takes 10 on the irregular 70 % area lesion).
 pub const STEADY_REFACTOR_RATIO: f64 = 0.25;
@@ -63,7 +70,15 @@ pub struct NewtonParams {
     /// far larger, so this can be looser than `tol`; default 1e-6: 1e-7 → 1e-6 took 20 %
     /// fewer iterations and moved the cycle's mean ΔP by 6e-10 relative).
     pub step_tol: f64,
+    /// Anderson acceleration of the modified-Newton iteration: the number of previous
+    /// corrections mixed in (0 = plain modified Newton, at most [`MAX_ANDERSON_DEPTH`];
+    /// default 4: on the benchmark's pulsatile coronary cycle 0 → 4 took 534 → 496 iterations
+    /// and 39 → 28 factorisations, wall 14.9 → 12.4 s; 8 was no better).
+    pub anderson_depth: u32,
 }
+
+/// The largest [`NewtonParams::anderson_depth`].
+pub const MAX_ANDERSON_DEPTH: u32 = 8;
 
 impl Default for NewtonParams {
     fn default() -> Self {
@@ -74,6 +89,7 @@ impl Default for NewtonParams {
             first_continuation_step: 1.0,
             refactor_ratio: 0.7,
             step_tol: 1e-6,
+            anderson_depth: 4,
         }
     }
 }
@@ -147,12 +163,10 @@ pub struct LesionSolver {
     pub newton: NewtonParams,
     /// Time step [s] of pulsatile runs.
     pub dt: f64,
-    symbolic: SymbolicLu<usize>,
-    numeric: NumericLu<usize, f64>,
+    /// The LU of the Jacobian (COLAMD ordering: `benches/lu_ordering.rs` measures the others).
+    lu: SparseLu,
     factored: bool,
     factored_a0: f64,
-    buf: MemBuffer,
-    par: Par,
     jac: Vec<f64>,
     res: Vec<f64>,
     dx: Vec<f64>,
@@ -163,6 +177,7 @@ pub struct LesionSolver {
     trial_res: Vec<f64>,
     sens: Vec<f64>,
     dp_weights: Vec<f64>,
+    anderson: Anderson,
     /// Cumulated time in assembly [s].
     pub time_assembly: f64,
     /// Cumulated time in numeric factorisation [s].
@@ -193,26 +208,13 @@ impl LesionSolver {
     ) -> Result<LesionSolver, SolveError> {
         let p = &model.asm.pattern;
         let t0 = std::time::Instant::now();
-        let sym = SymbolicSparseColMatRef::new_checked(p.n, p.n, &p.col_ptr, None, &p.row_idx);
-        // the automatic choice picks the simplicial variant for these mixed systems, which is
-        // 2-3x slower than the supernodal one here
-        let params = faer::sparse::linalg::lu::LuSymbolicParams {
-            supernodal_flop_ratio_threshold:
-                faer::sparse::linalg::SupernodalThreshold::FORCE_SUPERNODAL,
-            ..Default::default()
-        };
-        let symbolic = factorize_symbolic_lu(sym, params).map_err(|e| SolveError::Linear {
-            t: 0.0,
-            what: format!("symbolic LU: {e:?}"),
+        let lu = SparseLu::new(&p.col_ptr, &p.row_idx, &Ordering::Colamd, par).map_err(|e| {
+            SolveError::Linear {
+                t: 0.0,
+                what: format!("symbolic LU: {e}"),
+            }
         })?;
         let time_symbolic = t0.elapsed().as_secs_f64();
-        let req = symbolic
-            .factorize_numeric_lu_scratch::<f64>(par, Default::default())
-            .or(symbolic.solve_in_place_scratch::<f64>(1, par));
-        let buf = MemBuffer::try_new(req).map_err(|_| SolveError::Linear {
-            t: 0.0,
-            what: "out of memory".into(),
-        })?;
         let n = p.n;
         let mut dp_weights = vec![0.0; n];
         model
@@ -224,12 +226,9 @@ impl LesionSolver {
         Ok(LesionSolver {
             newton,
             dt,
-            symbolic,
-            numeric: NumericLu::new(),
+            lu,
             factored: false,
             factored_a0: f64::NAN,
-            buf,
-            par,
             jac: vec![0.0; p.nnz()],
             res: vec![0.0; n],
             dx: vec![0.0; n],
@@ -239,6 +238,11 @@ impl LesionSolver {
             trial_res: vec![0.0; n],
             sens: vec![0.0; n],
             dp_weights,
+            anderson: Anderson::new(
+                newton.anderson_depth as usize,
+                n,
+                2 * model.mesh.nodes.len(),
+            ),
             time_assembly: 0.0,
             time_factor: 0.0,
             time_solve: 0.0,
@@ -246,23 +250,13 @@ impl LesionSolver {
         })
     }
 
-    fn factor(&mut self, model: &LesionModel, t: f64) -> Result<(), SolveError> {
+    fn factor(&mut self, t: f64) -> Result<(), SolveError> {
         let t0 = std::time::Instant::now();
-        let p = &model.asm.pattern;
-        let sym = SymbolicSparseColMatRef::new_checked(p.n, p.n, &p.col_ptr, None, &p.row_idx);
-        let mat = SparseColMatRef::new(sym, &self.jac);
-        self.symbolic
-            .factorize_numeric_lu(
-                &mut self.numeric,
-                mat,
-                self.par,
-                MemStack::new(&mut self.buf),
-                Default::default(),
-            )
-            .map_err(|e| SolveError::Linear {
-                t,
-                what: format!("numeric LU: {e:?}"),
-            })?;
+        self.factored = false;
+        self.lu.factor(&self.jac).map_err(|e| SolveError::Linear {
+            t,
+            what: e.to_string(),
+        })?;
         self.factored = true;
         self.time_factor += t0.elapsed().as_secs_f64();
         Ok(())
@@ -270,14 +264,7 @@ impl LesionSolver {
 
     fn solve_in_place(&mut self, rhs: &mut [f64]) {
         let t0 = std::time::Instant::now();
-        let n = rhs.len();
-        let lu = LuRef::new_unchecked(&self.symbolic, &self.numeric);
-        lu.solve_in_place_with_conj(
-            Conj::No,
-            MatMut::from_column_major_slice_mut(rhs, n, 1),
-            self.par,
-            MemStack::new(&mut self.buf),
-        );
+        self.lu.solve_in_place(rhs);
         self.time_solve += t0.elapsed().as_secs_f64();
     }
 
@@ -300,30 +287,43 @@ impl LesionSolver {
         let mut stats = SolveStats::default();
         let mut need_jac = force_jac || !self.factored || self.factored_a0 != a0;
         let mut prev_update = f64::INFINITY;
+        let depth = self.newton.anderson_depth as usize;
+        if self.anderson.depth != depth {
+            self.anderson = Anderson::new(depth, x.len(), nvel);
+        }
+        self.anderson.reset();
         for it in 1..=self.newton.max_iter {
             let with_jac = need_jac;
             self.assemble_system(model, x, p_out, a0, with_jac);
             if with_jac {
-                self.factor(model, t)?;
+                self.factor(t)?;
                 self.factored_a0 = a0;
                 stats.factorizations += 1;
+                // a new fixed-point map: the old corrections do not belong to it
+                self.anderson.reset();
             }
             let dx = self.newton_direction();
             let mut umax: f64 = 0.0;
             let mut dmax: f64 = 0.0;
             let mut finite = true;
             for i in 0..nvel {
-                x[i] += dx[i];
-                umax = umax.max(x[i].abs());
+                umax = umax.max((x[i] + dx[i]).abs());
                 dmax = dmax.max(dx[i].abs());
-                finite &= x[i].is_finite();
             }
-            for i in nvel..x.len() {
-                x[i] += dx[i];
-                finite &= x[i].is_finite();
+            let update = if umax > 0.0 { dmax / umax } else { dmax };
+            if update <= self.update_tolerance(a0) || with_jac {
+                // converged, or an exact Newton step: taken as it is
+                self.anderson.record(x, &dx);
+                for (xi, d) in x.iter_mut().zip(&dx) {
+                    *xi += d;
+                }
+            } else {
+                self.anderson.mix(x, &dx);
+            }
+            for xi in x.iter() {
+                finite &= xi.is_finite();
             }
             self.dx = dx;
-            let update = if umax > 0.0 { dmax / umax } else { dmax };
             stats.iterations = it;
             stats.residual = update;
             tracing::trace!(it, with_jac, update, "newton");
@@ -356,7 +356,8 @@ impl LesionSolver {
             } else {
                 self.newton.refactor_ratio
             };
-            need_jac = (full_newton && update > 1e-4) || update > ratio * prev_update;
+            need_jac =
+                (full_newton && update > STEADY_EXACT_UPDATE) || update > ratio * prev_update;
             prev_update = update;
         }
         Err(SolveError::Diverged {
@@ -464,7 +465,7 @@ impl LesionSolver {
         for it in 1..=4 * self.newton.max_iter {
             self.assemble_system(model, x, p_out, a0, true);
             let r0 = self.res.iter().fold(0.0f64, |m, r| m.max(r.abs()));
-            self.factor(model, t)?;
+            self.factor(t)?;
             self.factored_a0 = a0;
             stats.factorizations += 1;
             let dx = self.newton_direction();
@@ -665,6 +666,12 @@ impl LesionSolver {
         })
     }
 
+    /// The values of the last assembled Jacobian (Dirichlet rows set to identity), in the
+    /// model's pattern (`model.asm.pattern`).
+    pub fn jacobian(&self) -> &[f64] {
+        &self.jac
+    }
+
     /// ∂ΔP/∂Q [Pa·s/m³] at the last solved state, from the current factorisation (exact at a
     /// steady solve, the modified-Newton Jacobian of the last factorisation in a pulsatile run).
     pub fn ddp_dq(&mut self, model: &LesionModel) -> f64 {
@@ -701,5 +708,200 @@ impl StepReport {
             wss_max_pa: self.outputs.wss_max,
             residual: self.stats.residual,
         }
+    }
+}
+
+/// Anderson acceleration (type II, depth m) of the modified-Newton fixed point
+/// x ↦ x + f(x), f = −J₀⁻¹ r(x) with a held factorisation J₀: the next iterate is
+/// x + f − Σ γᵢ (Δxᵢ + Δfᵢ), γ minimising |f − Σ γᵢ Δfᵢ| over the velocity dofs (the
+/// pressures, in other units, follow the velocities), from the last m differences of iterates
+/// Δx and corrections Δf. Buffers are allocated once.
+#[derive(Debug, Clone)]
+struct Anderson {
+    depth: usize,
+    nvel: usize,
+    /// Ring of Δx and Δf, `len` valid entries, the newest at `head − 1`.
+    dx: Vec<Vec<f64>>,
+    df: Vec<Vec<f64>>,
+    len: usize,
+    head: usize,
+    x_prev: Vec<f64>,
+    f_prev: Vec<f64>,
+    has_prev: bool,
+}
+
+impl Anderson {
+    fn new(depth: usize, n: usize, nvel: usize) -> Anderson {
+        let prev = if depth > 0 { n } else { 0 };
+        Anderson {
+            depth,
+            nvel,
+            dx: vec![vec![0.0; n]; depth],
+            df: vec![vec![0.0; n]; depth],
+            len: 0,
+            head: 0,
+            x_prev: vec![0.0; prev],
+            f_prev: vec![0.0; prev],
+            has_prev: false,
+        }
+    }
+
+    fn reset(&mut self) {
+        self.len = 0;
+        self.head = 0;
+        self.has_prev = false;
+    }
+
+    /// Records the iterate `x` and its correction `f` (the differences to the previous pair
+    /// join the history).
+    fn record(&mut self, x: &[f64], f: &[f64]) {
+        if self.depth == 0 {
+            return;
+        }
+        if self.has_prev {
+            let k = self.head;
+            for i in 0..x.len() {
+                self.dx[k][i] = x[i] - self.x_prev[i];
+                self.df[k][i] = f[i] - self.f_prev[i];
+            }
+            self.head = (self.head + 1) % self.depth;
+            self.len = (self.len + 1).min(self.depth);
+        }
+        self.x_prev.copy_from_slice(x);
+        self.f_prev.copy_from_slice(f);
+        self.has_prev = true;
+    }
+
+    /// Records (`x`, `f`) and moves `x` to the accelerated iterate (x + f without a history,
+    /// or when the least-squares problem is singular).
+    fn mix(&mut self, x: &mut [f64], f: &[f64]) {
+        self.record(x, f);
+        let m = self.len;
+        let mut gamma = [0.0; MAX_ANDERSON_DEPTH as usize];
+        if m == 0 || !self.least_squares(f, &mut gamma[..m]) {
+            for (xi, d) in x.iter_mut().zip(f) {
+                *xi += d;
+            }
+            return;
+        }
+        for i in 0..x.len() {
+            let mut v = x[i] + f[i];
+            for (k, g) in gamma[..m].iter().enumerate() {
+                v -= g * (self.dx[k][i] + self.df[k][i]);
+            }
+            x[i] = v;
+        }
+    }
+
+    /// γ minimising |f − ΔF γ| over the velocity dofs, by the normal equations with a
+    /// relative Tikhonov term; false if they are singular.
+    fn least_squares(&self, f: &[f64], gamma: &mut [f64]) -> bool {
+        const M: usize = MAX_ANDERSON_DEPTH as usize;
+        let m = gamma.len();
+        let mut g = [[0.0f64; M + 1]; M];
+        let nv = self.nvel;
+        for a in 0..m {
+            for b in a..m {
+                let v: f64 = self.df[a][..nv]
+                    .iter()
+                    .zip(&self.df[b][..nv])
+                    .map(|(p, q)| p * q)
+                    .sum();
+                g[a][b] = v;
+                g[b][a] = v;
+            }
+            g[a][m] = self.df[a][..nv]
+                .iter()
+                .zip(&f[..nv])
+                .map(|(p, q)| p * q)
+                .sum();
+        }
+        let trace: f64 = (0..m).map(|a| g[a][a]).sum();
+        if !(trace > 0.0 && trace.is_finite()) {
+            return false;
+        }
+        for a in 0..m {
+            g[a][a] += 1e-12 * trace;
+        }
+        // Gaussian elimination with partial pivoting on [G | b]
+        for c in 0..m {
+            let p = (c..m)
+                .max_by(|&i, &j| g[i][c].abs().total_cmp(&g[j][c].abs()))
+                .unwrap_or(c);
+            if !(g[p][c].abs() > 1e-14 * trace) {
+                return false;
+            }
+            g.swap(c, p);
+            for r in c + 1..m {
+                let l = g[r][c] / g[c][c];
+                for k in c..=m {
+                    g[r][k] -= l * g[c][k];
+                }
+            }
+        }
+        for c in (0..m).rev() {
+            let mut v = g[c][m];
+            for k in c + 1..m {
+                v -= g[c][k] * gamma[k];
+            }
+            gamma[c] = v / g[c][c];
+        }
+        gamma.iter().all(|v| v.is_finite())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Runs the fixed point x = M x + b (M symmetric tridiagonal, diagonal 0.55 and 0.2 off
+    /// it: a contraction of spectral radius ≈ 0.95; the correction f(x) = M x + b − x) from 0
+    /// to max|f| ≤ 1e-10, with Anderson at `depth`; returns the iterations and the largest
+    /// relative error against the x* that b was made from (b = x* − M x*).
+    fn iterate(depth: usize) -> (usize, f64) {
+        let n = 40;
+        let m_times = |x: &[f64], out: &mut [f64]| {
+            for i in 0..n {
+                let l = if i > 0 { x[i - 1] } else { 0.0 };
+                let r = if i + 1 < n { x[i + 1] } else { 0.0 };
+                out[i] = 0.55 * x[i] + 0.2 * (l + r);
+            }
+        };
+        let exact: Vec<f64> = (0..n).map(|i| 1.0 + (0.3 * i as f64).sin()).collect();
+        let mut b = vec![0.0; n];
+        m_times(&exact, &mut b);
+        for i in 0..n {
+            b[i] = exact[i] - b[i];
+        }
+        let mut aa = Anderson::new(depth, n, n);
+        let mut x = vec![0.0; n];
+        let mut f = vec![0.0; n];
+        for it in 1..=5000 {
+            m_times(&x, &mut f);
+            for i in 0..n {
+                f[i] += b[i] - x[i];
+            }
+            if f.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= 1e-10 {
+                let err = x
+                    .iter()
+                    .zip(&exact)
+                    .fold(0.0f64, |m, (a, e)| m.max((a - e).abs() / e.abs()));
+                return (it, err);
+            }
+            aa.mix(&mut x, &f);
+        }
+        (usize::MAX, f64::INFINITY)
+    }
+
+    /// Anderson acceleration on a linear contraction (exact answer by substitution): it
+    /// converges to the same fixed point as the plain iteration, in far fewer iterations.
+    #[test]
+    fn anderson_reaches_the_fixed_point_faster() {
+        let (plain, e0) = iterate(0);
+        let (accel, e4) = iterate(4);
+        assert!(e0 < 1e-6 && e4 < 1e-6, "errors {e0:e} {e4:e}");
+        assert!(plain > 200, "plain iteration took {plain}");
+        // measured: 388 plain, 93 with depth 4
+        assert!(accel * 3 < plain, "Anderson took {accel}, plain {plain}");
     }
 }

@@ -247,6 +247,13 @@ impl LesionSpec {
         if !(n.step_tol > 0.0 && n.step_tol.is_finite()) {
             return Err(field("newton.step_tol", "positive", n.step_tol));
         }
+        if n.anderson_depth > super::solver::MAX_ANDERSON_DEPTH {
+            return Err(field(
+                "newton.anderson_depth",
+                "in [0, 8]",
+                n.anderson_depth,
+            ));
+        }
         if !(self.backflow_beta >= 0.0 && self.backflow_beta <= 10.0) {
             return Err(field(
                 "solver.backflow_beta",
@@ -362,6 +369,9 @@ mod tests {
         let mut s = d();
         s.newton.refactor_ratio = 1.0;
         assert_eq!(name(s), "newton.refactor_ratio");
+        let mut s = d();
+        s.newton.anderson_depth = 9;
+        assert_eq!(name(s), "newton.anderson_depth");
         assert_eq!(name(LesionSpec { threads: 0, ..d() }), "solver.threads");
         assert_eq!(
             name(LesionSpec {
