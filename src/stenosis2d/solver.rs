@@ -672,8 +672,10 @@ impl LesionSolver {
         &self.jac
     }
 
-    /// ∂ΔP/∂Q [Pa·s/m³] at the last solved state, from the current factorisation (exact at a
-    /// steady solve, the modified-Newton Jacobian of the last factorisation in a pulsatile run).
+    /// ∂ΔP/∂Q [Pa·s/m³] at the last solved state, from the current factorisation: the
+    /// Jacobian of the last exact Newton iterate (after a steady solve within a relative update
+    /// of [`STEADY_EXACT_UPDATE`] of the solution: 1e-4 → 1e-2 moved the steady example's
+    /// ∂ΔP/∂Q by 9e-6 relative), in a pulsatile run the modified-Newton Jacobian.
     pub fn ddp_dq(&mut self, model: &LesionModel) -> f64 {
         if !self.factored {
             return f64::NAN;
