@@ -183,6 +183,7 @@ fn main() {
         let t0 = Instant::now();
         let (mut it, mut fac) = (0u64, 0u64);
         let mut per_step = [0u32; 26];
+        let (mut dp_sum, mut dp_peak) = (0.0f64, f64::NEG_INFINITY);
         let wave = case.spec.flow.clone();
         for k in 1..=steps {
             let t = k as f64 * 0.8 / steps as f64;
@@ -193,6 +194,8 @@ fn main() {
             let rep = solver.step(&model, &mut state, q, p).unwrap();
             it += rep.stats.iterations as u64;
             per_step[(rep.stats.iterations as usize).min(25)] += 1;
+            dp_sum += rep.outputs.dp;
+            dp_peak = dp_peak.max(rep.outputs.dp);
             fac += rep.stats.factorizations as u64;
         }
         let wall = t0.elapsed().as_secs_f64();
@@ -215,6 +218,11 @@ fn main() {
             .map(|(k, c)| format!("{k}: {c}"))
             .collect();
         println!("  steps by Newton iterations: {}", hist.join(", "));
+        println!(
+            "  mean ΔP {:.9e} Pa, peak ΔP {:.9e} Pa",
+            dp_sum / steps as f64,
+            dp_peak
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
     if !skip.contains('4') {

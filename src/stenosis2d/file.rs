@@ -286,6 +286,9 @@ pub struct SolverInput {
     pub tol: f64,
     /// Newton iterations per solve (default 25).
     pub max_iter: u32,
+    /// Pulsatile steps: Newton tolerance on the relative velocity update (default
+    /// [`NewtonParams::default`]'s `step_tol`).
+    pub step_tol: f64,
     /// Backflow stabilisation β at the outlet (default 1).
     pub backflow_beta: f64,
     /// Threads of the sparse LU, ≥ 1 (default 1).
@@ -297,6 +300,7 @@ impl Default for SolverInput {
         SolverInput {
             tol: 1e-9,
             max_iter: 25,
+            step_tol: NewtonParams::default().step_tol,
             backflow_beta: 1.0,
             threads: 1,
         }
@@ -547,6 +551,7 @@ impl CaseFile {
             newton: NewtonParams {
                 tol: s.tol,
                 max_iter: s.max_iter,
+                step_tol: s.step_tol,
                 ..NewtonParams::default()
             },
             backflow_beta: s.backflow_beta,
@@ -748,6 +753,7 @@ mod tests {
             ("[mesh]\nradial_cells = 1", "mesh.radial_cells"),
             ("[solver]\ntol = 0.5", "solver.tol"),
             ("[solver]\nthreads = 0", "solver.threads"),
+            ("[solver]\nstep_tol = -1.0", "solver.step_tol"),
             ("[output]\nprobe_d = inf", "output.probe_d"),
         ] {
             let e = CaseFile::parse(text)

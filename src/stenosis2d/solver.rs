@@ -66,9 +66,12 @@ pub struct NewtonParams {
     /// took 65 → 45 factorisations per 100-step cycle for 494 → 571 iterations, 0.85 more
     /// iterations than it saved).
     pub refactor_ratio: f64,
-    /// Pulsatile steps: converged when max|δu| ≤ step_tol · max|u| (> 0; the BDF2 error is
-    /// far larger, so this can be looser than `tol`; default 1e-6: 1e-7 → 1e-6 took 20 %
-    /// fewer iterations and moved the cycle's mean ΔP by 6e-10 relative).
+    /// Pulsatile steps: converged when max|δu| ≤ step_tol · max|u| (> 0; the BDF2 and grid
+    /// errors are far larger, so this can be looser than `tol`; default 1e-4: on the
+    /// pulsatile example at the default resolution, against 1e-8, it moved the summary's
+    /// figures by ≤ 2.5e-7 relative (reattachment 2.1e-6), the ΔP series by 1.8e-6 and the
+    /// wall shear by 3.7e-5 of their largest values; the benchmark cycle takes 2.7 Newton
+    /// iterations per step, 5.0 at 1e-6 and 7.4 at 1e-8).
     pub step_tol: f64,
     /// Anderson acceleration of the modified-Newton iteration: the number of previous
     /// corrections mixed in (0 = plain modified Newton, at most [`MAX_ANDERSON_DEPTH`];
@@ -88,7 +91,7 @@ impl Default for NewtonParams {
             max_continuation: 40,
             first_continuation_step: 1.0,
             refactor_ratio: 0.7,
-            step_tol: 1e-6,
+            step_tol: 1e-4,
             anderson_depth: 4,
         }
     }

@@ -245,7 +245,7 @@ impl LesionSpec {
             ));
         }
         if !(n.step_tol > 0.0 && n.step_tol.is_finite()) {
-            return Err(field("newton.step_tol", "positive", n.step_tol));
+            return Err(field("solver.step_tol", "positive", n.step_tol));
         }
         if n.anderson_depth > super::solver::MAX_ANDERSON_DEPTH {
             return Err(field(
