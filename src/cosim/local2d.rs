@@ -49,6 +49,17 @@ pub struct Local2dReport {
     pub recirculation_at_outlet_steps: u64,
     /// The 2D outlet past the lesion centre / D.
     pub outlet_d: f64,
+    /// Newton iterations of the 2D steps (the steady start excluded).
+    pub newton_iterations: u64,
+    /// Numeric LU factorisations of the 2D steps.
+    pub factorizations: u64,
+    /// Time of the 2D solver in assembly, numeric LU and triangular solves [s] (the steady
+    /// start included).
+    pub time_assembly_s: f64,
+    /// See `time_assembly_s`.
+    pub time_factor_s: f64,
+    /// See `time_assembly_s`.
+    pub time_solve_s: f64,
 }
 
 impl Local2dReport {
@@ -113,6 +124,11 @@ fn serve<L: Link>(
             let v = &sim.model().vessel;
             (v.length() - v.lesion_centre()) / v.diameter()
         },
+        newton_iterations: 0,
+        factorizations: 0,
+        time_assembly_s: 0.0,
+        time_factor_s: 0.0,
+        time_solve_s: 0.0,
     };
     let mut started = false;
     let mut checkpoint = sim.checkpoint();
@@ -147,6 +163,10 @@ fn serve<L: Link>(
                 report.check_recirculation(&sim);
             }
             report.warn_recirculation();
+            let solver = sim.solver();
+            report.time_assembly_s = solver.time_assembly;
+            report.time_factor_s = solver.time_factor;
+            report.time_solve_s = solver.time_solve;
             let mut r = last;
             r.step = msg.step;
             r.iteration = msg.iteration;
@@ -197,6 +217,10 @@ fn serve<L: Link>(
                     .map_err(|source| CosimError::Solve2d { source })?,
             );
             report.solver_steps += 1;
+            if let Some(r) = &rep {
+                report.newton_iterations += u64::from(r.stats.iterations);
+                report.factorizations += u64::from(r.stats.factorizations);
+            }
         }
         last_end.copy_from_slice(&window.end);
         let rep = rep.expect("at least one 2D step per window");

@@ -1,7 +1,7 @@
 //! Building both models of a scenario: the 1D network with the coupled link, and the 2D lesion
 //! whose geometry matches the replaced piece of the 1D vessel.
 
-use super::scenario::{LesionGeometry, Scenario};
+use super::scenario::{LesionGeometry, MeshLayout, Scenario};
 use super::CosimError;
 use crate::network1d::lumped::YoungTsai;
 use crate::network1d::network::LinkSpec;
@@ -160,14 +160,19 @@ pub fn lesion_spec(
         field: "lesion.rheology",
         detail: format!("{:?} is no rheology", l.rheology),
     })?;
-    let mut uniform = UniformSpec::level(l.mesh_level);
-    if let Some(c) = l.cells_per_d {
-        uniform.cells_per_d = c;
-    }
-    if let Some(c) = l.radial_cells {
-        uniform.radial_cells = c;
-    }
-    let mesh = MeshSpec::Uniform(uniform);
+    let mesh = match l.mesh {
+        MeshLayout::Graded => MeshSpec::default(),
+        MeshLayout::Uniform => {
+            let mut uniform = UniformSpec::level(l.mesh_level);
+            if let Some(c) = l.cells_per_d {
+                uniform.cells_per_d = c;
+            }
+            if let Some(c) = l.radial_cells {
+                uniform.radial_cells = c;
+            }
+            MeshSpec::Uniform(uniform)
+        }
+    };
     let spec = LesionSpec {
         vessel: Vessel {
             radius,
@@ -208,4 +213,24 @@ pub fn lesion_simulation(s: &Scenario) -> Result<Simulation, CosimError> {
         .map_err(|e| CosimError::Case(e.into()))?;
     Simulation::new(model, s.lesion.dt_s, spec.newton, faer::Par::Seq)
         .map_err(|source| CosimError::Solve2d { source })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `[lesion] mesh = "graded"` gives the 2D side `local2d`'s default resolution; the
+    /// uniform layout keeps its level and overrides.
+    #[test]
+    fn the_scenario_chooses_the_2d_mesh_layout() {
+        let graded = Scenario::parse("[lesion]\nmesh = \"graded\"\n").unwrap();
+        let (net, site) = coupled_network(&graded).unwrap();
+        let spec = lesion_spec(&graded, &site, net.blood.density).unwrap();
+        assert_eq!(spec.mesh, MeshSpec::default());
+        let uniform = Scenario::parse("[lesion]\nmesh_level = 1\nradial_cells = 9\n").unwrap();
+        let spec = lesion_spec(&uniform, &site, net.blood.density).unwrap();
+        let mut expect = UniformSpec::level(1);
+        expect.radial_cells = 9;
+        assert_eq!(spec.mesh, MeshSpec::Uniform(expect));
+    }
 }

@@ -95,7 +95,7 @@ fn participant(who: Participant, c: &CoupleArgs, out: &Path) -> Result<()> {
     match process::run_participant_process(who, &s, run_id, out, stop_flag())? {
         Outcome::Net1d(summary) => println!("{}", summary.table()),
         Outcome::Local2d(report) => tracing::info!(
-            "local2d: {} exchanges, {} 2D steps, {} restores, {} dofs, longest reattachment {} (outlet {:.1} D past the lesion centre)",
+            "local2d: {} exchanges, {} 2D steps, {} restores, {} dofs, longest reattachment {} (outlet {:.1} D past the lesion centre); {} Newton iterations, {} factorisations; assembly {:.1} s, numeric LU {:.1} s, solves {:.1} s",
             report.exchanges,
             report.solver_steps,
             report.restores,
@@ -103,7 +103,12 @@ fn participant(who: Participant, c: &CoupleArgs, out: &Path) -> Result<()> {
             report
                 .reattachment_max_d
                 .map_or("none".to_string(), |r| format!("{r:.2} D")),
-            report.outlet_d
+            report.outlet_d,
+            report.newton_iterations,
+            report.factorizations,
+            report.time_assembly_s,
+            report.time_factor_s,
+            report.time_solve_s
         ),
         Outcome::Heart(report) => tracing::info!(
             "heart: {} loads, {} commits, {} restores",

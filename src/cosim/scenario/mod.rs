@@ -88,6 +88,17 @@ impl Default for NetworkInput {
     }
 }
 
+/// Mesh layout of the 2D side.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MeshLayout {
+    /// The uniform layout at `mesh_level` (default; coarse at level 0).
+    #[default]
+    Uniform,
+    /// The graded default resolution of `local2d` (docs/grid-convergence.md).
+    Graded,
+}
+
 /// Lesion outline.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -112,7 +123,10 @@ pub struct LesionInput {
     pub rheology: String,
     /// `smooth` or `irregular` (default `smooth`).
     pub geometry: LesionGeometry,
-    /// Mesh level 0–6 (default 0).
+    /// `uniform` (default) or `graded` (the grid-converged default resolution of `local2d`;
+    /// then `mesh_level`, `cells_per_d` and `radial_cells` are not given).
+    pub mesh: MeshLayout,
+    /// Mesh level 0–6 of the uniform layout (default 0).
     pub mesh_level: u32,
     /// Override of the axial cells per diameter (≥ 1).
     pub cells_per_d: Option<u32>,
@@ -136,6 +150,7 @@ impl Default for LesionInput {
             severity_kind: None,
             rheology: "carreau-yasuda".into(),
             geometry: LesionGeometry::Smooth,
+            mesh: MeshLayout::Uniform,
             mesh_level: 0,
             cells_per_d: None,
             radial_cells: None,
@@ -402,6 +417,20 @@ impl Scenario {
         if let Some(r) = l.radial_cells.filter(|r| *r < 2) {
             return Err(bad("lesion.radial_cells", "≥ 2", r));
         }
+        if l.mesh == MeshLayout::Graded {
+            let uniform_only = [
+                ("lesion.mesh_level", l.mesh_level != 0),
+                ("lesion.cells_per_d", l.cells_per_d.is_some()),
+                ("lesion.radial_cells", l.radial_cells.is_some()),
+            ];
+            if let Some((field, _)) = uniform_only.iter().find(|(_, given)| *given) {
+                return Err(bad(
+                    field,
+                    "only with lesion.mesh = \"uniform\"",
+                    "given with mesh = \"graded\"",
+                ));
+            }
+        }
         for (field, v) in [
             ("lesion.upstream_d", l.upstream_d),
             ("lesion.downstream_d", l.downstream_d),
@@ -485,6 +514,15 @@ mod tests {
             .validate()
             .unwrap_err();
         assert!(e.to_string().contains("lesion.dt_s"), "{e}");
+        let e = Scenario::parse("[lesion]\nmesh = \"graded\"\nradial_cells = 8\n")
+            .unwrap()
+            .validate()
+            .unwrap_err();
+        assert!(e.to_string().contains("lesion.radial_cells"), "{e}");
+        Scenario::parse("[lesion]\nmesh = \"graded\"\n")
+            .unwrap()
+            .validate()
+            .unwrap();
         for f in ["1.0", "0.5", "nan"] {
             let e = Scenario::parse(&format!("[network]\nhyperaemia_factor = {f}\n"))
                 .unwrap()
