@@ -120,9 +120,37 @@ pub struct StateResult {
     pub young_tsai_dp_mmhg: f64,
     /// Newton iterations of the run.
     pub newton_iterations: u64,
+    /// Numeric LU factorisations of the run (0 in records written before it was kept).
+    #[serde(default)]
+    pub factorizations: u64,
+    /// Unknowns of the 2D model.
+    #[serde(default)]
+    pub dofs: usize,
+    /// The 2D solver's time in assembly, numeric LU and triangular solves [s].
+    #[serde(default)]
+    pub solver_times_s: SolverTimes,
     /// BDF2 steps per cycle the run used: `lesion2d.steps_per_cycle`, doubled for each rerun
     /// after a divergence (see [`MAX_STEP_DOUBLINGS`]).
     pub steps_per_cycle: u32,
+}
+
+/// Where a 2D run spent its time [s].
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SolverTimes {
+    /// Residual and Jacobian assembly.
+    pub assembly: f64,
+    /// Numeric LU factorisation (the symbolic one included).
+    pub factor: f64,
+    /// Triangular solves.
+    pub solve: f64,
+}
+
+impl std::ops::AddAssign for SolverTimes {
+    fn add_assign(&mut self, o: SolverTimes) {
+        self.assembly += o.assembly;
+        self.factor += o.factor;
+        self.solve += o.solve;
+    }
 }
 
 /// The landmarks of a detected wave-free window (record times of the analysed cycle) [s].

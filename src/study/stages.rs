@@ -308,6 +308,16 @@ pub(super) fn run_state_steps(
             case.rheology.mu_reference(),
         )),
         newton_iterations: run.iterations,
+        factorizations: run.factorizations,
+        dofs: sim.model().dofs(),
+        solver_times_s: {
+            let solver = sim.solver();
+            SolverTimes {
+                assembly: solver.time_assembly,
+                factor: solver.time_symbolic + solver.time_factor,
+                solve: solver.time_solve,
+            }
+        },
         steps_per_cycle,
     };
     Ok((cur, result, f.value))

@@ -195,6 +195,13 @@ fn coarse_study_shows_the_seeds_findings_and_resumes() {
             r.row
         );
         assert_eq!(r.wave_free_windows.len(), 1);
+        // the solver's figures are kept with each run
+        for s in [&r.rest, &r.hyperaemia] {
+            assert!(s.dofs > 1000 && s.factorizations >= 1, "{s:?}");
+            assert!(s.newton_iterations >= u64::from(s.steps_per_cycle));
+            let t = s.solver_times_s;
+            assert!(t.assembly > 0.0 && t.factor > 0.0 && t.solve > 0.0, "{t:?}");
+        }
         let w = &r.wave_free_windows[0];
         assert!(w.notch_s > w.peak_s && w.start_s > w.notch_s && w.end_s > w.start_s);
     }

@@ -156,6 +156,30 @@ pub fn run(args: Args) -> Result<()> {
         spread(&walls),
         report.cases_resumed.len(),
     );
+    let runs: Vec<_> = report
+        .records
+        .iter()
+        .filter(|r| report.cases_ran.contains(&r.inputs.case.id()))
+        .flat_map(|r| [&r.rest, &r.hyperaemia])
+        .collect();
+    if !runs.is_empty() {
+        let mut times = hemocosim::study::SolverTimes::default();
+        for r in &runs {
+            times += r.solver_times_s;
+        }
+        let dofs: Vec<usize> = runs.iter().map(|r| r.dofs).collect();
+        println!(
+            "      2D solver, {} runs done: {}–{} dofs, {} Newton iterations, {} factorisations; assembly {:.1} s, numeric LU {:.1} s, solves {:.1} s",
+            runs.len(),
+            dofs.iter().min().unwrap_or(&0),
+            dofs.iter().max().unwrap_or(&0),
+            runs.iter().map(|r| r.newton_iterations).sum::<u64>(),
+            runs.iter().map(|r| r.factorizations).sum::<u64>(),
+            times.assembly,
+            times.factor,
+            times.solve,
+        );
+    }
     println!(
         "wrote {} files to {}",
         report.outputs.len(),
