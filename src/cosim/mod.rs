@@ -50,8 +50,8 @@ pub use heart::{heart_link_options, run_heart, HeartReport};
 pub use local2d::{run_local2d, Local2dReport};
 pub use net1d::{run_net1d, run_net1d_with_heart, Net1dOptions};
 pub use scenario::{
-    InletInput, InletKind, Scenario, ScenarioError, SchemeName, SecureLink, TransportKind,
-    ZenohTlsInput,
+    InletInput, InletKind, MeshLayout, Scenario, ScenarioError, SchemeName, SecureLink,
+    TransportKind, ZenohTlsInput,
 };
 pub use summary::Summary;
 

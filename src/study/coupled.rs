@@ -128,6 +128,7 @@ pub fn scenario(study: &Study, case: &CaseSpec, state: CardiacState) -> Scenario
         Geometry::Smooth => LesionGeometry::Smooth,
         Geometry::Irregular => LesionGeometry::Irregular,
     };
+    s.lesion.mesh = study.lesion2d.mesh;
     s.lesion.mesh_level = study.lesion2d.mesh_level;
     s.lesion.dt_s = c.dt_s;
     s.run = c.run.clone();

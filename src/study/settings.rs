@@ -73,7 +73,10 @@ pub struct Lesion2dSettings {
     pub irregularity_amplitude: f64,
     /// Ripples over an irregular lesion, ≥ 1 (default 6).
     pub irregularity_ripples: u32,
-    /// Mesh level 0–6 (default 0: with 100 steps per cycle, the 70 % lesions' mean ΔP is within
+    /// `uniform` (default, at `mesh_level`) or `graded` (the grid-converged default resolution
+    /// of `local2d`, docs/grid-convergence.md; `mesh_level` then stays 0).
+    pub mesh: crate::cosim::MeshLayout,
+    /// Mesh level 0–6 of the uniform layout (default 0: with 100 steps per cycle, the 70 % lesions' mean ΔP is within
     /// 5 % and FFR within 0.005 of level 1 with 200 steps, see docs/study.md).
     pub mesh_level: u32,
     /// BDF2 steps per cardiac cycle, ≥ 8 (default 100).
@@ -93,6 +96,7 @@ impl Default for Lesion2dSettings {
             probe_d: 15.0,
             irregularity_amplitude: 0.05,
             irregularity_ripples: 6,
+            mesh: crate::cosim::MeshLayout::Uniform,
             mesh_level: 0,
             steps_per_cycle: 100,
             cycles: 3,
@@ -423,6 +427,13 @@ impl Study {
         if l.mesh_level > 6 {
             return Err(field_err("lesion2d.mesh_level", "in 0..=6", l.mesh_level));
         }
+        if l.mesh == crate::cosim::MeshLayout::Graded && l.mesh_level != 0 {
+            return Err(field_err(
+                "lesion2d.mesh_level",
+                "0 (not given) with lesion2d.mesh = \"graded\"",
+                l.mesh_level,
+            ));
+        }
         if l.steps_per_cycle < 8 {
             return Err(field_err(
                 "lesion2d.steps_per_cycle",
@@ -501,7 +512,10 @@ impl Study {
             density: BLOOD_DENSITY,
             cycles: l.cycles,
             steps_per_cycle: l.steps_per_cycle,
-            mesh: MeshSpec::level(l.mesh_level),
+            mesh: match l.mesh {
+                crate::cosim::MeshLayout::Uniform => MeshSpec::level(l.mesh_level),
+                crate::cosim::MeshLayout::Graded => MeshSpec::default(),
+            },
             probe_d: l.probe_d,
             vtk: false,
             ..LesionSpec::default()

@@ -301,6 +301,10 @@ fn bad_study_input_names_the_field() {
             "[coupled]\nenabled = true\n[lesion2d]\nirregularity_ripples = 4",
             "`lesion2d.irregularity_ripples`",
         ),
+        (
+            "[lesion2d]\nmesh = \"graded\"\nmesh_level = 2",
+            "`lesion2d.mesh_level`",
+        ),
     ] {
         let dir = tmp_dir("bad");
         let e = Study::parse(text)

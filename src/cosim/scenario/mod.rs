@@ -419,15 +419,18 @@ impl Scenario {
         }
         if l.mesh == MeshLayout::Graded {
             let uniform_only = [
-                ("lesion.mesh_level", l.mesh_level != 0),
-                ("lesion.cells_per_d", l.cells_per_d.is_some()),
-                ("lesion.radial_cells", l.radial_cells.is_some()),
+                (
+                    "lesion.mesh_level",
+                    (l.mesh_level != 0).then_some(l.mesh_level),
+                ),
+                ("lesion.cells_per_d", l.cells_per_d),
+                ("lesion.radial_cells", l.radial_cells),
             ];
-            if let Some((field, _)) = uniform_only.iter().find(|(_, given)| *given) {
+            if let Some((field, Some(v))) = uniform_only.iter().find(|(_, v)| v.is_some()) {
                 return Err(bad(
                     field,
-                    "only with lesion.mesh = \"uniform\"",
-                    "given with mesh = \"graded\"",
+                    "absent with lesion.mesh = \"graded\" (a key of the uniform layout)",
+                    v,
                 ));
             }
         }
