@@ -29,6 +29,7 @@
 // deliberate NaN-rejecting form of a range check.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod anderson;
 pub mod assembly;
 pub mod case;
 pub mod file;

@@ -18,6 +18,7 @@
 //! exact Newton with a line search → outputs (ΔP, probe, WSS) and ∂ΔP/∂Q by one extra solve with
 //! the current factorisation.
 
+use super::anderson::Anderson;
 use super::assembly::TimeTerm;
 use super::lu::{Ordering, SparseLu};
 use super::model::{LesionModel, LesionState, Outputs};
@@ -74,14 +75,11 @@ pub struct NewtonParams {
     /// iterations per step, 5.0 at 1e-6 and 7.4 at 1e-8).
     pub step_tol: f64,
     /// Anderson acceleration of the modified-Newton iteration: the number of previous
-    /// corrections mixed in (0 = plain modified Newton, at most [`MAX_ANDERSON_DEPTH`];
+    /// corrections mixed in (0 = plain modified Newton, at most [`super::anderson::MAX_ANDERSON_DEPTH`];
     /// default 4: on the benchmark's pulsatile coronary cycle 0 → 4 took 534 → 496 iterations
     /// and 39 → 28 factorisations, wall 14.9 → 12.4 s; 8 was no better).
     pub anderson_depth: u32,
 }
-
-/// The largest [`NewtonParams::anderson_depth`].
-pub const MAX_ANDERSON_DEPTH: u32 = 8;
 
 impl Default for NewtonParams {
     fn default() -> Self {
@@ -168,7 +166,6 @@ pub struct LesionSolver {
     pub dt: f64,
     /// The LU of the Jacobian (COLAMD ordering: `benches/lu_ordering.rs` measures the others).
     lu: SparseLu,
-    factored: bool,
     factored_a0: f64,
     jac: Vec<f64>,
     res: Vec<f64>,
@@ -230,7 +227,6 @@ impl LesionSolver {
             newton,
             dt,
             lu,
-            factored: false,
             factored_a0: f64::NAN,
             jac: vec![0.0; p.nnz()],
             res: vec![0.0; n],
@@ -255,12 +251,10 @@ impl LesionSolver {
 
     fn factor(&mut self, t: f64) -> Result<(), SolveError> {
         let t0 = std::time::Instant::now();
-        self.factored = false;
         self.lu.factor(&self.jac).map_err(|e| SolveError::Linear {
             t,
             what: e.to_string(),
         })?;
-        self.factored = true;
         self.time_factor += t0.elapsed().as_secs_f64();
         Ok(())
     }
@@ -288,7 +282,7 @@ impl LesionSolver {
         model.set_dirichlet(x, q, t);
         let nvel = 2 * model.mesh.nodes.len();
         let mut stats = SolveStats::default();
-        let mut need_jac = force_jac || !self.factored || self.factored_a0 != a0;
+        let mut need_jac = force_jac || !self.lu.is_factored() || self.factored_a0 != a0;
         let mut prev_update = f64::INFINITY;
         let depth = self.newton.anderson_depth as usize;
         if self.anderson.depth != depth {
@@ -306,14 +300,8 @@ impl LesionSolver {
                 self.anderson.reset();
             }
             let dx = self.newton_direction();
-            let mut umax: f64 = 0.0;
-            let mut dmax: f64 = 0.0;
             let mut finite = true;
-            for i in 0..nvel {
-                umax = umax.max((x[i] + dx[i]).abs());
-                dmax = dmax.max(dx[i].abs());
-            }
-            let update = if umax > 0.0 { dmax / umax } else { dmax };
+            let update = relative_update(&x[..nvel], &dx[..nvel]);
             if update <= self.update_tolerance(a0) || with_jac {
                 // converged, or an exact Newton step: taken as it is
                 self.anderson.record(x, &dx);
@@ -473,12 +461,7 @@ impl LesionSolver {
             stats.factorizations += 1;
             let dx = self.newton_direction();
             // converged when the full Newton step is small (then it is taken undamped)
-            let (mut umax, mut dmax) = (0.0f64, 0.0f64);
-            for i in 0..nvel {
-                umax = umax.max((x[i] + dx[i]).abs());
-                dmax = dmax.max(dx[i].abs());
-            }
-            let full = if umax > 0.0 { dmax / umax } else { dmax };
+            let full = relative_update(&x[..nvel], &dx[..nvel]);
             let mut alpha = 1.0;
             for _ in 0..=6 {
                 if full <= tol {
@@ -680,7 +663,7 @@ impl LesionSolver {
     /// of [`STEADY_EXACT_UPDATE`] of the solution: 1e-4 → 1e-2 moved the steady example's
     /// ∂ΔP/∂Q by 9e-6 relative), in a pulsatile run the modified-Newton Jacobian.
     pub fn ddp_dq(&mut self, model: &LesionModel) -> f64 {
-        if !self.factored {
+        if !self.lu.is_factored() {
             return f64::NAN;
         }
         let mut s = std::mem::take(&mut self.sens);
@@ -716,197 +699,17 @@ impl StepReport {
     }
 }
 
-/// Anderson acceleration (type II, depth m) of the modified-Newton fixed point
-/// x ↦ x + f(x), f = −J₀⁻¹ r(x) with a held factorisation J₀: the next iterate is
-/// x + f − Σ γᵢ (Δxᵢ + Δfᵢ), γ minimising |f − Σ γᵢ Δfᵢ| over the velocity dofs (the
-/// pressures, in other units, follow the velocities), from the last m differences of iterates
-/// Δx and corrections Δf. Buffers are allocated once.
-#[derive(Debug, Clone)]
-struct Anderson {
-    depth: usize,
-    nvel: usize,
-    /// Ring of Δx and Δf, `len` valid entries, the newest at `head − 1`.
-    dx: Vec<Vec<f64>>,
-    df: Vec<Vec<f64>>,
-    len: usize,
-    head: usize,
-    x_prev: Vec<f64>,
-    f_prev: Vec<f64>,
-    has_prev: bool,
-}
-
-impl Anderson {
-    fn new(depth: usize, n: usize, nvel: usize) -> Anderson {
-        let prev = if depth > 0 { n } else { 0 };
-        Anderson {
-            depth,
-            nvel,
-            dx: vec![vec![0.0; n]; depth],
-            df: vec![vec![0.0; n]; depth],
-            len: 0,
-            head: 0,
-            x_prev: vec![0.0; prev],
-            f_prev: vec![0.0; prev],
-            has_prev: false,
-        }
+/// The relative update max|δu| / max|u + δu| of the velocities `u` by `du` (max|δu| when the
+/// new velocity is zero): the convergence measure of every Newton variant here.
+fn relative_update(u: &[f64], du: &[f64]) -> f64 {
+    let (mut umax, mut dmax) = (0.0f64, 0.0f64);
+    for (a, d) in u.iter().zip(du) {
+        umax = umax.max((a + d).abs());
+        dmax = dmax.max(d.abs());
     }
-
-    fn reset(&mut self) {
-        self.len = 0;
-        self.head = 0;
-        self.has_prev = false;
-    }
-
-    /// Records the iterate `x` and its correction `f` (the differences to the previous pair
-    /// join the history).
-    fn record(&mut self, x: &[f64], f: &[f64]) {
-        if self.depth == 0 {
-            return;
-        }
-        if self.has_prev {
-            let k = self.head;
-            for i in 0..x.len() {
-                self.dx[k][i] = x[i] - self.x_prev[i];
-                self.df[k][i] = f[i] - self.f_prev[i];
-            }
-            self.head = (self.head + 1) % self.depth;
-            self.len = (self.len + 1).min(self.depth);
-        }
-        self.x_prev.copy_from_slice(x);
-        self.f_prev.copy_from_slice(f);
-        self.has_prev = true;
-    }
-
-    /// Records (`x`, `f`) and moves `x` to the accelerated iterate (x + f without a history,
-    /// or when the least-squares problem is singular).
-    fn mix(&mut self, x: &mut [f64], f: &[f64]) {
-        self.record(x, f);
-        let m = self.len;
-        let mut gamma = [0.0; MAX_ANDERSON_DEPTH as usize];
-        if m == 0 || !self.least_squares(f, &mut gamma[..m]) {
-            for (xi, d) in x.iter_mut().zip(f) {
-                *xi += d;
-            }
-            return;
-        }
-        for i in 0..x.len() {
-            let mut v = x[i] + f[i];
-            for (k, g) in gamma[..m].iter().enumerate() {
-                v -= g * (self.dx[k][i] + self.df[k][i]);
-            }
-            x[i] = v;
-        }
-    }
-
-    /// γ minimising |f − ΔF γ| over the velocity dofs, by the normal equations with a
-    /// relative Tikhonov term; false if they are singular.
-    fn least_squares(&self, f: &[f64], gamma: &mut [f64]) -> bool {
-        const M: usize = MAX_ANDERSON_DEPTH as usize;
-        let m = gamma.len();
-        let mut g = [[0.0f64; M + 1]; M];
-        let nv = self.nvel;
-        for a in 0..m {
-            for b in a..m {
-                let v: f64 = self.df[a][..nv]
-                    .iter()
-                    .zip(&self.df[b][..nv])
-                    .map(|(p, q)| p * q)
-                    .sum();
-                g[a][b] = v;
-                g[b][a] = v;
-            }
-            g[a][m] = self.df[a][..nv]
-                .iter()
-                .zip(&f[..nv])
-                .map(|(p, q)| p * q)
-                .sum();
-        }
-        let trace: f64 = (0..m).map(|a| g[a][a]).sum();
-        if !(trace > 0.0 && trace.is_finite()) {
-            return false;
-        }
-        for a in 0..m {
-            g[a][a] += 1e-12 * trace;
-        }
-        // Gaussian elimination with partial pivoting on [G | b]
-        for c in 0..m {
-            let p = (c..m)
-                .max_by(|&i, &j| g[i][c].abs().total_cmp(&g[j][c].abs()))
-                .unwrap_or(c);
-            if !(g[p][c].abs() > 1e-14 * trace) {
-                return false;
-            }
-            g.swap(c, p);
-            for r in c + 1..m {
-                let l = g[r][c] / g[c][c];
-                for k in c..=m {
-                    g[r][k] -= l * g[c][k];
-                }
-            }
-        }
-        for c in (0..m).rev() {
-            let mut v = g[c][m];
-            for k in c + 1..m {
-                v -= g[c][k] * gamma[k];
-            }
-            gamma[c] = v / g[c][c];
-        }
-        gamma.iter().all(|v| v.is_finite())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Runs the fixed point x = M x + b (M symmetric tridiagonal, diagonal 0.55 and 0.2 off
-    /// it: a contraction of spectral radius ≈ 0.95; the correction f(x) = M x + b − x) from 0
-    /// to max|f| ≤ 1e-10, with Anderson at `depth`; returns the iterations and the largest
-    /// relative error against the x* that b was made from (b = x* − M x*).
-    fn iterate(depth: usize) -> (usize, f64) {
-        let n = 40;
-        let m_times = |x: &[f64], out: &mut [f64]| {
-            for i in 0..n {
-                let l = if i > 0 { x[i - 1] } else { 0.0 };
-                let r = if i + 1 < n { x[i + 1] } else { 0.0 };
-                out[i] = 0.55 * x[i] + 0.2 * (l + r);
-            }
-        };
-        let exact: Vec<f64> = (0..n).map(|i| 1.0 + (0.3 * i as f64).sin()).collect();
-        let mut b = vec![0.0; n];
-        m_times(&exact, &mut b);
-        for i in 0..n {
-            b[i] = exact[i] - b[i];
-        }
-        let mut aa = Anderson::new(depth, n, n);
-        let mut x = vec![0.0; n];
-        let mut f = vec![0.0; n];
-        for it in 1..=5000 {
-            m_times(&x, &mut f);
-            for i in 0..n {
-                f[i] += b[i] - x[i];
-            }
-            if f.iter().fold(0.0f64, |m, v| m.max(v.abs())) <= 1e-10 {
-                let err = x
-                    .iter()
-                    .zip(&exact)
-                    .fold(0.0f64, |m, (a, e)| m.max((a - e).abs() / e.abs()));
-                return (it, err);
-            }
-            aa.mix(&mut x, &f);
-        }
-        (usize::MAX, f64::INFINITY)
-    }
-
-    /// Anderson acceleration on a linear contraction (exact answer by substitution): it
-    /// converges to the same fixed point as the plain iteration, in far fewer iterations.
-    #[test]
-    fn anderson_reaches_the_fixed_point_faster() {
-        let (plain, e0) = iterate(0);
-        let (accel, e4) = iterate(4);
-        assert!(e0 < 1e-6 && e4 < 1e-6, "errors {e0:e} {e4:e}");
-        assert!(plain > 200, "plain iteration took {plain}");
-        // measured: 388 plain, 93 with depth 4
-        assert!(accel * 3 < plain, "Anderson took {accel}, plain {plain}");
+    if umax > 0.0 {
+        dmax / umax
+    } else {
+        dmax
     }
 }

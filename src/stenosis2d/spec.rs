@@ -247,7 +247,7 @@ impl LesionSpec {
         if !(n.step_tol > 0.0 && n.step_tol.is_finite()) {
             return Err(field("solver.step_tol", "positive", n.step_tol));
         }
-        if n.anderson_depth > super::solver::MAX_ANDERSON_DEPTH {
+        if n.anderson_depth > super::anderson::MAX_ANDERSON_DEPTH {
             return Err(field(
                 "newton.anderson_depth",
                 "in [0, 8]",
