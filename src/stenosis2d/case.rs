@@ -94,6 +94,8 @@ impl Case {
                         cycles: spec.cycles,
                         steps_per_cycle: spec.steps_per_cycle,
                         separation_step: k_peak.map(|k| (k - (total - n)) as u32),
+                        periodic_tol: None,
+                        adaptive_predictor: true,
                     },
                 )?;
                 (

@@ -39,6 +39,7 @@ pub mod lu;
 pub mod mesh;
 pub mod model;
 pub mod output;
+pub mod predictor;
 pub mod rheology;
 pub mod simulation;
 pub mod solver;

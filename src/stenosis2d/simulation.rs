@@ -12,6 +12,7 @@
 //! [`PeriodicResult`] gives the last cycle's series and the cycle-to-cycle change (periodicity).
 
 use super::model::{LesionModel, LesionState, Outputs};
+use super::predictor::Predictor;
 use super::solver::{LesionSolver, NewtonParams, SolveError, SolveStats, StepReport};
 use super::summary::TimeSample;
 use super::waveform::Waveform;
@@ -141,10 +142,15 @@ impl Simulation {
         (self.model, self.state)
     }
 
-    /// Runs the periodic waveform `w`: the steady solution at `run.t_start`, then
-    /// `run.cycles × run.steps_per_cycle` steps of `w.period / run.steps_per_cycle`, each to the
-    /// waveform's flow and outlet pressure at its time `t_start + k·dt` (k counted from the
-    /// start). Keeps the samples of the last two cycles, the step totals and the last ∂ΔP/∂Q.
+    /// Runs the periodic waveform `w`: the steady solution at `run.t_start`, then cycles of
+    /// `run.steps_per_cycle` steps of `w.period / run.steps_per_cycle`, each to the waveform's
+    /// flow and outlet pressure at its time `t_start + k·dt` (k counted from the start):
+    /// `run.cycles` of them, or fewer when [`PeriodicRun::periodic_tol`] is met. Keeps the
+    /// samples of the last two cycles, the step totals and the last ∂ΔP/∂Q.
+    ///
+    /// With [`PeriodicRun::adaptive_predictor`], each step's Newton iteration starts from the
+    /// best guess of the step before ([`super::predictor`]): near periodicity the state one
+    /// period before, which is within the Newton tolerance, and the step takes one iteration.
     pub fn run_periodic(
         &mut self,
         w: &Waveform,
@@ -155,6 +161,12 @@ impl Simulation {
         self.set_dt(dt);
         let (q0, p0) = w.at(run.t_start);
         let steady = self.start_steady(q0, p0, run.t_start)?;
+        tracing::debug!(
+            iterations = steady.iterations,
+            factorizations = steady.factorizations,
+            continuation_steps = steady.continuation_steps,
+            "2D steady start"
+        );
         let mut iterations = u64::from(steady.iterations);
         let mut factorizations = u64::from(steady.factorizations);
         let start = TimeSample::new(run.t_start, q0, &self.outputs(), steady.iterations);
@@ -163,9 +175,19 @@ impl Simulation {
         let mut cur = Vec::with_capacity(n as usize + 1);
         let mut prev = Vec::with_capacity(n as usize + 1);
         cur.push(start);
-        let mut ddp_dq = None;
         let mut separation = None;
-        for cycle in 0..run.cycles {
+        let nvel = 2 * self.model.mesh.nodes.len();
+        let mut predictor = Predictor::new(run.adaptive_predictor, self.model.dofs(), nvel);
+        let mut cycles = 0;
+        let (mut start_x, mut start_x_prev) = (self.state.x.clone(), self.state.x_prev.clone());
+        let mut closure = f64::NAN;
+        while cycles < run.cycles {
+            let cycle = cycles;
+            cycles += 1;
+            let cycle_start = (iterations, factorizations);
+            // the state the cycle starts from, BDF2 history included (its closure below)
+            start_x.copy_from_slice(&self.state.x);
+            start_x_prev.copy_from_slice(&self.state.x_prev);
             std::mem::swap(&mut cur, &mut prev);
             cur.clear();
             cur.push(prev[prev.len() - 1]);
@@ -173,27 +195,65 @@ impl Simulation {
                 let step = u64::from(cycle) * u64::from(n) + u64::from(k);
                 let t = run.t_start + step as f64 * dt;
                 let (q, p) = w.at(t);
-                let rep = self.step(q, p)?;
-                iterations += u64::from(rep.stats.iterations);
-                factorizations += u64::from(rep.stats.factorizations);
-                ddp_dq = Some(rep.ddp_dq);
-                cur.push(TimeSample::new(t, q, &rep.outputs, rep.stats.iterations));
-                if cycle + 1 == run.cycles && Some(k) == run.separation_step {
-                    separation = Some(self.model.separation(&self.state.x));
+                let slot = k as usize - 1;
+                let guess = predictor.guess(&self.state, cycle, slot);
+                let stats = self
+                    .solver
+                    .advance(&self.model, &mut self.state, q, p, guess)?;
+                iterations += u64::from(stats.iterations);
+                factorizations += u64::from(stats.factorizations);
+                let x = &self.state.x;
+                predictor.record(x, slot);
+                cur.push(TimeSample::new(t, q, &self.outputs(), stats.iterations));
+                if Some(k) == run.separation_step {
+                    separation = Some(self.model.separation(x));
                 }
             }
+            let x = &self.state;
+            closure = (nvel..x.x.len()).fold(0.0f64, |m, i| {
+                m.max((x.x[i] - start_x[i]).abs())
+                    .max((x.x_prev[i] - start_x_prev[i]).abs())
+            });
+            let (du, u) = (0..nvel).fold((0.0f64, 0.0f64), |(d, u), i| {
+                (d.max((x.x[i] - start_x[i]).abs()), u.max(x.x[i].abs()))
+            });
+            let change = |f: fn(&TimeSample) -> f64| {
+                cur.iter()
+                    .zip(&prev)
+                    .fold(0.0f64, |m, (a, b)| m.max((f(a) - f(b)).abs()))
+            };
+            tracing::debug!(
+                cycle = cycles,
+                iterations = iterations - cycle_start.0,
+                factorizations = factorizations - cycle_start.1,
+                closure_pa = closure,
+                closure_u_rel = du / u,
+                change_dp_pa = if cycles >= 2 {
+                    change(|s| s.dp)
+                } else {
+                    f64::NAN
+                },
+                "2D cycle"
+            );
+            if cycles >= 2 && run.periodic_tol.is_some_and(|tol| closure <= tol) {
+                break;
+            }
         }
-        let ddp_dq = match ddp_dq {
-            Some(v) => v,
-            None => self.ddp_dq(),
-        };
+        tracing::debug!(
+            linear = predictor.used[0],
+            quadratic = predictor.used[1],
+            period = predictor.used[2],
+            "2D step guesses"
+        );
         Ok(PeriodicResult {
             steady,
             last_cycle: cur,
-            previous_cycle: (run.cycles >= 2).then_some(prev),
+            previous_cycle: (cycles >= 2).then_some(prev),
+            cycles,
+            closure_pa: closure,
             iterations,
             factorizations,
-            ddp_dq,
+            ddp_dq: self.ddp_dq(),
             separation,
         })
     }
@@ -204,11 +264,20 @@ impl Simulation {
 pub struct PeriodicRun {
     /// Time of the steady start [s]; the first cycle runs from it.
     pub t_start: f64,
-    /// Cycles.
+    /// Cycles (at most, with [`PeriodicRun::periodic_tol`]).
     pub cycles: u32,
+    /// Stop after a cycle (the second or later) that closes: the state at its end equals the
+    /// state it started from, BDF2 history included, within this [Pa] in every pressure
+    /// unknown ([`PeriodicResult::closure_pa`]). The next cycle would then repeat it: the
+    /// state is a fixed point of the cycle map.
+    pub periodic_tol: Option<f64>,
+    /// Start each step from the linear or quadratic extrapolation or the state one period
+    /// before, whichever was closest on the step before ([`super::predictor`]); off, every step
+    /// starts from the linear extrapolation, as [`Simulation::step`] does.
+    pub adaptive_predictor: bool,
     /// Steps per cycle, ≥ 1.
     pub steps_per_cycle: u32,
-    /// The step of the last cycle (1 ..= `steps_per_cycle`) after which the separation and
+    /// The step of the cycle (1 ..= `steps_per_cycle`) after which the separation and
     /// reattachment points are located ([`LesionModel::separation`]), if any.
     pub separation_step: Option<u32>,
 }
@@ -223,11 +292,17 @@ pub struct PeriodicResult {
     pub last_cycle: Vec<TimeSample>,
     /// The cycle before, in the same layout (None with one cycle).
     pub previous_cycle: Option<Vec<TimeSample>>,
+    /// Cycles run.
+    pub cycles: u32,
+    /// How far the last cycle is from closing: the largest change of a pressure unknown
+    /// between the state it started from and the state it ended in (x and the BDF2 history
+    /// x(t − dt) both) [Pa].
+    pub closure_pa: f64,
     /// Newton iterations, the steady start's included.
     pub iterations: u64,
     /// Numeric LU factorisations, the steady start's included.
     pub factorizations: u64,
-    /// ∂ΔP/∂Q of the last step [Pa·s/m³].
+    /// ∂ΔP/∂Q of the last step [Pa·s/m³] ([`LesionSolver::ddp_dq`] after it).
     pub ddp_dq: f64,
     /// Separation and reattachment points [m from the inlet] at
     /// [`PeriodicRun::separation_step`] of the last cycle.
@@ -325,9 +400,12 @@ mod tests {
                     cycles,
                     steps_per_cycle: n,
                     separation_step: Some(3),
+                    periodic_tol: None,
+                    adaptive_predictor: false,
                 },
             )
             .unwrap();
+        assert_eq!(run.cycles, cycles);
         let s = spec();
         let model = s.model(&s.mesh).unwrap();
         let mut solver = LesionSolver::new(&model, dt, s.newton, s.par()).unwrap();
@@ -354,6 +432,70 @@ mod tests {
         assert_eq!(run.last_cycle.len(), n as usize + 1);
         let per = run.periodicity(|s| s.dp).unwrap();
         assert!(per.max_change.is_finite() && per.mean > 0.0);
+    }
+
+    /// The adaptive predictor and the periodicity stop (second method: the same run without
+    /// them, every step from the linear extrapolation): the same last cycle within the Newton
+    /// tolerance, in fewer iterations, stopping at the first cycle that meets the tolerance.
+    #[test]
+    fn adaptive_predictor_and_periodic_stop_keep_the_answer() {
+        let w = waveform();
+        let base = PeriodicRun {
+            t_start: 0.1,
+            cycles: 4,
+            steps_per_cycle: 16,
+            separation_step: Some(5),
+            periodic_tol: None,
+            adaptive_predictor: false,
+        };
+        let full = simulation(0.0).run_periodic(&w, &base).unwrap();
+        let fast = simulation(0.0)
+            .run_periodic(
+                &w,
+                &PeriodicRun {
+                    periodic_tol: Some(1e-3),
+                    adaptive_predictor: true,
+                    ..base
+                },
+            )
+            .unwrap();
+        assert!(
+            fast.cycles >= 2 && fast.cycles < 4,
+            "{} cycles",
+            fast.cycles
+        );
+        assert!(fast.closure_pa <= 1e-3, "{}", fast.closure_pa);
+        assert!(full.closure_pa <= 1e-3, "{}", full.closure_pa);
+        // the last cycle run against the 4th of the full run: the same periodic state
+        let scale = full.steps().iter().fold(0.0f64, |m, s| m.max(s.dp.abs()));
+        // the Newton step tolerance (a relative update of 1e-4)
+        let tol = spec().newton.step_tol;
+        for (a, b) in fast.steps().iter().zip(full.steps()) {
+            assert!((a.dp - b.dp).abs() <= tol * scale, "{} vs {}", a.dp, b.dp);
+            let periods = (b.t - a.t) / w.period;
+            assert!((periods - periods.round()).abs() < 1e-9, "same phase");
+        }
+        assert!(
+            fast.iterations < full.iterations,
+            "{} vs {}",
+            fast.iterations,
+            full.iterations
+        );
+        // the predictor alone, over all four cycles: its last cycle's steps take fewer iterations
+        let pred = simulation(0.0)
+            .run_periodic(
+                &w,
+                &PeriodicRun {
+                    adaptive_predictor: true,
+                    ..base
+                },
+            )
+            .unwrap();
+        let its = |r: &PeriodicResult| r.steps().iter().map(|s| s.iterations).sum::<u32>();
+        assert!(its(&pred) < its(&full), "{} vs {}", its(&pred), its(&full));
+        for (a, b) in pred.steps().iter().zip(full.steps()) {
+            assert!((a.dp - b.dp).abs() <= tol * scale);
+        }
     }
 
     /// Restoring a checkpoint and stepping again repeats the steps bit for bit; a changed time

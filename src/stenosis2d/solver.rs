@@ -49,6 +49,18 @@ pub const STEADY_EXACT_UPDATE: f64 = 1e-2;
 /// factorisation: 0.7 took 19 iterations where this takes 10 on the irregular 70 % area lesion).
 pub const STEADY_REFACTOR_RATIO: f64 = 0.25;
 
+/// Steady continuation: the relative update to which the steps before the last are converged
+/// (each is only the next one's starting point), with exact Newton down to
+/// [`CONTINUATION_EXACT_UPDATE`]. With the secant predictor between steps, this took the steady
+/// starts of the study's 70 % area irregular Newtonian lesion (rest, hyperaemia) from 9 and 17
+/// to 7 and 10 factorisations (the last step as before: to `tol`, exact down to
+/// [`STEADY_EXACT_UPDATE`]).
+pub const CONTINUATION_TOL: f64 = 1e-3;
+
+/// See [`CONTINUATION_TOL`] (0.1 against 0.03 and [`STEADY_EXACT_UPDATE`]: 17 against 19 and
+/// 20 factorisations, the same iterations, on the case there).
+pub const CONTINUATION_EXACT_UPDATE: f64 = 0.1;
+
 /// Newton controls.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -177,6 +189,8 @@ pub struct LesionSolver {
     trial_res: Vec<f64>,
     sens: Vec<f64>,
     dp_weights: Vec<f64>,
+    /// ∂ΔP/∂Q of the current factorisation (it depends on nothing else), once computed.
+    ddp_dq_of_lu: Option<f64>,
     anderson: Anderson,
     /// Cumulated time in assembly [s].
     pub time_assembly: f64,
@@ -237,6 +251,7 @@ impl LesionSolver {
             trial_res: vec![0.0; n],
             sens: vec![0.0; n],
             dp_weights,
+            ddp_dq_of_lu: None,
             anderson: Anderson::new(
                 newton.anderson_depth as usize,
                 n,
@@ -251,6 +266,7 @@ impl LesionSolver {
 
     fn factor(&mut self, t: f64) -> Result<(), SolveError> {
         let t0 = std::time::Instant::now();
+        self.ddp_dq_of_lu = None;
         self.lu.factor(&self.jac).map_err(|e| SolveError::Linear {
             t,
             what: e.to_string(),
@@ -278,6 +294,7 @@ impl LesionSolver {
         a0: f64,
         force_jac: bool,
         full_newton: bool,
+        tol: f64,
     ) -> Result<SolveStats, SolveError> {
         model.set_dirichlet(x, q, t);
         let nvel = 2 * model.mesh.nodes.len();
@@ -285,6 +302,13 @@ impl LesionSolver {
         let mut need_jac = force_jac || !self.lu.is_factored() || self.factored_a0 != a0;
         let mut prev_update = f64::INFINITY;
         let depth = self.newton.anderson_depth as usize;
+        // steady solves: exact Newton down to this update (a loose intermediate continuation
+        // step needs no more)
+        let exact_until = if tol >= CONTINUATION_TOL {
+            CONTINUATION_EXACT_UPDATE
+        } else {
+            STEADY_EXACT_UPDATE
+        };
         if self.anderson.depth != depth {
             self.anderson = Anderson::new(depth, x.len(), nvel);
         }
@@ -302,7 +326,7 @@ impl LesionSolver {
             let dx = self.newton_direction();
             let mut finite = true;
             let update = relative_update(&x[..nvel], &dx[..nvel]);
-            if update <= self.update_tolerance(a0) || with_jac {
+            if update <= tol || with_jac {
                 // converged, or an exact Newton step: taken as it is
                 self.anderson.record(x, &dx);
                 for (xi, d) in x.iter_mut().zip(&dx) {
@@ -326,7 +350,7 @@ impl LesionSolver {
                     iterations: it,
                 });
             }
-            if update <= self.update_tolerance(a0) {
+            if update <= tol {
                 return Ok(stats);
             }
             if full_newton && it >= STALL_ITERATIONS && update > STALL_UPDATE {
@@ -347,8 +371,7 @@ impl LesionSolver {
             } else {
                 self.newton.refactor_ratio
             };
-            need_jac =
-                (full_newton && update > STEADY_EXACT_UPDATE) || update > ratio * prev_update;
+            need_jac = (full_newton && update > exact_until) || update > ratio * prev_update;
             prev_update = update;
         }
         Err(SolveError::Diverged {
@@ -529,6 +552,10 @@ impl LesionSolver {
         };
         let mut last_err = None;
         let mut backup = state.x.clone();
+        // the solution before the last converged step and its flow fraction (the secant
+        // predictor of the next step)
+        let mut before = state.x.clone();
+        let mut done_before = 0.0f64;
         let stalled = |done: f64, e: &Option<SolveError>| match e {
             Some(SolveError::Diverged { residual, .. }) => SolveError::ContinuationStalled {
                 t,
@@ -551,11 +578,36 @@ impl LesionSolver {
             total.continuation_steps += 1;
             let target = (done + step).min(1.0);
             backup.copy_from_slice(&state.x);
-            match self.newton(model, &mut state.x, target * q, p_out, t, 0.0, true, true) {
+            if done > 0.0 {
+                // secant predictor in the flow fraction
+                let f = (target - done) / (done - done_before);
+                for (x, b) in state.x.iter_mut().zip(&before) {
+                    *x += f * (*x - b);
+                }
+            }
+            // the steps before the last are guesses for the next: converged loosely
+            let tol = if target < 1.0 {
+                CONTINUATION_TOL.max(self.newton.tol)
+            } else {
+                self.newton.tol
+            };
+            match self.newton(
+                model,
+                &mut state.x,
+                target * q,
+                p_out,
+                t,
+                0.0,
+                true,
+                true,
+                tol,
+            ) {
                 Ok(s) => {
                     total.iterations += s.iterations;
                     total.factorizations += s.factorizations;
                     total.residual = s.residual;
+                    before.copy_from_slice(&backup);
+                    done_before = done;
                     done = target;
                     if s.iterations <= 8 {
                         step *= 2.0;
@@ -590,6 +642,29 @@ impl LesionSolver {
         q: f64,
         p_out: f64,
     ) -> Result<StepReport, SolveError> {
+        let stats = self.advance(model, state, q, p_out, None)?;
+        let outputs = model.outputs(&state.x);
+        let ddp_dq = self.ddp_dq(model);
+        Ok(StepReport {
+            t: state.t,
+            stats,
+            outputs,
+            ddp_dq,
+        })
+    }
+
+    /// The state update of [`LesionSolver::step`] without its outputs and ∂ΔP/∂Q (which costs
+    /// one more triangular solve): for runners that need the sensitivity only at the end.
+    /// `guess`: the Newton iteration's starting point (default: the linear extrapolation
+    /// 2 x(t) − x(t − dt), or x(t) on the first step); the retries start from x(t).
+    pub fn advance(
+        &mut self,
+        model: &LesionModel,
+        state: &mut LesionState,
+        q: f64,
+        p_out: f64,
+        guess: Option<&[f64]>,
+    ) -> Result<SolveStats, SolveError> {
         let dt = self.dt;
         let t_new = state.t + dt;
         let nvel = 2 * model.mesh.nodes.len();
@@ -604,22 +679,25 @@ impl LesionSolver {
             }
             1.5 / dt
         };
-        // predictor: linear extrapolation
+        // predictor: the caller's, or linear extrapolation
         let mut x = std::mem::take(&mut self.xtmp);
-        for i in 0..x.len() {
-            x[i] = if state.steps == 0 {
-                state.x[i]
-            } else {
-                2.0 * state.x[i] - state.x_prev[i]
-            };
+        match guess {
+            Some(g) => x.copy_from_slice(g),
+            None if state.steps == 0 => x.copy_from_slice(&state.x),
+            None => {
+                for ((xi, a), b) in x.iter_mut().zip(&state.x).zip(&state.x_prev) {
+                    *xi = 2.0 * a - b;
+                }
+            }
         }
-        let r = self.newton(model, &mut x, q, p_out, t_new, a0, false, false);
+        let tol = self.update_tolerance(a0);
+        let r = self.newton(model, &mut x, q, p_out, t_new, a0, false, false, tol);
         let stats = match r {
             Ok(s) => s,
             Err(_) => {
                 // retry from the old state with a fresh Jacobian
                 x.copy_from_slice(&state.x);
-                match self.newton(model, &mut x, q, p_out, t_new, a0, true, false) {
+                match self.newton(model, &mut x, q, p_out, t_new, a0, true, false, tol) {
                     Ok(s) => s,
                     Err(_) => {
                         // last resort: exact Newton with a backtracking line search on the
@@ -642,14 +720,7 @@ impl LesionSolver {
         self.xtmp = x;
         state.t = t_new;
         state.steps += 1;
-        let outputs = model.outputs(&state.x);
-        let ddp_dq = self.ddp_dq(model);
-        Ok(StepReport {
-            t: t_new,
-            stats,
-            outputs,
-            ddp_dq,
-        })
+        Ok(stats)
     }
 
     /// The values of the last assembled Jacobian (Dirichlet rows set to identity), in the
@@ -661,10 +732,14 @@ impl LesionSolver {
     /// ∂ΔP/∂Q [Pa·s/m³] at the last solved state, from the current factorisation: the
     /// Jacobian of the last exact Newton iterate (after a steady solve within a relative update
     /// of [`STEADY_EXACT_UPDATE`] of the solution: 1e-4 → 1e-2 moved the steady example's
-    /// ∂ΔP/∂Q by 9e-6 relative), in a pulsatile run the modified-Newton Jacobian.
+    /// ∂ΔP/∂Q by 9e-6 relative), in a pulsatile run the modified-Newton Jacobian. One
+    /// triangular solve per factorisation: the value is kept until the next one.
     pub fn ddp_dq(&mut self, model: &LesionModel) -> f64 {
         if !self.lu.is_factored() {
             return f64::NAN;
+        }
+        if let Some(v) = self.ddp_dq_of_lu {
+            return v;
         }
         let mut s = std::mem::take(&mut self.sens);
         s.fill(0.0);
@@ -676,6 +751,7 @@ impl LesionSolver {
         self.solve_in_place(&mut s);
         let v = s.iter().zip(&self.dp_weights).map(|(a, b)| a * b).sum();
         self.sens = s;
+        self.ddp_dq_of_lu = Some(v);
         v
     }
 }

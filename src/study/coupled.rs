@@ -74,8 +74,8 @@ pub struct CoupledCaseInputs {
     pub hyperaemia_factor: f64,
     /// 1D settings (the network's grid spacing).
     pub network1d: Network1dSettings,
-    /// 2D mesh level.
-    pub mesh_level: u32,
+    /// 2D mesh layout and uniform level ([`super::Lesion2dSettings::layout`]).
+    pub mesh: (crate::cosim::MeshLayout, u32),
     /// The co-simulation settings.
     pub coupled: CoupledSettings,
 }
@@ -88,7 +88,7 @@ impl CoupledCaseInputs {
             case,
             hyperaemia_factor: study.hyperaemia_factor,
             network1d: study.network1d.clone(),
-            mesh_level: study.lesion2d.mesh_level,
+            mesh: study.lesion2d.layout(true),
             coupled: study.coupled.clone(),
         }
     }
@@ -128,8 +128,7 @@ pub fn scenario(study: &Study, case: &CaseSpec, state: CardiacState) -> Scenario
         Geometry::Smooth => LesionGeometry::Smooth,
         Geometry::Irregular => LesionGeometry::Irregular,
     };
-    s.lesion.mesh = study.lesion2d.mesh;
-    s.lesion.mesh_level = study.lesion2d.mesh_level;
+    (s.lesion.mesh, s.lesion.mesh_level) = study.lesion2d.layout(true);
     s.lesion.dt_s = c.dt_s;
     s.run = c.run.clone();
     s.coupling = c.coupling.clone();

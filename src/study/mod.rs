@@ -114,7 +114,14 @@ pub fn run_study(
             case: *c,
             hyperaemia_factor: study.hyperaemia_factor,
             network1d: study.network1d.clone(),
-            lesion2d: study.lesion2d.clone(),
+            lesion2d: {
+                // saved with the layout it resolves to: a changed default reruns the case
+                let mut l = study.lesion2d.clone();
+                let (mesh, level) = l.layout(false);
+                l.mesh = Some(mesh);
+                l.mesh_level = (mesh == crate::cosim::MeshLayout::Uniform).then_some(level);
+                l
+            },
         })
         .collect();
     let inputs_c: Vec<CoupledCaseInputs> = cases
@@ -305,6 +312,11 @@ mod tests {
             ("[network1d]\ndx_mm = 0", "network1d.dx_mm"),
             ("[lesion2d]\ncycles = 1", "lesion2d.cycles"),
             ("[lesion2d]\nprobe_d = 40", "lesion2d.probe_d"),
+            (
+                "[lesion2d]\nperiodic_tol_mmhg = -1",
+                "lesion2d.periodic_tol_mmhg",
+            ),
+            ("[lesion2d]\nmesh_level = 7", "lesion2d.mesh_level"),
         ];
         for (text, field) in cases {
             let e = Study::parse(text).and_then(|s| s.validate()).unwrap_err();
@@ -313,6 +325,35 @@ mod tests {
         }
         let e = Study::parse("severity = 0.4").unwrap_err().to_string();
         assert!(e.contains("severity"), "{e}");
+    }
+
+    /// The mesh the 2D runs use: as given; not given, uniform at a given level, else graded
+    /// one-way and uniform level 0 coupled.
+    #[test]
+    fn mesh_layout_resolves_the_defaults() {
+        use crate::cosim::MeshLayout::{Graded, Uniform};
+        let l = |text: &str| Study::parse(text).unwrap().lesion2d;
+        let d = l("");
+        assert_eq!(
+            (d.layout(false), d.layout(true)),
+            ((Graded, 0), (Uniform, 0))
+        );
+        let u = l("[lesion2d]\nmesh_level = 2");
+        assert_eq!(
+            (u.layout(false), u.layout(true)),
+            ((Uniform, 2), (Uniform, 2))
+        );
+        let z = l("[lesion2d]\nmesh_level = 0");
+        assert_eq!(z.layout(false), (Uniform, 0));
+        let g = l("[lesion2d]\nmesh = \"graded\"");
+        assert_eq!(
+            (g.layout(false), g.layout(true)),
+            ((Graded, 0), (Graded, 0))
+        );
+        let e = Study::parse("[lesion2d]\nmesh = \"graded\"\nmesh_level = 0")
+            .and_then(|s| s.validate())
+            .unwrap_err();
+        assert!(e.to_string().contains("`lesion2d.mesh_level`"), "{e}");
     }
 
     /// The hash changes with any input and is stable (a fixed value for a fixed input).
@@ -408,9 +449,12 @@ mod tests {
                         steps_per_cycle: l.steps_per_cycle,
                         ..FlowInput::default()
                     },
-                    mesh: MeshInput {
-                        level: Some(l.mesh_level),
-                        ..MeshInput::default()
+                    mesh: match l.layout(false) {
+                        (crate::cosim::MeshLayout::Uniform, level) => MeshInput {
+                            level: Some(level),
+                            ..MeshInput::default()
+                        },
+                        (crate::cosim::MeshLayout::Graded, _) => MeshInput::default(),
                     },
                     solver: Default::default(),
                     output: OutputInput {

@@ -109,10 +109,16 @@ pub struct StateResult {
     pub dp_peak_mmhg: f64,
     /// Mean inlet flow [mL/s].
     pub q_mean_ml_s: f64,
-    /// Largest |ΔP(t) − ΔP(t − T)| over the last cycle [mmHg] (periodicity check).
+    /// Largest |ΔP(t) − ΔP(t − T)| over the last cycle [mmHg]: the change from the cycle
+    /// before, which is the start-up cycle when the run stopped after two.
     pub cycle_change_dp_mmhg: f64,
     /// Relative change of mean ΔP between the last two cycles.
     pub cycle_change_dp_mean_rel: f64,
+    /// The periodicity check: how far the last cycle is from closing, the largest change of a
+    /// 2D pressure unknown between its start and end states [mmHg] (None in records written
+    /// before it was kept).
+    #[serde(default)]
+    pub cycle_closure_mmhg: Option<f64>,
     /// Reattachment past the lesion centre / D at the last cycle's peak inflow (None: none).
     pub reattachment_z_over_d: Option<f64>,
     /// Lumped estimate of ΔP at the mean flow, the rheology's high-shear viscosity
@@ -132,6 +138,9 @@ pub struct StateResult {
     /// BDF2 steps per cycle the run used: `lesion2d.steps_per_cycle`, doubled for each rerun
     /// after a divergence (see [`MAX_STEP_DOUBLINGS`]).
     pub steps_per_cycle: u32,
+    /// Cycles the run took (at most `lesion2d.cycles`; 0 in records written before it was kept).
+    #[serde(default)]
+    pub cycles: u32,
 }
 
 /// Where a 2D run spent its time [s].

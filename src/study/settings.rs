@@ -13,13 +13,17 @@ use crate::units::MM_M;
 use super::*;
 
 /// Bumped whenever the runner changes what a saved job means, so old saves are redone.
-pub(super) const SAVE_VERSION: u32 = 2;
+pub(super) const SAVE_VERSION: u32 = 3;
 
 /// Radius of the `arterial61` proximal LAD at its stenosis centre [mm] (Ø 3.8 → 3.066 mm over
 /// 15 mm, centre at 7.5 mm).
 pub const LAD_RADIUS_MM: f64 = 0.25 * (3.8 + 3.066);
 /// Length of the `arterial61` proximal-LAD stenosis [mm].
 pub const LAD_LESION_LENGTH_MM: f64 = 10.0;
+
+/// Default `lesion2d.periodic_tol_mmhg`: 1e-3 mmHg in P_a and P_d moves FFR and iFR by
+/// ≈ 1e-5 at P_a ≈ 90 mmHg.
+pub const PERIODIC_TOL_MMHG: f64 = 1e-3;
 
 /// The 1D stage's settings (`[network1d]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -73,17 +77,39 @@ pub struct Lesion2dSettings {
     pub irregularity_amplitude: f64,
     /// Ripples over an irregular lesion, ≥ 1 (default 6).
     pub irregularity_ripples: u32,
-    /// `uniform` (default, at `mesh_level`) or `graded` (the grid-converged default resolution
-    /// of `local2d`, docs/grid-convergence.md; `mesh_level` then stays 0).
-    pub mesh: crate::cosim::MeshLayout,
-    /// Mesh level 0–6 of the uniform layout (default 0: with 100 steps per cycle, the 70 % lesions' mean ΔP is within
-    /// 5 % and FFR within 0.005 of level 1 with 200 steps, see docs/study.md).
-    pub mesh_level: u32,
+    /// `graded` (the grid-converged resolution of `local2d`, docs/grid-convergence.md; then no
+    /// `mesh_level`) or `uniform` (at `mesh_level`). Not given: `uniform` if `mesh_level` is
+    /// given, else `graded` one-way and `uniform` level 0 for `--coupled` (see
+    /// [`Lesion2dSettings::layout`]).
+    pub mesh: Option<crate::cosim::MeshLayout>,
+    /// Mesh level 0–6 of the uniform layout (not given: 0).
+    pub mesh_level: Option<u32>,
     /// BDF2 steps per cardiac cycle, ≥ 8 (default 100).
     pub steps_per_cycle: u32,
-    /// Cardiac cycles per run, ≥ 2 (default 3); the last is analysed and its change from the
-    /// one before is saved (≤ 4e-10 mmHg in ΔP in the default study).
+    /// Most cardiac cycles per run, ≥ 2 (default 3); the last is analysed and its change from
+    /// the one before is saved.
     pub cycles: u32,
+    /// A run stops after its second or a later cycle when that cycle closes: the 2D state at
+    /// its end equals the state it started from within this in every pressure unknown [mmHg],
+    /// ≥ 0 (0: always `cycles` cycles). The next cycle would repeat it.
+    pub periodic_tol_mmhg: f64,
+}
+
+impl Lesion2dSettings {
+    /// The mesh layout and uniform level the 2D runs use, one-way or `coupled`: as given; not
+    /// given, the uniform layout at `mesh_level` if that is given, else the graded layout
+    /// one-way and the uniform level 0 coupled (the co-simulation's default: the graded mesh
+    /// is not yet fast enough there, docs/grid-convergence.md).
+    pub fn layout(&self, coupled: bool) -> (crate::cosim::MeshLayout, u32) {
+        use crate::cosim::MeshLayout::{Graded, Uniform};
+        let level = self.mesh_level.unwrap_or(0);
+        match (self.mesh, self.mesh_level) {
+            (Some(m), _) => (m, level),
+            (None, Some(_)) => (Uniform, level),
+            (None, None) if coupled => (Uniform, 0),
+            (None, None) => (Graded, 0),
+        }
+    }
 }
 
 impl Default for Lesion2dSettings {
@@ -96,10 +122,11 @@ impl Default for Lesion2dSettings {
             probe_d: 15.0,
             irregularity_amplitude: 0.05,
             irregularity_ripples: 6,
-            mesh: crate::cosim::MeshLayout::Uniform,
-            mesh_level: 0,
+            mesh: None,
+            mesh_level: None,
             steps_per_cycle: 100,
             cycles: 3,
+            periodic_tol_mmhg: PERIODIC_TOL_MMHG,
         }
     }
 }
@@ -424,15 +451,17 @@ impl Study {
                 l.irregularity_ripples,
             ));
         }
-        if l.mesh_level > 6 {
-            return Err(field_err("lesion2d.mesh_level", "in 0..=6", l.mesh_level));
-        }
-        if l.mesh == crate::cosim::MeshLayout::Graded && l.mesh_level != 0 {
-            return Err(field_err(
-                "lesion2d.mesh_level",
-                "0 (not given) with lesion2d.mesh = \"graded\"",
-                l.mesh_level,
-            ));
+        if let Some(level) = l.mesh_level {
+            if level > 6 {
+                return Err(field_err("lesion2d.mesh_level", "in 0..=6", level));
+            }
+            if l.mesh == Some(crate::cosim::MeshLayout::Graded) {
+                return Err(field_err(
+                    "lesion2d.mesh_level",
+                    "not given with lesion2d.mesh = \"graded\"",
+                    level,
+                ));
+            }
         }
         if l.steps_per_cycle < 8 {
             return Err(field_err(
@@ -443,6 +472,13 @@ impl Study {
         }
         if l.cycles < 2 {
             return Err(field_err("lesion2d.cycles", "≥ 2", l.cycles));
+        }
+        if !(l.periodic_tol_mmhg >= 0.0 && l.periodic_tol_mmhg.is_finite()) {
+            return Err(field_err(
+                "lesion2d.periodic_tol_mmhg",
+                "a finite number ≥ 0",
+                l.periodic_tol_mmhg,
+            ));
         }
         // Every case's 2D set-up must be valid too (geometry of the most severe irregular lesion).
         for c in self.cases()? {
@@ -512,9 +548,9 @@ impl Study {
             density: BLOOD_DENSITY,
             cycles: l.cycles,
             steps_per_cycle: l.steps_per_cycle,
-            mesh: match l.mesh {
-                crate::cosim::MeshLayout::Uniform => MeshSpec::level(l.mesh_level),
-                crate::cosim::MeshLayout::Graded => MeshSpec::default(),
+            mesh: match l.layout(false) {
+                (crate::cosim::MeshLayout::Uniform, level) => MeshSpec::level(level),
+                (crate::cosim::MeshLayout::Graded, _) => MeshSpec::default(),
             },
             probe_d: l.probe_d,
             vtk: false,

@@ -12,7 +12,7 @@ use crate::network1d::{Probe, Quantity, RunConfig, Site};
 use crate::stenosis2d::{
     self, Flow, LesionSpec, PeriodicRun, SolveError, SpecError, TimeSample, Waveform,
 };
-use crate::units::{pa_to_mmhg, ML_M3, MMHG_PA, MM_M};
+use crate::units::{mmhg_to_pa, pa_to_mmhg, ML_M3, MMHG_PA, MM_M};
 
 use super::*;
 
@@ -269,6 +269,8 @@ pub(super) fn run_state_steps(
                 cycles: l.cycles,
                 steps_per_cycle,
                 separation_step: Some(k_peak as u32),
+                periodic_tol: (l.periodic_tol_mmhg > 0.0).then(|| mmhg_to_pa(l.periodic_tol_mmhg)),
+                adaptive_predictor: true,
             },
         )
         .map_err(solve_err)?;
@@ -299,6 +301,7 @@ pub(super) fn run_state_steps(
         q_mean_ml_s: q_mean / ML_M3,
         cycle_change_dp_mmhg: pa_to_mmhg(dp.max_change),
         cycle_change_dp_mean_rel: dp.mean_change_rel,
+        cycle_closure_mmhg: Some(pa_to_mmhg(run.closure_pa)),
         reattachment_z_over_d: reattachment.map(|z| (z - zc) / d),
         young_tsai_dp_mmhg: pa_to_mmhg(young_tsai_dp(
             l,
@@ -319,6 +322,7 @@ pub(super) fn run_state_steps(
             }
         },
         steps_per_cycle,
+        cycles: run.cycles,
     };
     Ok((cur, result, f.value))
 }

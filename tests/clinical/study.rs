@@ -323,7 +323,8 @@ fn bad_study_input_names_the_field() {
 /// the level-0 2D run at T/100 steps diverges at t = 0.135 s (inflow 6.06 mL/s, the jet of the
 /// 70 % lesion at a throat Reynolds number of about 2000). The run is redone from its start at
 /// twice the steps per cycle, and the case finishes; the rest run, which converges at T/100, is
-/// left alone. Default 1D and 2D settings for that one case (the divergence depends on them).
+/// left alone. Default 1D settings and the uniform level-0 2D mesh for that one case (the
+/// divergence depends on them; the graded default mesh converges at T/100).
 #[test]
 fn diverging_2d_run_is_redone_with_finer_steps() {
     let study = Study::parse(
@@ -332,6 +333,8 @@ severities = [0.7]
 severity_kind = "area"
 rheologies = ["power-law"]
 geometries = ["irregular"]
+[lesion2d]
+mesh_level = 0
 "#,
     )
     .unwrap();
