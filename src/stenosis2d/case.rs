@@ -95,7 +95,9 @@ impl Case {
                         steps_per_cycle: spec.steps_per_cycle,
                         separation_step: k_peak.map(|k| (k - (total - n)) as u32),
                         periodic_tol: None,
-                        adaptive_predictor: true,
+                        // every step as `Simulation::step` takes it: an FMU master loop
+                        // reproduces the series bit for bit (tests/python/test_fmu_fmi.py)
+                        adaptive_predictor: false,
                     },
                 )?;
                 (

@@ -5,7 +5,8 @@
 //! period guess is within the Newton tolerance (one iteration per step); over the smooth parts
 //! of a cycle the quadratic one halves what the linear one leaves to Newton; at a sharp change
 //! of the waveform the linear one is the safer. Measuring the three costs three vector passes
-//! per step, against an assembly and a triangular solve per Newton iteration saved.
+//! per step, against an assembly and a triangular solve per Newton iteration saved; the period
+//! guess keeps one state per step of the cycle (100 steps at 42 500 dofs: 34 MB).
 
 use super::model::LesionState;
 

@@ -9,7 +9,8 @@
 //!
 //! [`Simulation::run_periodic`] is the waveform runner on top: steady start at a chosen time of
 //! the waveform, whole cycles of equal steps, and the samples of the last two cycles, from which
-//! [`PeriodicResult`] gives the last cycle's series and the cycle-to-cycle change (periodicity).
+//! [`PeriodicResult`] gives the last cycle's series, the cycle-to-cycle change and how far the
+//! last cycle is from closing on its start state (periodicity).
 
 use super::model::{LesionModel, LesionState, Outputs};
 use super::predictor::Predictor;
