@@ -13,7 +13,7 @@ use super::model::LesionState;
 /// Which guess the next step starts from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Choice {
-    /// The solver's own (the linear extrapolation).
+    /// The linear extrapolation (the state itself on the first step, the solver's own guess).
     Linear,
     Quadratic,
     Period,
@@ -64,7 +64,7 @@ impl Predictor {
     }
 
     /// The guess for the step `slot` (0-based) of cycle `cycle` (0-based) from `state`, the
-    /// state before it; None: the solver's linear extrapolation.
+    /// state before it; None on the first step (the solver starts from the state).
     pub(super) fn guess(&mut self, state: &LesionState, cycle: u32, slot: usize) -> Option<&[f64]> {
         if !self.on {
             return None;
@@ -92,6 +92,8 @@ impl Predictor {
         };
         self.used[choice as usize] += 1;
         match choice {
+            // computed above for the measure: the solver need not compute it again
+            Choice::Linear if self.have_linear => Some(&self.linear),
             Choice::Linear => None,
             Choice::Quadratic => Some(&self.quadratic),
             Choice::Period => Some(&self.period[slot]),

@@ -282,7 +282,10 @@ impl LesionSolver {
     }
 
     /// One Newton solve of the (steady if `a0 = 0`) system at flow `q`, outlet pressure
-    /// `p_out`, time `t`, starting from `x`. `force_jac`: refactor at the first iteration.
+    /// `p_out`, time `t`, starting from `x`, to a relative update of `tol`. `force_jac`:
+    /// refactor at the first iteration. `steady_exact`: a steady solve, exact Newton while the
+    /// update is above it (then the tail's refactor ratio, and continuation steps that stall are
+    /// given up early); None: a time step's modified Newton.
     #[allow(clippy::too_many_arguments)]
     fn newton(
         &mut self,
@@ -293,7 +296,7 @@ impl LesionSolver {
         t: f64,
         a0: f64,
         force_jac: bool,
-        full_newton: bool,
+        steady_exact: Option<f64>,
         tol: f64,
     ) -> Result<SolveStats, SolveError> {
         model.set_dirichlet(x, q, t);
@@ -302,13 +305,7 @@ impl LesionSolver {
         let mut need_jac = force_jac || !self.lu.is_factored() || self.factored_a0 != a0;
         let mut prev_update = f64::INFINITY;
         let depth = self.newton.anderson_depth as usize;
-        // steady solves: exact Newton down to this update (a loose intermediate continuation
-        // step needs no more)
-        let exact_until = if tol >= CONTINUATION_TOL {
-            CONTINUATION_EXACT_UPDATE
-        } else {
-            STEADY_EXACT_UPDATE
-        };
+        let full_newton = steady_exact.is_some();
         if self.anderson.depth != depth {
             self.anderson = Anderson::new(depth, x.len(), nvel);
         }
@@ -371,7 +368,7 @@ impl LesionSolver {
             } else {
                 self.newton.refactor_ratio
             };
-            need_jac = (full_newton && update > exact_until) || update > ratio * prev_update;
+            need_jac = steady_exact.is_some_and(|e| update > e) || update > ratio * prev_update;
             prev_update = update;
         }
         Err(SolveError::Diverged {
@@ -585,11 +582,17 @@ impl LesionSolver {
                     *x += f * (*x - b);
                 }
             }
-            // the steps before the last are guesses for the next: converged loosely
+            // the steps before the last are guesses for the next: converged loosely, and
+            // exact Newton only down to a loose update
             let tol = if target < 1.0 {
                 CONTINUATION_TOL.max(self.newton.tol)
             } else {
                 self.newton.tol
+            };
+            let exact = if tol >= CONTINUATION_TOL {
+                CONTINUATION_EXACT_UPDATE
+            } else {
+                STEADY_EXACT_UPDATE
             };
             match self.newton(
                 model,
@@ -599,7 +602,7 @@ impl LesionSolver {
                 t,
                 0.0,
                 true,
-                true,
+                Some(exact),
                 tol,
             ) {
                 Ok(s) => {
@@ -691,13 +694,13 @@ impl LesionSolver {
             }
         }
         let tol = self.update_tolerance(a0);
-        let r = self.newton(model, &mut x, q, p_out, t_new, a0, false, false, tol);
+        let r = self.newton(model, &mut x, q, p_out, t_new, a0, false, None, tol);
         let stats = match r {
             Ok(s) => s,
             Err(_) => {
                 // retry from the old state with a fresh Jacobian
                 x.copy_from_slice(&state.x);
-                match self.newton(model, &mut x, q, p_out, t_new, a0, true, false, tol) {
+                match self.newton(model, &mut x, q, p_out, t_new, a0, true, None, tol) {
                     Ok(s) => s,
                     Err(_) => {
                         // last resort: exact Newton with a backtracking line search on the
