@@ -8,7 +8,8 @@
 //!
 //! Environment: `LOCAL2D_LEVEL` (the uniform layout at this level; default: the graded
 //! default resolution), `LOCAL2D_STEPS` (steps per cycle,
-//! default 100), `LOCAL2D_THREADS` (LU threads, default 1), `LOCAL2D_ANDERSON` (the Newton
+//! default 100), `LOCAL2D_THREADS` (LU threads, default 1), `LOCAL2D_ASM_THREADS` (element
+//! assembly threads, default 1), `LOCAL2D_ANDERSON` (the Newton
 //! Anderson depth, default the solver's; 0 = plain modified Newton), `LOCAL2D_REFACTOR`,
 //! `LOCAL2D_STEP_TOL` (the refactor ratio and time-step tolerance), `LOCAL2D_SKIP` (comma list
 //! of 1,2,3,4).
@@ -76,6 +77,7 @@ fn steady(name: &str, text: &str, par: faer::Par) {
     let t0 = Instant::now();
     let model = case.spec.model(&case.spec.mesh).unwrap();
     let mut solver = LesionSolver::new(&model, 0.0, newton(case.spec.newton), par).unwrap();
+    solver.assembly_threads = env("LOCAL2D_ASM_THREADS", 1);
     let (_, stats) = solver.solve_steady(&model, 2e-6, 0.0, 0.0).unwrap();
     let wall = t0.elapsed().as_secs_f64();
     let f = format!(
@@ -104,10 +106,11 @@ fn main() {
         faer::Par::Seq
     };
     println!(
-        "local2d benchmark: mesh {}, {threads} LU threads",
+        "local2d benchmark: mesh {}, {threads} LU threads, {} assembly threads",
         level.map_or("graded (default)".to_string(), |l| format!(
             "uniform level {l}"
-        ))
+        )),
+        env("LOCAL2D_ASM_THREADS", 1usize)
     );
     let coronary = format!(
         "[lesion]\nseverity = 0.5\nseverity_kind = \"area\"\n[blood]\nrheology = \"carreau-yasuda\"\n[flow]\nflow_ml_s = 2.0\n{mesh_toml}"
@@ -140,6 +143,7 @@ fn main() {
         let model = LesionModel::new(v, mesh, phys, InletProfile::Parabolic, 13.0);
         let mut solver =
             LesionSolver::new(&model, 0.0, newton(NewtonParams::default()), par).unwrap();
+        solver.assembly_threads = env("LOCAL2D_ASM_THREADS", 1);
         let (_, stats) = solver
             .solve_steady(&model, std::f64::consts::PI * 0.25, 0.0, 0.0)
             .unwrap();
@@ -177,6 +181,7 @@ fn main() {
         let model = case.spec.model(&case.spec.mesh).unwrap();
         let mut solver =
             LesionSolver::new(&model, 0.8 / steps as f64, newton(case.spec.newton), par).unwrap();
+        solver.assembly_threads = env("LOCAL2D_ASM_THREADS", 1);
         let (mut state, s0) = solver
             .solve_steady(&model, 1.5e-6 * 1.2, 12000.0, 0.0)
             .unwrap();

@@ -211,8 +211,27 @@ pub fn lesion_simulation(s: &Scenario) -> Result<Simulation, CosimError> {
     let model = spec
         .model(&spec.mesh)
         .map_err(|e| CosimError::Case(e.into()))?;
-    Simulation::new(model, s.lesion.dt_s, spec.newton, faer::Par::Seq)
-        .map_err(|source| CosimError::Solve2d { source })
+    let mut sim = Simulation::new(model, s.lesion.dt_s, spec.newton, faer::Par::Seq)
+        .map_err(|source| CosimError::Solve2d { source })?;
+    sim.set_assembly_threads(assembly_threads(s));
+    Ok(sim)
+}
+
+/// Most threads the 2D side's element assembly takes by default: the gain flattens beyond
+/// (the calling thread adds the helpers' element vectors in order).
+const MAX_DEFAULT_ASSEMBLY_THREADS: usize = 4;
+
+/// The 2D side's assembly threads: `[lesion] threads`, or the host's cores up to
+/// [`MAX_DEFAULT_ASSEMBLY_THREADS`].
+pub fn assembly_threads(s: &Scenario) -> usize {
+    s.lesion.threads.map_or_else(
+        || {
+            std::thread::available_parallelism()
+                .map_or(1, usize::from)
+                .min(MAX_DEFAULT_ASSEMBLY_THREADS)
+        },
+        |t| t as usize,
+    )
 }
 
 #[cfg(test)]

@@ -228,6 +228,30 @@ pub struct Physics {
     pub backflow_beta: f64,
 }
 
+/// What one assembly reads: the mesh, the physics, the state, the time term and the outlet
+/// pressure.
+#[derive(Debug, Clone, Copy)]
+pub struct AssemblyInput<'a> {
+    /// The mesh.
+    pub mesh: &'a Mesh,
+    /// The physics.
+    pub phys: &'a Physics,
+    /// The state (velocities then pressures).
+    pub x: &'a [f64],
+    /// The BDF time term (None: steady).
+    pub time: Option<TimeTerm<'a>>,
+    /// The outlet pressure [Pa].
+    pub p_out: f64,
+}
+
+/// The element vectors and matrices that [`Assembler::assemble_on`]'s helper threads compute,
+/// kept between calls so that an assembly allocates nothing.
+#[derive(Debug, Clone, Default)]
+pub struct AssemblyScratch {
+    re: Vec<ElemVec>,
+    ke: Vec<ElemMat>,
+}
+
 /// Assembles residual and Jacobian into a fixed pattern. Holds no per-iteration allocation.
 #[derive(Debug, Clone)]
 pub struct Assembler {
@@ -306,7 +330,8 @@ impl Assembler {
         &self.geom
     }
 
-    /// Fills `res` with the residual and, if given, `jac` (pattern values) with the Jacobian.
+    /// Fills `res` with the residual and, if given, `jac` (pattern values) with the Jacobian, on
+    /// the calling thread ([`Assembler::assemble_on`] with one thread).
     #[allow(clippy::too_many_arguments)]
     pub fn assemble(
         &self,
@@ -316,44 +341,154 @@ impl Assembler {
         time: Option<TimeTerm<'_>>,
         p_out: f64,
         res: &mut [f64],
+        jac: Option<&mut [f64]>,
+    ) {
+        let input = AssemblyInput {
+            mesh,
+            phys,
+            x,
+            time,
+            p_out,
+        };
+        self.assemble_on(1, &mut AssemblyScratch::default(), &input, res, jac);
+    }
+
+    /// [`Assembler::assemble`] on `threads` threads, the same values bit for bit for any count:
+    /// the calling thread computes and adds the first part of the elements while the others
+    /// compute the element vectors (and matrices) of the rest into `scratch`; these are then
+    /// added in element order, the order of the one-thread loop.
+    pub fn assemble_on(
+        &self,
+        threads: usize,
+        scratch: &mut AssemblyScratch,
+        input: &AssemblyInput<'_>,
+        res: &mut [f64],
         mut jac: Option<&mut [f64]>,
     ) {
         res.fill(0.0);
         if let Some(j) = jac.as_deref_mut() {
             j.fill(0.0);
         }
-        let rho = phys.density;
         let want_jac = jac.is_some();
-        for (k, g) in self.geom.iter().enumerate() {
-            let d = &self.pattern.dofs[k];
-            let mut xe = [0.0; NLOC];
-            for (l, &gd) in d.iter().enumerate() {
-                xe[l] = x[gd];
+        let n = self.geom.len();
+        let threads = threads.clamp(1, n.max(1));
+        let own = n.div_ceil(threads);
+        let rest = n - own;
+        if rest > 0 {
+            scratch.re.resize(rest, ElemVec::zeros());
+            if want_jac {
+                scratch.ke.resize(rest, ElemMat::zeros());
             }
-            let mut he = [0.0; 12];
-            let a0 = if let Some(t) = time {
-                for l in 0..12 {
-                    he[l] = t.history[d[l]];
+            let per = rest.div_ceil(threads - 1);
+            let (re_all, ke_all) = (&mut scratch.re[..rest], &mut scratch.ke);
+            std::thread::scope(|s| {
+                let mut ke_chunks = ke_all.chunks_mut(per);
+                let handles: Vec<_> = re_all
+                    .chunks_mut(per)
+                    .enumerate()
+                    .map(|(c, re_chunk)| {
+                        let mut ke_chunk = if want_jac { ke_chunks.next() } else { None };
+                        let first = own + c * per;
+                        s.spawn(move || {
+                            for (i, re) in re_chunk.iter_mut().enumerate() {
+                                let (r, k) = self.element_of(first + i, input, want_jac);
+                                *re = r;
+                                if let Some(kc) = ke_chunk.as_deref_mut() {
+                                    kc[i] = k;
+                                }
+                            }
+                        })
+                    })
+                    .collect();
+                for k in 0..own {
+                    let (re, ke) = self.element_of(k, input, want_jac);
+                    self.scatter(k, &re, want_jac.then_some(&ke), res, jac.as_deref_mut());
                 }
-                t.a0
-            } else {
-                0.0
-            };
-            let (re, ke) = element(g, &xe, &he, a0, rho, &phys.rheology, want_jac);
-            for l in 0..NLOC {
-                res[d[l]] += re[l];
-            }
-            if let Some(j) = jac.as_deref_mut() {
-                let s = &self.pattern.slots[k * NLOC * NLOC..(k + 1) * NLOC * NLOC];
-                for a in 0..NLOC {
-                    for b in 0..NLOC {
-                        j[s[a * NLOC + b] as usize] += ke[(a, b)];
+                for h in handles {
+                    if let Err(e) = h.join() {
+                        std::panic::resume_unwind(e);
                     }
+                }
+            });
+            for i in 0..rest {
+                let ke = want_jac.then(|| &scratch.ke[i]);
+                self.scatter(own + i, &scratch.re[i], ke, res, jac.as_deref_mut());
+            }
+        } else {
+            for k in 0..n {
+                let (re, ke) = self.element_of(k, input, want_jac);
+                self.scatter(k, &re, want_jac.then_some(&ke), res, jac.as_deref_mut());
+            }
+        }
+        self.outlet_terms(input, res, jac);
+    }
+
+    /// The vector (and, if `want_jac`, the matrix) of element `k`.
+    fn element_of(
+        &self,
+        k: usize,
+        input: &AssemblyInput<'_>,
+        want_jac: bool,
+    ) -> (ElemVec, ElemMat) {
+        let d = &self.pattern.dofs[k];
+        let mut xe = [0.0; NLOC];
+        for (l, &gd) in d.iter().enumerate() {
+            xe[l] = input.x[gd];
+        }
+        let mut he = [0.0; 12];
+        let a0 = if let Some(t) = input.time {
+            for l in 0..12 {
+                he[l] = t.history[d[l]];
+            }
+            t.a0
+        } else {
+            0.0
+        };
+        let phys = input.phys;
+        element(
+            &self.geom[k],
+            &xe,
+            &he,
+            a0,
+            phys.density,
+            &phys.rheology,
+            want_jac,
+        )
+    }
+
+    /// Adds element `k`'s vector (and matrix) into the global ones.
+    fn scatter(
+        &self,
+        k: usize,
+        re: &ElemVec,
+        ke: Option<&ElemMat>,
+        res: &mut [f64],
+        jac: Option<&mut [f64]>,
+    ) {
+        let d = &self.pattern.dofs[k];
+        for l in 0..NLOC {
+            res[d[l]] += re[l];
+        }
+        if let (Some(j), Some(ke)) = (jac, ke) {
+            let s = &self.pattern.slots[k * NLOC * NLOC..(k + 1) * NLOC * NLOC];
+            for a in 0..NLOC {
+                for b in 0..NLOC {
+                    j[s[a * NLOC + b] as usize] += ke[(a, b)];
                 }
             }
         }
-        // outlet: traction and backflow stabilisation, n = +e_z
-        let _ = mesh;
+    }
+
+    /// The outlet's traction and backflow stabilisation, added to `res` (and `jac`).
+    fn outlet_terms(
+        &self,
+        input: &AssemblyInput<'_>,
+        res: &mut [f64],
+        mut jac: Option<&mut [f64]>,
+    ) {
+        let (mesh, phys, x, p_out) = (input.mesh, input.phys, input.x, input.p_out);
+        let rho = phys.density;
+        // n = +e_z
         for e in &self.outlet_edges {
             let (ra, rb) = (mesh.nodes[e[0]][0], mesh.nodes[e[2]][0]);
             let len = rb - ra;
@@ -561,11 +696,8 @@ mod tests {
     use crate::stenosis2d::geometry::{LesionShape, SeverityKind, Vessel};
     use crate::stenosis2d::mesh::{MeshSpec, UniformSpec};
 
-    /// The assembled Jacobian equals a finite-difference derivative of the residual (independent
-    /// check of the Newton linearisation), for a shear-thinning model with convection and a
-    /// time term, on a small lesion mesh with a random state.
-    #[test]
-    fn jacobian_matches_finite_differences() {
+    /// A small lesion mesh, its assembler, a random state and a random BDF history.
+    fn fixture() -> (Mesh, Assembler, Vec<f64>, Vec<f64>) {
         let v = Vessel {
             radius: 1.5e-3,
             outlet_radius: 1.5e-3,
@@ -601,6 +733,16 @@ mod tests {
             })
             .collect();
         let hist: Vec<f64> = (0..n).map(|_| rnd()).collect();
+        (mesh, asm, x, hist)
+    }
+
+    /// The assembled Jacobian equals a finite-difference derivative of the residual (independent
+    /// check of the Newton linearisation), for a shear-thinning model with convection and a
+    /// time term, on a small lesion mesh with a random state.
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let (mesh, asm, x, hist) = fixture();
+        let n = asm.pattern.n;
         for rheo in [Rheology::carreau_yasuda(), Rheology::newtonian()] {
             let phys = Physics {
                 density: 1060.0,
@@ -634,6 +776,53 @@ mod tests {
                 }
             }
             assert!(worst < 1e-5 * scale, "{} {worst} {scale}", rheo.name());
+        }
+    }
+
+    /// Assembly on several threads gives the one-thread residual and Jacobian bit for bit
+    /// (the helpers' element vectors are added in element order), with the scratch reused
+    /// between a Jacobian and a residual-only assembly.
+    #[test]
+    fn threads_do_not_change_a_bit() {
+        let (mesh, asm, x, hist) = fixture();
+        let n = asm.pattern.n;
+        let phys = Physics {
+            density: 1060.0,
+            rheology: Rheology::carreau_yasuda(),
+            backflow_beta: 1.0,
+        };
+        let input = AssemblyInput {
+            mesh: &mesh,
+            phys: &phys,
+            x: &x,
+            time: Some(TimeTerm {
+                a0: 300.0,
+                history: &hist,
+            }),
+            p_out: 10.0,
+        };
+        let mut res1 = vec![0.0; n];
+        let mut jac1 = vec![0.0; asm.pattern.nnz()];
+        asm.assemble(
+            &mesh,
+            &phys,
+            &x,
+            input.time,
+            10.0,
+            &mut res1,
+            Some(&mut jac1),
+        );
+        let mut scratch = AssemblyScratch::default();
+        for threads in [2, 3, 5] {
+            let mut res = vec![1.0; n];
+            let mut jac = vec![1.0; asm.pattern.nnz()];
+            asm.assemble_on(threads, &mut scratch, &input, &mut res, Some(&mut jac));
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&res), bits(&res1), "{threads} threads: residual");
+            assert_eq!(bits(&jac), bits(&jac1), "{threads} threads: Jacobian");
+            let mut res = vec![1.0; n];
+            asm.assemble_on(threads, &mut scratch, &input, &mut res, None);
+            assert_eq!(bits(&res), bits(&res1), "{threads} threads: residual alone");
         }
     }
 }

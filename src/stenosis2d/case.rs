@@ -69,6 +69,7 @@ impl Case {
             ),
         };
         let mut sim = Simulation::new(model, dt, spec.newton, spec.par())?;
+        sim.set_assembly_threads(spec.threads as usize);
         let (iterations, factorizations, ddp_dq, series, separation) = match &spec.flow {
             Flow::Steady { q, p_out } => {
                 let stats = sim.start_steady(*q, *p_out, 0.0)?;

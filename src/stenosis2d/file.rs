@@ -291,7 +291,7 @@ pub struct SolverInput {
     pub step_tol: f64,
     /// Backflow stabilisation β at the outlet (default 1).
     pub backflow_beta: f64,
-    /// Threads of the sparse LU, ≥ 1 (default 1).
+    /// Threads of the sparse LU and of the element assembly, ≥ 1 (default 1).
     pub threads: u32,
 }
 

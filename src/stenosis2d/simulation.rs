@@ -99,8 +99,15 @@ impl Simulation {
     /// next solve starts with a new Jacobian, exactly as after [`Simulation::new`]. The state is
     /// unchanged.
     pub fn reset_solver(&mut self, dt: f64) -> Result<(), SolveError> {
+        let threads = self.solver.assembly_threads;
         self.solver = LesionSolver::new(&self.model, dt, self.newton, self.par)?;
+        self.solver.assembly_threads = threads;
         Ok(())
+    }
+
+    /// Sets the threads of the element assembly (at least 1); the results do not depend on it.
+    pub fn set_assembly_threads(&mut self, threads: usize) {
+        self.solver.assembly_threads = threads.max(1);
     }
 
     /// ∂ΔP/∂Q [Pa·s/m³] at the last solved state (see [`LesionSolver::ddp_dq`]).

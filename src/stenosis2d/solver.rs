@@ -19,7 +19,7 @@
 //! the current factorisation.
 
 use super::anderson::Anderson;
-use super::assembly::TimeTerm;
+use super::assembly::{AssemblyInput, AssemblyScratch, TimeTerm};
 use super::lu::{Ordering, SparseLu};
 use super::model::{LesionModel, LesionState, Outputs};
 use faer::Par;
@@ -192,6 +192,10 @@ pub struct LesionSolver {
     /// ∂ΔP/∂Q of the current factorisation (it depends on nothing else), once computed.
     ddp_dq_of_lu: Option<f64>,
     anderson: Anderson,
+    /// Threads of the element assembly (1: the calling thread only); the values do not depend
+    /// on it ([`Assembler::assemble_on`](super::assembly::Assembler::assemble_on)).
+    pub assembly_threads: usize,
+    asm_scratch: AssemblyScratch,
     /// Cumulated time in assembly [s].
     pub time_assembly: f64,
     /// Cumulated time in numeric factorisation [s].
@@ -257,6 +261,8 @@ impl LesionSolver {
                 n,
                 2 * model.mesh.nodes.len(),
             ),
+            assembly_threads: 1,
+            asm_scratch: AssemblyScratch::default(),
             time_assembly: 0.0,
             time_factor: 0.0,
             time_solve: 0.0,
@@ -418,9 +424,20 @@ impl LesionSolver {
             history: &self.hist,
         });
         let jac = with_jac.then_some(&mut self.jac[..]);
-        model
-            .asm
-            .assemble(&model.mesh, &model.phys, x, time, p_out, &mut self.res, jac);
+        let input = AssemblyInput {
+            mesh: &model.mesh,
+            phys: &model.phys,
+            x,
+            time,
+            p_out,
+        };
+        model.asm.assemble_on(
+            self.assembly_threads,
+            &mut self.asm_scratch,
+            &input,
+            &mut self.res,
+            jac,
+        );
         for &d in &model.dirichlet {
             self.res[d] = 0.0;
         }

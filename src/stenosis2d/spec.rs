@@ -70,7 +70,7 @@ pub struct LesionSpec {
     pub newton: NewtonParams,
     /// Backflow stabilisation β at the outlet, in [0, 10] (default 1).
     pub backflow_beta: f64,
-    /// Threads of the sparse LU, ≥ 1 (default 1).
+    /// Threads of the sparse LU and of the element assembly, ≥ 1 (default 1).
     pub threads: u32,
     /// Distal probe: the section this many diameters past the lesion centre, finite (default
     /// 10), clamped into the vessel; its pressure is area-averaged over the section.

@@ -141,6 +141,9 @@ pub struct LesionInput {
     pub dt_s: f64,
     /// Newton tolerance of the 2D solves, in (0, 1e-2) (default 1e-9).
     pub newton_tol: f64,
+    /// Threads of the 2D side's element assembly, ≥ 1 (default: the host's cores, at most 4).
+    /// The results do not depend on it; the 1D side waits while the 2D side solves.
+    pub threads: Option<u32>,
 }
 
 impl Default for LesionInput {
@@ -158,6 +161,7 @@ impl Default for LesionInput {
             downstream_d: 6.0,
             dt_s: 2e-3,
             newton_tol: 1e-9,
+            threads: None,
         }
     }
 }
@@ -411,6 +415,9 @@ impl Scenario {
         if l.mesh_level > 6 {
             return Err(bad("lesion.mesh_level", "in 0..=6", l.mesh_level));
         }
+        if l.threads == Some(0) {
+            return Err(bad("lesion.threads", "≥ 1", 0));
+        }
         if l.cells_per_d == Some(0) {
             return Err(bad("lesion.cells_per_d", "≥ 1", 0));
         }
@@ -522,6 +529,11 @@ mod tests {
             .validate()
             .unwrap_err();
         assert!(e.to_string().contains("lesion.radial_cells"), "{e}");
+        let e = Scenario::parse("[lesion]\nthreads = 0\n")
+            .unwrap()
+            .validate()
+            .unwrap_err();
+        assert!(e.to_string().contains("lesion.threads"), "{e}");
         Scenario::parse("[lesion]\nmesh = \"graded\"\n")
             .unwrap()
             .validate()
