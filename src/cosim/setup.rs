@@ -160,10 +160,10 @@ pub fn lesion_spec(
         field: "lesion.rheology",
         detail: format!("{:?} is no rheology", l.rheology),
     })?;
-    let mesh = match l.mesh {
+    let mesh = match l.layout() {
         MeshLayout::Graded => MeshSpec::default(),
         MeshLayout::Uniform => {
-            let mut uniform = UniformSpec::level(l.mesh_level);
+            let mut uniform = UniformSpec::level(l.mesh_level.unwrap_or(0));
             if let Some(c) = l.cells_per_d {
                 uniform.cells_per_d = c;
             }
@@ -238,18 +238,34 @@ pub fn assembly_threads(s: &Scenario) -> usize {
 mod tests {
     use super::*;
 
-    /// `[lesion] mesh = "graded"` gives the 2D side `local2d`'s default resolution; the
-    /// uniform layout keeps its level and overrides.
+    /// The default scenario and `[lesion] mesh = "graded"` give the 2D side `local2d`'s
+    /// default resolution; a key of the uniform layout alone, or `mesh = "uniform"`, the
+    /// uniform layout with its level and overrides.
     #[test]
     fn the_scenario_chooses_the_2d_mesh_layout() {
-        let graded = Scenario::parse("[lesion]\nmesh = \"graded\"\n").unwrap();
-        let (net, site) = coupled_network(&graded).unwrap();
-        let spec = lesion_spec(&graded, &site, net.blood.density).unwrap();
-        assert_eq!(spec.mesh, MeshSpec::default());
-        let uniform = Scenario::parse("[lesion]\nmesh_level = 1\nradial_cells = 9\n").unwrap();
-        let spec = lesion_spec(&uniform, &site, net.blood.density).unwrap();
+        let (net, site) = coupled_network(&Scenario::default()).unwrap();
+        let mesh = |text: &str| {
+            let s = Scenario::parse(text).unwrap();
+            s.validate().unwrap();
+            lesion_spec(&s, &site, net.blood.density).unwrap().mesh
+        };
+        assert_eq!(mesh(""), MeshSpec::default());
+        assert_eq!(mesh("[lesion]\nmesh = \"graded\"\n"), MeshSpec::default());
         let mut expect = UniformSpec::level(1);
         expect.radial_cells = 9;
-        assert_eq!(spec.mesh, MeshSpec::Uniform(expect));
+        assert_eq!(
+            mesh("[lesion]\nmesh_level = 1\nradial_cells = 9\n"),
+            MeshSpec::Uniform(expect)
+        );
+        let mut expect = UniformSpec::level(0);
+        expect.cells_per_d = 3;
+        assert_eq!(
+            mesh("[lesion]\ncells_per_d = 3\n"),
+            MeshSpec::Uniform(expect)
+        );
+        assert_eq!(
+            mesh("[lesion]\nmesh = \"uniform\"\n"),
+            MeshSpec::Uniform(UniformSpec::level(0))
+        );
     }
 }

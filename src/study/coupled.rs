@@ -128,8 +128,12 @@ pub fn scenario(study: &Study, case: &CaseSpec, state: CardiacState) -> Scenario
         Geometry::Smooth => LesionGeometry::Smooth,
         Geometry::Irregular => LesionGeometry::Irregular,
     };
-    (s.lesion.mesh, s.lesion.mesh_level) = study.lesion2d.layout(true);
+    let (mesh, level) = study.lesion2d.layout(true);
+    s.lesion.mesh = Some(mesh);
+    s.lesion.mesh_level = (mesh == crate::cosim::MeshLayout::Uniform).then_some(level);
     s.lesion.dt_s = c.dt_s;
+    // the study runs its cases on parallel jobs: one assembly thread each
+    s.lesion.threads = Some(1);
     s.run = c.run.clone();
     s.coupling = c.coupling.clone();
     s.transport.kind = TransportKind::InProcess;

@@ -92,10 +92,11 @@ impl Default for NetworkInput {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum MeshLayout {
-    /// The uniform layout at `mesh_level` (default; coarse at level 0).
-    #[default]
+    /// The uniform layout at `mesh_level` (coarse and fast at level 0).
     Uniform,
-    /// The graded default resolution of `local2d` (docs/grid-convergence.md).
+    /// The graded, grid-converged default resolution of `local2d` (default;
+    /// docs/grid-convergence.md).
+    #[default]
     Graded,
 }
 
@@ -123,11 +124,12 @@ pub struct LesionInput {
     pub rheology: String,
     /// `smooth` or `irregular` (default `smooth`).
     pub geometry: LesionGeometry,
-    /// `uniform` (default) or `graded` (the grid-converged default resolution of `local2d`;
-    /// then `mesh_level`, `cells_per_d` and `radial_cells` are not given).
-    pub mesh: MeshLayout,
+    /// `graded` (the grid-converged default resolution of `local2d`; then `mesh_level`,
+    /// `cells_per_d` and `radial_cells` are not given) or `uniform`. Default: `uniform` if one
+    /// of those three keys is given, else `graded` ([`LesionInput::layout`]).
+    pub mesh: Option<MeshLayout>,
     /// Mesh level 0–6 of the uniform layout (default 0).
-    pub mesh_level: u32,
+    pub mesh_level: Option<u32>,
     /// Override of the axial cells per diameter (≥ 1).
     pub cells_per_d: Option<u32>,
     /// Override of the radial cells (≥ 2).
@@ -146,6 +148,20 @@ pub struct LesionInput {
     pub threads: Option<u32>,
 }
 
+impl LesionInput {
+    /// The 2D mesh layout: `mesh` as given; not given, `uniform` if `mesh_level`,
+    /// `cells_per_d` or `radial_cells` is, else `graded`.
+    pub fn layout(&self) -> MeshLayout {
+        let uniform_key =
+            self.mesh_level.is_some() || self.cells_per_d.is_some() || self.radial_cells.is_some();
+        self.mesh.unwrap_or(if uniform_key {
+            MeshLayout::Uniform
+        } else {
+            MeshLayout::Graded
+        })
+    }
+}
+
 impl Default for LesionInput {
     fn default() -> Self {
         Self {
@@ -153,8 +169,8 @@ impl Default for LesionInput {
             severity_kind: None,
             rheology: "carreau-yasuda".into(),
             geometry: LesionGeometry::Smooth,
-            mesh: MeshLayout::Uniform,
-            mesh_level: 0,
+            mesh: None,
+            mesh_level: None,
             cells_per_d: None,
             radial_cells: None,
             upstream_d: 1.0,
@@ -412,8 +428,8 @@ impl Scenario {
                 &l.rheology,
             ));
         }
-        if l.mesh_level > 6 {
-            return Err(bad("lesion.mesh_level", "in 0..=6", l.mesh_level));
+        if let Some(level) = l.mesh_level.filter(|&v| v > 6) {
+            return Err(bad("lesion.mesh_level", "in 0..=6", level));
         }
         if l.threads == Some(0) {
             return Err(bad("lesion.threads", "≥ 1", 0));
@@ -424,12 +440,9 @@ impl Scenario {
         if let Some(r) = l.radial_cells.filter(|r| *r < 2) {
             return Err(bad("lesion.radial_cells", "≥ 2", r));
         }
-        if l.mesh == MeshLayout::Graded {
+        if l.layout() == MeshLayout::Graded {
             let uniform_only = [
-                (
-                    "lesion.mesh_level",
-                    (l.mesh_level != 0).then_some(l.mesh_level),
-                ),
+                ("lesion.mesh_level", l.mesh_level),
                 ("lesion.cells_per_d", l.cells_per_d),
                 ("lesion.radial_cells", l.radial_cells),
             ];
@@ -538,6 +551,16 @@ mod tests {
             .unwrap()
             .validate()
             .unwrap();
+        let e = Scenario::parse("[lesion]\nmesh = \"graded\"\nmesh_level = 0\n")
+            .unwrap()
+            .validate()
+            .unwrap_err();
+        assert!(e.to_string().contains("lesion.mesh_level"), "{e}");
+        let e = Scenario::parse("[lesion]\nmesh_level = 7\n")
+            .unwrap()
+            .validate()
+            .unwrap_err();
+        assert!(e.to_string().contains("lesion.mesh_level"), "{e}");
         for f in ["1.0", "0.5", "nan"] {
             let e = Scenario::parse(&format!("[network]\nhyperaemia_factor = {f}\n"))
                 .unwrap()
