@@ -392,7 +392,11 @@ impl Instance {
                 Rheology::carreau_yasuda(),
                 Rheology::casson(),
             ][(self.value(vars::VR_RHEOLOGY) as usize).min(3)],
-            mesh: MeshSpec::level(self.value(vars::VR_MESH_LEVEL) as u32),
+            mesh: match self.value(vars::VR_MESH_LEVEL) {
+                // −1: the graded, grid-converged default resolution
+                l if l < 0.0 => MeshSpec::default(),
+                l => MeshSpec::level(l as u32),
+            },
             threads: 1,
             ..default
         }
@@ -643,7 +647,6 @@ mod tests {
                 ["newtonian", "power-law", "carreau-yasuda", "casson"][rheology as usize]
                     .to_string(),
             );
-            c.mesh.level = Some(0);
             let via_file = c.validate(std::path::Path::new(".")).unwrap().spec;
             assert_eq!(inst.lesion_spec(), via_file, "r = {r}, L = {l}");
         }

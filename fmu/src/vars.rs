@@ -256,9 +256,9 @@ pub const VARS: &[Var] = &[
         Integer,
         Parameter,
         None,
-        0.0,
-        Some((0.0, 6.0)),
-        "Mesh refinement level (0 coarse and fast)",
+        -1.0,
+        Some((-1.0, 6.0)),
+        "Mesh: -1 the graded grid-converged default; 0-6 the uniform levels (0 coarse and fast)",
     ),
     var(
         "max_step",

@@ -9,6 +9,7 @@ decimals, so the comparison is to 1e-12 relative: both call the same solver with
 inputs, and the only difference is the path the numbers take); a constant flow gives the steady
 pressure drop of `hemocosim local2d` in steady mode (the BDF2 steps from the steady initial
 condition stay on it up to the Newton tolerance, 1e-9 relative residual: asserted to 1e-6).
+The FMU and `local2d` run on their default mesh, the graded one.
 """
 import csv
 import json
@@ -76,7 +77,7 @@ def test_simulate_fmi2_and_fmi3_agree():
 def run_local2d(tmp_path, flow_section):
     case = tmp_path / "case.toml"
     case.write_text(
-        "[lesion]\nseverity = 0.5\nseverity_kind = \"area\"\n[mesh]\nlevel = 0\n"
+        "[lesion]\nseverity = 0.5\nseverity_kind = \"area\"\n"
         "[output]\nvtk = false\n" + flow_section
     )
     out = tmp_path / "out"

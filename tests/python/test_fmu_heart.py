@@ -17,7 +17,8 @@ which must equal the aortic pressure.
 Asserted physiological ranges over the last beat (3 beats run, 0.8 s each): aortic systolic
 90–160 mmHg, diastolic 50–100 mmHg, mean coronary flow 0.3–5 mL/s, FFR_running of the 50 %
 (area) lesion in (0.85, 1) and equal to mean P_distal / mean P_in; explicit and implicit agree
-on the mean coronary flow to 2 %. Measured (FMI 2, level-0 mesh): 126/78 mmHg, 1.60 mL/s,
+on the mean coronary flow to 2 %. On the uniform level-0 mesh (`mesh_level = 0`; the default is
+the graded mesh), measured (FMI 2): 126/78 mmHg, 1.60 mL/s,
 FFR_running 0.988; implicit: 3 doSteps per communication step on average, largest
 |P_in − P_ao| 0.008 Pa, mean flow 1.4569 mL/s against 1.4568 mL/s explicit (first beat).
 """
@@ -63,7 +64,8 @@ def simulate(version, tmp_path, implicit, beats):
     s = Slave(version, tmp_path, name=f"heart{version}{implicit}")
     v_lv, p_ao = 120 * ML, 80 * MMHG
     q = (p_ao - P_VEN) / R_MICRO
-    s.init(Q_in=q, P_out=P_VEN + R_MICRO * q, max_step=H)
+    # the uniform level-0 mesh: this checks the coupling, not the resolution
+    s.init(Q_in=q, P_out=P_VEN + R_MICRO * q, max_step=H, mesh_level=0)
     dp = s.get("dP")[0]
     rows = []
     iterations = 0

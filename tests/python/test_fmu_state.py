@@ -8,6 +8,9 @@
 - misuse: doStep before initialisation, an unknown value reference, a parameter set after
   initialisation, a doStep at the wrong time, a NULL instance, a wrong GUID/token → error
   status (FMPy raises) and a log message; the instance keeps working afterwards.
+
+On the uniform level-0 mesh (`mesh_level = 0`): these check the state and the API, not the
+resolution; test_fmu_fmi.py runs the default graded mesh.
 """
 import math
 
@@ -35,7 +38,7 @@ def run(s, k0, n):
 @pytest.mark.parametrize("version", [2, 3])
 def test_state_round_trip_is_bit_for_bit(version, tmp_path):
     s = Slave(version, tmp_path)
-    s.init()
+    s.init(mesh_level=0)
     run(s, 0, 4)
     st = s.get_state()
     blob = s.serialize(st)
@@ -46,7 +49,7 @@ def test_state_round_trip_is_bit_for_bit(version, tmp_path):
     b = run(s, 4, 4)
     assert a == b  # Python float equality: bit for bit for finite values
     other = Slave(version, tmp_path, name="other")
-    other.init()
+    other.init(mesh_level=0)
     other.set_state(st2)
     assert run(other, 4, 4) == a
     s.free_state(st2)
@@ -59,13 +62,13 @@ def test_two_instances_stay_independent(version, tmp_path):
     alone = {}
     for sev in (0.4, 0.7):
         s = Slave(version, tmp_path, name=f"alone{sev}")
-        s.init(severity=sev)
+        s.init(severity=sev, mesh_level=0)
         alone[sev] = run(s, 0, 3)
         s.close()
     a = Slave(version, tmp_path, name="a")
     b = Slave(version, tmp_path, name="b")
-    a.init(severity=0.4)
-    b.init(severity=0.7)
+    a.init(severity=0.4, mesh_level=0)
+    b.init(severity=0.7, mesh_level=0)
     got = {0.4: [], 0.7: []}
     for k in range(3):
         got[0.4] += run(a, k, 1)
@@ -82,7 +85,7 @@ def test_misuse_gives_error_and_message(version, tmp_path):
     with pytest.raises(FMICallException):
         s.step(0.0, H)
     assert "not allowed" in s.messages[-1][1] and s.messages[-1][0] == 3
-    s.init()
+    s.init(mesh_level=0)
     with pytest.raises(FMICallException):
         s.fmu.getReal([999]) if version == 2 else s.fmu.getFloat64([999])
     assert "unknown value reference 999" in s.messages[-1][1]
