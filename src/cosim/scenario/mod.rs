@@ -525,49 +525,49 @@ mod tests {
     /// step are refused with the field named.
     #[test]
     fn bad_input_names_the_field() {
-        let e = Scenario::parse("[lesion]\nseverity = 0.5\n")
-            .unwrap()
-            .validate()
-            .unwrap_err();
-        assert!(e.to_string().contains("lesion.severity_kind"), "{e}");
+        // the error of a scenario that parses but does not validate
+        let refused = |text: &str| {
+            Scenario::parse(text)
+                .unwrap()
+                .validate()
+                .unwrap_err()
+                .to_string()
+        };
+        for (text, field) in [
+            ("[lesion]\nseverity = 0.5\n", "lesion.severity_kind"),
+            ("[lesion]\ndt_s = 0.0015\n", "lesion.dt_s"),
+            (
+                "[lesion]\nmesh = \"graded\"\nradial_cells = 8\n",
+                "lesion.radial_cells",
+            ),
+            ("[lesion]\nthreads = 0\n", "lesion.threads"),
+            (
+                "[lesion]\nmesh = \"graded\"\nmesh_level = 0\n",
+                "lesion.mesh_level",
+            ),
+            ("[lesion]\nmesh_level = 7\n", "lesion.mesh_level"),
+            (
+                "[network]\nhyperaemia_factor = 1.0\n",
+                "network.hyperaemia_factor",
+            ),
+            (
+                "[network]\nhyperaemia_factor = 0.5\n",
+                "network.hyperaemia_factor",
+            ),
+            (
+                "[network]\nhyperaemia_factor = nan\n",
+                "network.hyperaemia_factor",
+            ),
+        ] {
+            let e = refused(text);
+            assert!(e.contains(field), "{text}: {e}");
+        }
         let e = Scenario::parse("[lesion]\nseverty = 0.5\n").unwrap_err();
         assert!(e.to_string().contains("severty"), "{e}");
-        let e = Scenario::parse("[lesion]\ndt_s = 0.0015\n")
-            .unwrap()
-            .validate()
-            .unwrap_err();
-        assert!(e.to_string().contains("lesion.dt_s"), "{e}");
-        let e = Scenario::parse("[lesion]\nmesh = \"graded\"\nradial_cells = 8\n")
-            .unwrap()
-            .validate()
-            .unwrap_err();
-        assert!(e.to_string().contains("lesion.radial_cells"), "{e}");
-        let e = Scenario::parse("[lesion]\nthreads = 0\n")
-            .unwrap()
-            .validate()
-            .unwrap_err();
-        assert!(e.to_string().contains("lesion.threads"), "{e}");
         Scenario::parse("[lesion]\nmesh = \"graded\"\n")
             .unwrap()
             .validate()
             .unwrap();
-        let e = Scenario::parse("[lesion]\nmesh = \"graded\"\nmesh_level = 0\n")
-            .unwrap()
-            .validate()
-            .unwrap_err();
-        assert!(e.to_string().contains("lesion.mesh_level"), "{e}");
-        let e = Scenario::parse("[lesion]\nmesh_level = 7\n")
-            .unwrap()
-            .validate()
-            .unwrap_err();
-        assert!(e.to_string().contains("lesion.mesh_level"), "{e}");
-        for f in ["1.0", "0.5", "nan"] {
-            let e = Scenario::parse(&format!("[network]\nhyperaemia_factor = {f}\n"))
-                .unwrap()
-                .validate()
-                .unwrap_err();
-            assert!(e.to_string().contains("network.hyperaemia_factor"), "{e}");
-        }
         // the box scheme runs the network, but not with the heart at its inlet
         Scenario::parse("[network]\nscheme = \"box\"\n")
             .unwrap()
