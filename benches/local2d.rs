@@ -11,7 +11,8 @@
 //! default 100), `LOCAL2D_THREADS` (LU threads, default 1), `LOCAL2D_ASM_THREADS` (element
 //! assembly threads, default 1), `LOCAL2D_ANDERSON` (the Newton
 //! Anderson depth, default the solver's; 0 = plain modified Newton), `LOCAL2D_REFACTOR`,
-//! `LOCAL2D_STEP_TOL` (the refactor ratio and time-step tolerance), `LOCAL2D_SKIP` (comma list
+//! `LOCAL2D_STEP_TOL` (the refactor ratio and time-step tolerance), `LOCAL2D_SINGLE` (1 / 0:
+//! pulsatile steps factorise in single / double precision), `LOCAL2D_SKIP` (comma list
 //! of 1,2,3,4).
 
 use hemocosim::stenosis2d::assembly::Physics;
@@ -27,9 +28,11 @@ fn env<T: std::str::FromStr>(k: &str, d: T) -> T {
 }
 
 /// The Newton controls of `base`, overridden by `LOCAL2D_ANDERSON` (Anderson depth),
-/// `LOCAL2D_REFACTOR` (refactor ratio) and `LOCAL2D_STEP_TOL` (time-step tolerance).
+/// `LOCAL2D_REFACTOR` (refactor ratio), `LOCAL2D_STEP_TOL` (time-step tolerance) and
+/// `LOCAL2D_SINGLE` (1 / 0: time steps factorise in single / double precision).
 fn newton(base: NewtonParams) -> NewtonParams {
     NewtonParams {
+        single_precision_steps: env("LOCAL2D_SINGLE", u32::from(base.single_precision_steps)) == 1,
         anderson_depth: env("LOCAL2D_ANDERSON", base.anderson_depth),
         refactor_ratio: env("LOCAL2D_REFACTOR", base.refactor_ratio),
         step_tol: env("LOCAL2D_STEP_TOL", base.step_tol),

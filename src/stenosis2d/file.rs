@@ -293,6 +293,9 @@ pub struct SolverInput {
     pub backflow_beta: f64,
     /// Threads of the sparse LU and of the element assembly, ≥ 1 (default 1).
     pub threads: u32,
+    /// Pulsatile steps factorise the Jacobian in single precision (default true; see
+    /// [`NewtonParams::single_precision_steps`]).
+    pub single_precision_steps: bool,
 }
 
 impl Default for SolverInput {
@@ -303,6 +306,7 @@ impl Default for SolverInput {
             step_tol: NewtonParams::default().step_tol,
             backflow_beta: 1.0,
             threads: 1,
+            single_precision_steps: NewtonParams::default().single_precision_steps,
         }
     }
 }
@@ -552,6 +556,7 @@ impl CaseFile {
                 tol: s.tol,
                 max_iter: s.max_iter,
                 step_tol: s.step_tol,
+                single_precision_steps: s.single_precision_steps,
                 ..NewtonParams::default()
             },
             backflow_beta: s.backflow_beta,

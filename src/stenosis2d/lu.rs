@@ -60,6 +60,12 @@ pub struct SparseLu {
     row_inv: Vec<usize>,
     symbolic: SymbolicSupernodalLu<usize>,
     numeric: SupernodalLu<usize, f64>,
+    /// Single precision: the factors in f32 (half the memory traffic of a solve).
+    single: bool,
+    numeric32: SupernodalLu<usize, f32>,
+    val32: Vec<f32>,
+    t_val32: Vec<f32>,
+    rhs32: Vec<f32>,
     buf: MemBuffer,
     par: Par,
     fill_bound: usize,
@@ -198,6 +204,8 @@ impl SparseLu {
         let req = StackReq::any_of(&[
             factorize_supernodal_numeric_lu_scratch::<usize, f64>(&symbolic, Default::default()),
             solve_in_place_scratch::<usize, f64>(n, 1, par),
+            factorize_supernodal_numeric_lu_scratch::<usize, f32>(&symbolic, Default::default()),
+            solve_in_place_scratch::<usize, f32>(n, 1, par),
         ]);
         let buf = MemBuffer::try_new(req).map_err(oom)?;
         Ok(SparseLu {
@@ -214,6 +222,11 @@ impl SparseLu {
             row_inv: vec![0; n],
             symbolic,
             numeric: SupernodalLu::new(),
+            single: false,
+            numeric32: SupernodalLu::new(),
+            val32: Vec::new(),
+            t_val32: Vec::new(),
+            rhs32: Vec::new(),
             buf,
             par,
             fill_bound,
@@ -232,6 +245,27 @@ impl SparseLu {
         self.fill_bound
     }
 
+    /// Factorises from the next [`SparseLu::factor`] on in single (`true`: f32 factors, the
+    /// right-hand side rounded to f32 for the solve) or double precision; drops the held
+    /// factorisation.
+    pub fn set_single_precision(&mut self, single: bool) {
+        if single != self.single {
+            // the factors of the other precision are not needed any more
+            if single {
+                self.numeric = SupernodalLu::new();
+            } else {
+                self.numeric32 = SupernodalLu::new();
+            }
+        }
+        self.single = single;
+        self.factored = false;
+    }
+
+    /// Whether the factorisations are in single precision.
+    pub fn is_single_precision(&self) -> bool {
+        self.single
+    }
+
     /// Whether a numeric factorisation is held.
     pub fn is_factored(&self) -> bool {
         self.factored
@@ -239,7 +273,6 @@ impl SparseLu {
 
     /// The numeric factorisation of the matrix with this pattern and `values`.
     pub fn factor(&mut self, values: &[f64]) -> Result<(), LuError> {
-        let n = self.n;
         if values.len() != self.row_idx.len() {
             return Err(LuError(format!(
                 "{} values for {} pattern entries",
@@ -247,50 +280,132 @@ impl SparseLu {
                 self.row_idx.len()
             )));
         }
-        for (v, &s) in self.t_val.iter_mut().zip(&self.t_src) {
-            *v = values[s];
-        }
         self.factored = false;
-        let a = SparseColMatRef::new(
-            SymbolicSparseColMatRef::new_checked(n, n, &self.col_ptr, None, &self.row_idx),
-            values,
-        );
-        let at = SparseColMatRef::new(
-            SymbolicSparseColMatRef::new_checked(n, n, &self.t_col_ptr, None, &self.t_row_idx),
-            &self.t_val,
-        );
-        let params: Spec<PartialPivLuParams, f64> = Default::default();
-        factorize_supernodal_numeric_lu(
-            &mut self.row_fwd,
-            &mut self.row_inv,
-            &mut self.numeric,
-            a,
-            at,
-            PermRef::new_checked(&self.perm_fwd, &self.perm_inv, n),
-            &self.symbolic,
-            self.par,
-            MemStack::new(&mut self.buf),
-            params,
-        )
-        .map_err(|e| LuError(format!("numeric LU: {e:?}")))?;
+        let shape = shape!(self);
+        let rows = (&mut self.row_fwd[..], &mut self.row_inv[..]);
+        let stack = MemStack::new(&mut self.buf);
+        if self.single {
+            self.val32.clear();
+            self.val32.extend(values.iter().map(|&v| v as f32));
+            self.t_val32.clear();
+            self.t_val32
+                .extend(self.t_src.iter().map(|&s| values[s] as f32));
+            shape.factor(&self.val32, &self.t_val32, rows, &mut self.numeric32, stack)?;
+        } else {
+            for (v, &s) in self.t_val.iter_mut().zip(&self.t_src) {
+                *v = values[s];
+            }
+            shape.factor(values, &self.t_val, rows, &mut self.numeric, stack)?;
+        }
         self.factored = true;
         Ok(())
     }
 
-    /// Solves A x = `rhs` in place with the held factorisation.
+    /// Solves A x = `rhs` in place with the held factorisation (in single precision, `rhs`
+    /// is rounded to f32 for the solve).
     ///
     /// # Panics
     /// If no factorisation is held or `rhs` has the wrong length.
     pub fn solve_in_place(&mut self, rhs: &mut [f64]) {
         assert!(self.factored, "solve before a numeric factorisation");
+        let shape = shape!(self);
+        let rows = (&self.row_fwd[..], &self.row_inv[..]);
+        let stack = MemStack::new(&mut self.buf);
+        if self.single {
+            self.rhs32.clear();
+            self.rhs32.extend(rhs.iter().map(|&v| v as f32));
+            shape.solve(&mut self.rhs32, rows, &self.numeric32, stack);
+            for (r, &v) in rhs.iter_mut().zip(&self.rhs32) {
+                *r = f64::from(v);
+            }
+        } else {
+            shape.solve(rhs, rows, &self.numeric, stack);
+        }
+    }
+}
+
+/// What a numeric factorisation and a solve of either precision read: the pattern and its
+/// transpose, the column ordering and the symbolic factorisation.
+struct Shape<'a> {
+    n: usize,
+    col_ptr: &'a [usize],
+    row_idx: &'a [usize],
+    t_col_ptr: &'a [usize],
+    t_row_idx: &'a [usize],
+    perm: (&'a [usize], &'a [usize]),
+    symbolic: &'a SymbolicSupernodalLu<usize>,
+    par: Par,
+}
+
+/// The [`Shape`] of a [`SparseLu`], borrowing only its fields that the numeric stages read.
+macro_rules! shape {
+    ($lu:expr) => {
+        Shape {
+            n: $lu.n,
+            col_ptr: &$lu.col_ptr,
+            row_idx: &$lu.row_idx,
+            t_col_ptr: &$lu.t_col_ptr,
+            t_row_idx: &$lu.t_row_idx,
+            perm: (&$lu.perm_fwd, &$lu.perm_inv),
+            symbolic: &$lu.symbolic,
+            par: $lu.par,
+        }
+    };
+}
+use shape;
+
+impl Shape<'_> {
+    /// The numeric LU of the matrix with `values` (and its transpose's `t_values`) into
+    /// `numeric`, its row pivots into `rows`.
+    fn factor<T: faer::traits::ComplexField>(
+        &self,
+        values: &[T],
+        t_values: &[T],
+        rows: (&mut [usize], &mut [usize]),
+        numeric: &mut SupernodalLu<usize, T>,
+        stack: &mut MemStack,
+    ) -> Result<(), LuError> {
         let n = self.n;
-        self.numeric.solve_in_place_with_conj(
-            PermRef::new_checked(&self.row_fwd, &self.row_inv, n),
-            PermRef::new_checked(&self.perm_fwd, &self.perm_inv, n),
+        let a = SparseColMatRef::new(
+            SymbolicSparseColMatRef::new_checked(n, n, self.col_ptr, None, self.row_idx),
+            values,
+        );
+        let at = SparseColMatRef::new(
+            SymbolicSparseColMatRef::new_checked(n, n, self.t_col_ptr, None, self.t_row_idx),
+            t_values,
+        );
+        let params: Spec<PartialPivLuParams, T> = Default::default();
+        factorize_supernodal_numeric_lu(
+            rows.0,
+            rows.1,
+            numeric,
+            a,
+            at,
+            PermRef::new_checked(self.perm.0, self.perm.1, n),
+            self.symbolic,
+            self.par,
+            stack,
+            params,
+        )
+        .map_err(|e| LuError(format!("numeric LU: {e:?}")))
+    }
+
+    /// Solves with `numeric` and its row pivots `rows` in place.
+    fn solve<T: faer::traits::ComplexField>(
+        &self,
+        rhs: &mut [T],
+        rows: (&[usize], &[usize]),
+        numeric: &SupernodalLu<usize, T>,
+        stack: &mut MemStack,
+    ) {
+        let n = self.n;
+        numeric.solve_in_place_with_conj(
+            PermRef::new_checked(rows.0, rows.1, n),
+            PermRef::new_checked(self.perm.0, self.perm.1, n),
             Conj::No,
             MatMut::from_column_major_slice_mut(rhs, n, 1),
             self.par,
-            MemStack::new(&mut self.buf),
+            stack,
         );
     }
 }
@@ -300,7 +415,8 @@ mod tests {
     use super::*;
 
     /// A small unsymmetric saddle-point-like system with a zero diagonal block (needs row
-    /// pivoting), solved under each ordering; checked against the known solution.
+    /// pivoting), solved under each ordering, in double and in single precision; checked
+    /// against the known solution.
     #[test]
     fn every_ordering_solves_a_system_that_needs_pivoting() {
         // 1D convection-diffusion for u (n1 unknowns) coupled to a multiplier block with a
@@ -341,17 +457,31 @@ mod tests {
             .map(|r| (0..n).map(|c| dense[r][c] * x[c]).sum())
             .collect();
         let reversed: Vec<usize> = (0..n).rev().collect();
-        for ord in [Ordering::Colamd, Ordering::Amd, Ordering::Given(reversed)] {
-            let mut lu = SparseLu::new(&col_ptr, &row_idx, &ord, Par::Seq).unwrap();
+        // the largest error of a factorisation and solve of b
+        let error = |lu: &mut SparseLu| {
             lu.factor(&vals).unwrap();
             let mut y = b.clone();
             lu.solve_in_place(&mut y);
-            let err = y
-                .iter()
+            y.iter()
                 .zip(&x)
-                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+        };
+        for ord in [Ordering::Colamd, Ordering::Amd, Ordering::Given(reversed)] {
+            let mut lu = SparseLu::new(&col_ptr, &row_idx, &ord, Par::Seq).unwrap();
+            let err = error(&mut lu);
             assert!(err < 1e-12, "{ord:?}: error {err}");
             assert!(lu.fill_bound() >= n);
+            // single precision: the f32 factors solve it to f32 accuracy, and switching
+            // back gives the double-precision solve again
+            lu.set_single_precision(true);
+            assert!(!lu.is_factored());
+            let err32 = error(&mut lu);
+            assert!(
+                err32 < 1e-5 && err32 > 1e-12,
+                "{ord:?}: single-precision error {err32}"
+            );
+            lu.set_single_precision(false);
+            assert!(error(&mut lu) < 1e-12);
         }
     }
 

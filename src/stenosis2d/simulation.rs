@@ -442,6 +442,54 @@ mod tests {
         assert!(per.max_change.is_finite() && per.mean > 0.0);
     }
 
+    /// Time steps on single-precision factors (the default) against double-precision ones
+    /// (second method): the same pressure drop and distal pressure at every step within the
+    /// Newton step tolerance; the steady start factorises in double either way (the same solve).
+    #[test]
+    fn single_precision_steps_keep_the_answer() {
+        let w = waveform();
+        let run = PeriodicRun {
+            t_start: 0.1,
+            cycles: 2,
+            steps_per_cycle: 16,
+            separation_step: None,
+            periodic_tol: None,
+            adaptive_predictor: false,
+        };
+        let s = spec();
+        assert!(s.newton.single_precision_steps);
+        let double = NewtonParams {
+            single_precision_steps: false,
+            ..s.newton
+        };
+        let single = simulation(0.0).run_periodic(&w, &run).unwrap();
+        let mut sim = Simulation::new(s.model(&s.mesh).unwrap(), 0.0, double, s.par()).unwrap();
+        let reference = sim.run_periodic(&w, &run).unwrap();
+        let steps = |r: &PeriodicResult| r.steps().to_vec();
+        let (a, b) = (steps(&single), steps(&reference));
+        assert_eq!(single.steady, reference.steady);
+        assert_eq!(a.len(), b.len());
+        let scale = b.iter().fold(0.0f64, |m, s| m.max(s.dp.abs()));
+        let tol = s.newton.step_tol;
+        let mut differs = false;
+        for (x, y) in a.iter().zip(&b) {
+            assert!(
+                (x.dp - y.dp).abs() <= tol * scale,
+                "ΔP {} vs {}",
+                x.dp,
+                y.dp
+            );
+            assert!(
+                (x.p_probe - y.p_probe).abs() <= tol * scale,
+                "P_probe {} vs {}",
+                x.p_probe,
+                y.p_probe
+            );
+            differs |= x.dp != y.dp;
+        }
+        assert!(differs, "the two runs took the same path");
+    }
+
     /// The adaptive predictor and the periodicity stop (second method: the same run without
     /// them, every step from the linear extrapolation): the same last cycle within the Newton
     /// tolerance, in fewer iterations, stopping at the first cycle that meets the tolerance.

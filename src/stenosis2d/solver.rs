@@ -91,6 +91,15 @@ pub struct NewtonParams {
     /// default 4: on the benchmark's pulsatile coronary cycle 0 → 4 took 534 → 496 iterations
     /// and 39 → 28 factorisations, wall 14.9 → 12.4 s; 8 was no better).
     pub anderson_depth: u32,
+    /// Pulsatile steps: factorise the Jacobian in single precision (f32 factors, half the
+    /// memory traffic of a triangular solve; the residual stays in double, so the converged
+    /// state is the same to the Newton tolerance). Steady solves and the retries of a step
+    /// that failed factorise in double. Default true: on the benchmark's pulsatile cycle
+    /// 271 → 273 iterations, 15 factorisations, triangular solves 2.40 → 1.48 s, numeric LU
+    /// 3.17 → 2.76 s, wall 6.3 → 4.9 s, mean ΔP within 2.6e-8 and peak ΔP 1.1e-7 relative; on
+    /// the steady irregular 70 % diameter lesion, single-precision factors took 26 → 35
+    /// iterations and 13 → 18 factorisations, which is why steady solves stay in double.
+    pub single_precision_steps: bool,
 }
 
 impl Default for NewtonParams {
@@ -103,6 +112,7 @@ impl Default for NewtonParams {
             refactor_ratio: 0.7,
             step_tol: 1e-4,
             anderson_depth: 4,
+            single_precision_steps: true,
         }
     }
 }
@@ -268,6 +278,15 @@ impl LesionSolver {
             time_solve: 0.0,
             time_symbolic,
         })
+    }
+
+    /// Factorises in single (`true`) or double precision from the next factorisation on;
+    /// switching drops the held factorisation.
+    fn use_single_precision(&mut self, single: bool) {
+        if self.lu.is_single_precision() != single {
+            self.lu.set_single_precision(single);
+            self.ddp_dq_of_lu = None;
+        }
     }
 
     fn factor(&mut self, t: f64) -> Result<(), SolveError> {
@@ -556,6 +575,7 @@ impl LesionSolver {
         let mut state = model.zero_state(t);
         let mut total = SolveStats::default();
         let mut done = 0.0f64;
+        self.use_single_precision(false);
         let re = model.throat_reynolds(q);
         let mut step = if re > FIRST_STEP_REYNOLDS {
             self.newton
@@ -711,11 +731,13 @@ impl LesionSolver {
             }
         }
         let tol = self.update_tolerance(a0);
+        self.use_single_precision(self.newton.single_precision_steps);
         let r = self.newton(model, &mut x, q, p_out, t_new, a0, false, None, tol);
         let stats = match r {
             Ok(s) => s,
             Err(_) => {
-                // retry from the old state with a fresh Jacobian
+                // retry from the old state with a fresh Jacobian, in double precision
+                self.use_single_precision(false);
                 x.copy_from_slice(&state.x);
                 match self.newton(model, &mut x, q, p_out, t_new, a0, true, None, tol) {
                     Ok(s) => s,

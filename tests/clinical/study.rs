@@ -320,11 +320,13 @@ fn bad_study_input_names_the_field() {
 }
 
 /// Regression: the default study stopped at `area70-power-law-irregular` in hyperaemia, where
-/// the level-0 2D run at T/100 steps diverges at t = 0.135 s (inflow 6.06 mL/s, the jet of the
-/// 70 % lesion at a throat Reynolds number of about 2000). The run is redone from its start at
-/// twice the steps per cycle, and the case finishes; the rest run, which converges at T/100, is
-/// left alone. Default 1D settings and the uniform level-0 2D mesh for that one case (the
-/// divergence depends on them; the graded default mesh converges at T/100).
+/// the level-0 2D run at T/100 steps diverged (the jet of the 70 % lesion at a throat Reynolds
+/// number of about 2000). The run is redone from its start at twice the steps per cycle, and
+/// the case finishes; the rest run, which converges at T/100, is left alone. Default 1D
+/// settings, the uniform level-0 2D mesh and a hyperaemic factor of 5 for that one case (the
+/// divergence depends on them: at the default factor 4 it diverged at t = 0.135 s, inflow
+/// 6.06 mL/s, until time steps factorised in single precision; at 5 it diverges at
+/// t = 0.105 s, inflow 6.36 mL/s; the graded default mesh converges at T/100).
 #[test]
 fn diverging_2d_run_is_redone_with_finer_steps() {
     let study = Study::parse(
@@ -333,6 +335,7 @@ severities = [0.7]
 severity_kind = "area"
 rheologies = ["power-law"]
 geometries = ["irregular"]
+hyperaemia_factor = 5.0
 [lesion2d]
 mesh_level = 0
 "#,
