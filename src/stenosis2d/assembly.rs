@@ -374,51 +374,44 @@ impl Assembler {
         let threads = threads.clamp(1, n.max(1));
         let own = n.div_ceil(threads);
         let rest = n - own;
-        if rest > 0 {
-            scratch.re.resize(rest, ElemVec::zeros());
-            if want_jac {
-                scratch.ke.resize(rest, ElemMat::zeros());
-            }
-            let per = rest.div_ceil(threads - 1);
-            let (re_all, ke_all) = (&mut scratch.re[..rest], &mut scratch.ke);
-            std::thread::scope(|s| {
-                let mut ke_chunks = ke_all.chunks_mut(per);
-                let handles: Vec<_> = re_all
-                    .chunks_mut(per)
-                    .enumerate()
-                    .map(|(c, re_chunk)| {
-                        let mut ke_chunk = if want_jac { ke_chunks.next() } else { None };
-                        let first = own + c * per;
-                        s.spawn(move || {
-                            for (i, re) in re_chunk.iter_mut().enumerate() {
-                                let (r, k) = self.element_of(first + i, input, want_jac);
-                                *re = r;
-                                if let Some(kc) = ke_chunk.as_deref_mut() {
-                                    kc[i] = k;
-                                }
+        scratch.re.resize(rest, ElemVec::zeros());
+        if want_jac {
+            scratch.ke.resize(rest, ElemMat::zeros());
+        }
+        let per = rest.div_ceil((threads - 1).max(1)).max(1);
+        let (re_all, ke_all) = (&mut scratch.re[..rest], &mut scratch.ke);
+        std::thread::scope(|s| {
+            let mut ke_chunks = ke_all.chunks_mut(per);
+            let handles: Vec<_> = re_all
+                .chunks_mut(per)
+                .enumerate()
+                .map(|(c, re_chunk)| {
+                    let mut ke_chunk = if want_jac { ke_chunks.next() } else { None };
+                    let first = own + c * per;
+                    s.spawn(move || {
+                        for (i, re) in re_chunk.iter_mut().enumerate() {
+                            let (r, k) = self.element_of(first + i, input, want_jac);
+                            *re = r;
+                            if let Some(kc) = ke_chunk.as_deref_mut() {
+                                kc[i] = k;
                             }
-                        })
+                        }
                     })
-                    .collect();
-                for k in 0..own {
-                    let (re, ke) = self.element_of(k, input, want_jac);
-                    self.scatter(k, &re, want_jac.then_some(&ke), res, jac.as_deref_mut());
-                }
-                for h in handles {
-                    if let Err(e) = h.join() {
-                        std::panic::resume_unwind(e);
-                    }
-                }
-            });
-            for i in 0..rest {
-                let ke = want_jac.then(|| &scratch.ke[i]);
-                self.scatter(own + i, &scratch.re[i], ke, res, jac.as_deref_mut());
-            }
-        } else {
-            for k in 0..n {
+                })
+                .collect();
+            for k in 0..own {
                 let (re, ke) = self.element_of(k, input, want_jac);
                 self.scatter(k, &re, want_jac.then_some(&ke), res, jac.as_deref_mut());
             }
+            for h in handles {
+                if let Err(e) = h.join() {
+                    std::panic::resume_unwind(e);
+                }
+            }
+        });
+        for i in 0..rest {
+            let ke = want_jac.then(|| &scratch.ke[i]);
+            self.scatter(own + i, &scratch.re[i], ke, res, jac.as_deref_mut());
         }
         self.outlet_terms(input, res, jac);
     }
