@@ -24,6 +24,9 @@ use super::lu::{Ordering, SparseLu};
 use super::model::{LesionModel, LesionState, Outputs};
 use faer::Par;
 
+mod steady;
+pub use steady::{CONTINUATION_EXACT_UPDATE, CONTINUATION_TOL, FIRST_STEP_REYNOLDS};
+
 /// Steady continuation steps: an attempt whose relative update is still above
 /// [`STALL_UPDATE`] after this many exact Newton iterations is abandoned and the step shortened
 /// (converging attempts are below 0.05 by then: measured on the 70 % diameter lesions).
@@ -31,12 +34,6 @@ pub const STALL_ITERATIONS: u32 = 6;
 
 /// See [`STALL_ITERATIONS`].
 pub const STALL_UPDATE: f64 = 0.3;
-
-/// Steady solves from rest: the first continuation step is cut to reach at most this throat
-/// Reynolds number 4ρQ/(π D_t μ_ref) (Newton from Stokes flow converged at ≈ 350 and at ≈ 750
-/// with Carreau–Yasuda blood, and failed at ≈ 870 with Newtonian blood, on 70 % lesions; each
-/// failed attempt costs [`STALL_ITERATIONS`] factorisations).
-pub const FIRST_STEP_REYNOLDS: f64 = 600.0;
 
 /// Steady solves: exact Newton while the relative update is larger than this; below it the
 /// factorisation is kept and the iteration Anderson-accelerated (1e-4 → 1e-2 took 8 → 7, 15 →
@@ -48,18 +45,6 @@ pub const STEADY_EXACT_UPDATE: f64 = 1e-2;
 /// than this factor (a steady solve is done once; a slow linear tail costs more than a
 /// factorisation: 0.7 took 19 iterations where this takes 10 on the irregular 70 % area lesion).
 pub const STEADY_REFACTOR_RATIO: f64 = 0.25;
-
-/// Steady continuation: the relative update to which the steps before the last are converged
-/// (each is only the next one's starting point), with exact Newton down to
-/// [`CONTINUATION_EXACT_UPDATE`]. With the secant predictor between steps, this took the steady
-/// starts of the study's 70 % area irregular Newtonian lesion (rest, hyperaemia) from 9 and 17
-/// to 7 and 10 factorisations (the last step as before: to `tol`, exact down to
-/// [`STEADY_EXACT_UPDATE`]).
-pub const CONTINUATION_TOL: f64 = 1e-3;
-
-/// See [`CONTINUATION_TOL`] (0.1 against 0.03 and [`STEADY_EXACT_UPDATE`]: 17 against 19 and
-/// 20 factorisations, the same iterations, on the case there).
-pub const CONTINUATION_EXACT_UPDATE: f64 = 0.1;
 
 /// Newton controls.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -561,114 +546,6 @@ impl LesionSolver {
             residual: stats.residual,
             iterations: stats.iterations,
         })
-    }
-
-    /// Steady solution at flow `q` [m³/s] and outlet pressure `p_out` [Pa], by Newton with
-    /// continuation in the flow rate from Stokes flow (the step shrinks when Newton fails).
-    pub fn solve_steady(
-        &mut self,
-        model: &LesionModel,
-        q: f64,
-        p_out: f64,
-        t: f64,
-    ) -> Result<(LesionState, SolveStats), SolveError> {
-        let mut state = model.zero_state(t);
-        let mut total = SolveStats::default();
-        let mut done = 0.0f64;
-        self.use_single_precision(false);
-        let re = model.throat_reynolds(q);
-        let mut step = if re > FIRST_STEP_REYNOLDS {
-            self.newton
-                .first_continuation_step
-                .min(FIRST_STEP_REYNOLDS / re)
-        } else {
-            self.newton.first_continuation_step
-        };
-        let mut last_err = None;
-        let mut backup = state.x.clone();
-        // the solution before the last converged step and its flow fraction (the secant
-        // predictor of the next step)
-        let mut before = state.x.clone();
-        let mut done_before = 0.0f64;
-        let stalled = |done: f64, e: &Option<SolveError>| match e {
-            Some(SolveError::Diverged { residual, .. }) => SolveError::ContinuationStalled {
-                t,
-                q,
-                reached: done,
-                residual: *residual,
-            },
-            Some(other) => other.clone(),
-            None => SolveError::ContinuationStalled {
-                t,
-                q,
-                reached: done,
-                residual: f64::INFINITY,
-            },
-        };
-        while done < 1.0 {
-            if total.continuation_steps >= self.newton.max_continuation {
-                return Err(stalled(done, &last_err));
-            }
-            total.continuation_steps += 1;
-            let target = (done + step).min(1.0);
-            backup.copy_from_slice(&state.x);
-            if done > 0.0 {
-                // secant predictor in the flow fraction
-                let f = (target - done) / (done - done_before);
-                for (x, b) in state.x.iter_mut().zip(&before) {
-                    *x += f * (*x - b);
-                }
-            }
-            // the steps before the last are guesses for the next: converged loosely, and
-            // exact Newton only down to a loose update
-            let tol = if target < 1.0 {
-                CONTINUATION_TOL.max(self.newton.tol)
-            } else {
-                self.newton.tol
-            };
-            let exact = if tol >= CONTINUATION_TOL {
-                CONTINUATION_EXACT_UPDATE
-            } else {
-                STEADY_EXACT_UPDATE
-            };
-            match self.newton(
-                model,
-                &mut state.x,
-                target * q,
-                p_out,
-                t,
-                0.0,
-                true,
-                Some(exact),
-                tol,
-            ) {
-                Ok(s) => {
-                    total.iterations += s.iterations;
-                    total.factorizations += s.factorizations;
-                    total.residual = s.residual;
-                    before.copy_from_slice(&backup);
-                    done_before = done;
-                    done = target;
-                    if s.iterations <= 8 {
-                        step *= 2.0;
-                    }
-                }
-                Err(e) => {
-                    if let SolveError::Diverged { iterations, .. } = e {
-                        total.iterations += iterations;
-                    }
-                    let linear = matches!(e, SolveError::Linear { .. });
-                    last_err = Some(e);
-                    state.x.copy_from_slice(&backup);
-                    step *= 0.4;
-                    if step < 1e-4 || linear {
-                        return Err(stalled(done, &last_err));
-                    }
-                }
-            }
-        }
-        state.x_prev.copy_from_slice(&state.x);
-        Ok((state, total))
     }
 
     /// Advances `state` by one time step `dt` to flow `q` [m³/s] at the inlet and outlet
