@@ -12,7 +12,7 @@ use super::model::{LesionModel, LesionState};
 use super::simulation::{PeriodicRun, Simulation};
 use super::solver::SolveError;
 use super::spec::Flow;
-use super::summary::{Summary, TimeSample};
+use super::summary::{MinimalLumen, Summary, TimeSample};
 
 /// Result of a case run.
 #[derive(Debug, Clone)]
@@ -164,6 +164,7 @@ impl Case {
             severity_kind: spec.vessel.severity_kind,
             severity_area: 1.0 - (1.0 - kind_delta).powi(2),
             severity_diameter: kind_delta,
+            minimal_lumen: MinimalLumen::of(&spec.vessel),
             mesh_min_angle_deg: model.mesh.quality.min_angle_deg,
             dp_mean_pa: mean(|s| s.dp),
             dp_peak_pa: if series.is_empty() {

@@ -197,6 +197,46 @@ impl Vessel {
         r
     }
 
+    /// The minimal lumen: where the wall radius is smallest and that radius [m]. Cosine: the
+    /// throat. Irregular: the ripple cuts below the throat beside it, found by sampling the
+    /// lesion at 64 points per ripple and refining the best sample by golden-section search
+    /// (to 1e-12 of the lesion length). Table: its smallest row.
+    pub fn minimal_lumen(&self) -> (f64, f64) {
+        match &self.shape {
+            LesionShape::Table(t) => {
+                let z0 = t[0].0;
+                t.iter()
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .map_or((0.0, 0.0), |p| (p.0 - z0, p.1))
+            }
+            LesionShape::Cosine => {
+                let zc = self.lesion_centre();
+                (zc, self.wall_radius(zc))
+            }
+            LesionShape::Irregular { ripples, .. } => {
+                let (z0, ls) = (self.upstream, self.lesion_length);
+                let n = 64 * (*ripples).max(1) as usize;
+                let h = ls / n as f64;
+                let best = (0..=n)
+                    .map(|k| z0 + k as f64 * h)
+                    .min_by(|a, b| self.wall_radius(*a).total_cmp(&self.wall_radius(*b)))
+                    .unwrap_or(z0);
+                let (mut a, mut b) = ((best - h).max(z0), (best + h).min(z0 + ls));
+                let g = 0.5 * (5f64.sqrt() - 1.0);
+                while b - a > 1e-12 * ls {
+                    let (c, d) = (b - g * (b - a), a + g * (b - a));
+                    if self.wall_radius(c) < self.wall_radius(d) {
+                        b = d;
+                    } else {
+                        a = c;
+                    }
+                }
+                let z = 0.5 * (a + b);
+                (z, self.wall_radius(z))
+            }
+        }
+    }
+
     /// Reference diameter D = 2 R0 [m] (for a table: twice the inlet radius).
     pub fn diameter(&self) -> f64 {
         match &self.shape {
@@ -245,6 +285,42 @@ mod tests {
             severity: s,
             severity_kind: kind,
             shape,
+        }
+    }
+
+    /// The minimal lumen: the throat of a cosine lesion; for the seed's irregular lesion
+    /// (ε = 0.05, N = 6) the golden-section value against a brute-force scan of 10⁶ points (a
+    /// second method), below the throat radius — its minimal lumen area is 11–15 % under the
+    /// smooth lesion's at 40/50/70 % area (the figure the physiology issue quotes) — and never
+    /// more than 1e-12 R0 above any scanned point.
+    #[test]
+    fn minimal_lumen_of_smooth_and_irregular_lesions() {
+        let v = vessel(SeverityKind::Area, 0.7, LesionShape::Cosine);
+        let (z, r) = v.minimal_lumen();
+        assert_eq!(z, v.lesion_centre());
+        assert!((r / 1.5e-3 - 0.3f64.sqrt()).abs() < 1e-14);
+        for s in [0.4, 0.5, 0.7] {
+            let smooth = vessel(SeverityKind::Area, s, LesionShape::Cosine)
+                .minimal_lumen()
+                .1;
+            let shape = LesionShape::Irregular {
+                amplitude: 0.05,
+                ripples: 6,
+            };
+            let v = vessel(SeverityKind::Area, s, shape);
+            let (z, r) = v.minimal_lumen();
+            let n = 1_000_000;
+            let scan = (0..=n)
+                .map(|k| v.wall_radius(v.upstream + v.lesion_length * k as f64 / n as f64))
+                .fold(f64::INFINITY, f64::min);
+            assert!(r <= scan + 1e-12 * 1.5e-3, "{s}: {r} vs scan {scan}");
+            assert!(r > scan - 1e-9 * 1.5e-3, "{s}: {r} vs scan {scan}");
+            assert!((v.wall_radius(z) - r).abs() < 1e-18);
+            let mla_ratio = (r / smooth).powi(2);
+            assert!(
+                (0.85..0.89).contains(&mla_ratio),
+                "{s}: MLA ratio {mla_ratio}"
+            );
         }
     }
 

@@ -57,5 +57,5 @@ pub use rheology::Rheology;
 pub use simulation::{PeriodicResult, PeriodicRun, Periodicity, Simulation};
 pub use solver::{LesionSolver, NewtonParams, SolveError, StepReport};
 pub use spec::{Flow, InletSpec, LesionSpec, SpecError};
-pub use summary::{Summary, TimeSample};
+pub use summary::{MinimalLumen, Summary, TimeSample};
 pub use waveform::{Waveform, WaveformError};

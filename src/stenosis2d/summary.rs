@@ -53,6 +53,9 @@ pub struct Summary {
     pub severity_area: f64,
     /// The same severity as a diameter fraction.
     pub severity_diameter: f64,
+    /// The lumen where it is narrowest (for the irregular lesion below the throat: the
+    /// ripple cuts deeper beside it).
+    pub minimal_lumen: MinimalLumen,
     /// Mesh quality: smallest angle [degrees].
     pub mesh_min_angle_deg: f64,
     /// Pulsatile: mean ΔP over the last cycle [Pa].
@@ -69,6 +72,37 @@ pub struct Summary {
     pub inputs: CaseFile,
     /// The resolved rheology parameters.
     pub rheology: Rheology,
+}
+
+/// The minimal lumen of a lesion, graded against the reference diameter D = 2 R0.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+pub struct MinimalLumen {
+    /// Its position past the lesion centre / D.
+    pub z_over_d: f64,
+    /// Minimal lumen diameter [mm].
+    pub mld_mm: f64,
+    /// Minimal lumen area [mm²].
+    pub mla_mm2: f64,
+    /// Diameter stenosis 1 − MLD / D.
+    pub diameter_stenosis: f64,
+    /// Area stenosis 1 − MLA / (π D² / 4).
+    pub area_stenosis: f64,
+}
+
+impl MinimalLumen {
+    /// The minimal lumen of `v` ([`Vessel::minimal_lumen`](super::geometry::Vessel::minimal_lumen)).
+    pub fn of(v: &super::geometry::Vessel) -> Self {
+        let (z, r) = v.minimal_lumen();
+        let d = v.diameter();
+        let mm = crate::units::MM_M;
+        Self {
+            z_over_d: (z - v.lesion_centre()) / d,
+            mld_mm: 2.0 * r / mm,
+            mla_mm2: std::f64::consts::PI * r * r / (mm * mm),
+            diameter_stenosis: 1.0 - 2.0 * r / d,
+            area_stenosis: 1.0 - (2.0 * r / d).powi(2),
+        }
+    }
 }
 
 /// One time sample of a pulsatile run.
