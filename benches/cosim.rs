@@ -119,7 +119,7 @@ fn processes(s: &Scenario, transport: &str, k: usize) -> (Summary, PathBuf) {
     let path = dir.join("scenario-in.toml");
     std::fs::write(&path, s.to_toml()).unwrap();
     let st = Command::new(env!("CARGO_BIN_EXE_hemocosim"))
-        .args(["-q", "run"])
+        .args(["-q", "run", "--state", "rest"])
         .arg(&path)
         .args([
             "--transport",

@@ -24,6 +24,7 @@
 
 pub use hemocosim_msgs as msgs;
 
+pub mod checkup;
 pub mod clinical;
 pub mod cosim;
 pub mod coupling;

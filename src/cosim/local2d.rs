@@ -160,6 +160,7 @@ fn serve<L: Link>(
             if current_step.is_some() {
                 timing.exchange_ns += waited;
                 link.send(&timing)?;
+                report.steps += 1;
                 report.check_recirculation(&sim);
             }
             report.warn_recirculation();

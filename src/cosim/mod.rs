@@ -45,6 +45,7 @@ pub mod process;
 pub mod scenario;
 pub mod setup;
 pub mod summary;
+pub mod waveform;
 
 pub use heart::{heart_link_options, run_heart, HeartReport};
 pub use local2d::{run_local2d, Local2dReport};
@@ -54,6 +55,7 @@ pub use scenario::{
     TransportKind, ZenohTlsInput,
 };
 pub use summary::Summary;
+pub use waveform::Waveform;
 
 use crate::coupling::CouplingError;
 use crate::msgs::{Participant, RunId};

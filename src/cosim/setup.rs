@@ -174,22 +174,7 @@ pub fn lesion_spec(
         }
     };
     let spec = LesionSpec {
-        vessel: Vessel {
-            radius,
-            outlet_radius: radius,
-            upstream: l.upstream_d * d,
-            lesion_length: site.length / (2.0 * site.radius) * d,
-            downstream: l.downstream_d * d,
-            severity: l.severity,
-            severity_kind: s.severity_kind(),
-            shape: match l.geometry {
-                LesionGeometry::Smooth => LesionShape::Cosine,
-                LesionGeometry::Irregular => LesionShape::Irregular {
-                    amplitude: 0.05,
-                    ripples: 6,
-                },
-            },
-        },
+        vessel: lesion_vessel(s, radius, site.length / (2.0 * site.radius) * d),
         rheology,
         density,
         mesh,
@@ -202,6 +187,30 @@ pub fn lesion_spec(
     };
     spec.validate().map_err(CosimError::Case)?;
     Ok(spec)
+}
+
+/// The 2D domain's vessel of scenario `s` at radius `radius` [m] with a lesion of length
+/// `lesion_length` [m]: straight extensions of `[lesion] upstream_d` and `downstream_d`, the
+/// scenario's severity and outline (the irregular ripple: ε = 0.05 R0, 6 ripples).
+pub fn lesion_vessel(s: &Scenario, radius: f64, lesion_length: f64) -> Vessel {
+    let l = &s.lesion;
+    let d = 2.0 * radius;
+    Vessel {
+        radius,
+        outlet_radius: radius,
+        upstream: l.upstream_d * d,
+        lesion_length,
+        downstream: l.downstream_d * d,
+        severity: l.severity,
+        severity_kind: s.severity_kind(),
+        shape: match l.geometry {
+            LesionGeometry::Smooth => LesionShape::Cosine,
+            LesionGeometry::Irregular => LesionShape::Irregular {
+                amplitude: 0.05,
+                ripples: 6,
+            },
+        },
+    }
 }
 
 /// The 2D simulation of a scenario at its 2D time step.

@@ -55,6 +55,13 @@ pub struct Summary {
     pub ifr: Option<f64>,
     /// Why `ifr` could not be computed.
     pub ifr_error: Option<String>,
+    /// Time-mean flow through the lesion over the last cycle [mL/s].
+    #[serde(default)]
+    pub q_mean_ml_s: f64,
+    /// The wave-free window of the last cycle, from the cycle's start [s] (`null` with
+    /// `ifr`).
+    #[serde(default)]
+    pub wave_free_window_s: Option<[f64; 2]>,
     /// Mean pressure drop P_a − P_d over the last cycle [Pa].
     pub dp_mean_pa: f64,
     /// Peak pressure drop over the last cycle [Pa].
@@ -87,6 +94,10 @@ pub struct Summary {
     pub coupled_wall_time_s: f64,
     /// Largest change of the interface pressures over the last warm-up cycle [Pa].
     pub warmup_change_pa: Option<f64>,
+    /// Largest change of P_a, P_d and the 2D pressure drop at a window end from the coupled
+    /// cycle before to the last one [mmHg] (None: one coupled cycle).
+    #[serde(default)]
+    pub cycle_change_mmhg: Option<f64>,
     /// `iceoryx2`, `zenoh` or `in-process`.
     pub transport: String,
     /// `explicit` or `implicit`.
@@ -95,7 +106,8 @@ pub struct Summary {
     pub one_way: bool,
     /// The coupled network's name.
     pub network: String,
-    /// Coupled and warm-up cycles.
+    /// Coupled cycles run (at most `[run] cycles`: the periodicity stop may end the run
+    /// earlier) and warm-up cycles.
     pub cycles: u32,
     /// See `cycles`.
     pub warmup_cycles: u32,
@@ -145,6 +157,7 @@ pub(crate) struct Inputs<'a> {
     pub t: &'a [f64],
     pub p_a: &'a [f64],
     pub p_d: &'a [f64],
+    pub q: &'a [f64],
     pub dp_2d: &'a [f64],
     pub rtt_us: Vec<f64>,
     pub windows: u64,
@@ -153,6 +166,8 @@ pub(crate) struct Inputs<'a> {
     pub partner_timings: u64,
     pub steps_1d: u64,
     pub warmup_change_pa: Option<f64>,
+    pub cycle_change_pa: Option<f64>,
+    pub cycles: u32,
     pub warmup_wall_s: f64,
     pub coupled_wall_s: f64,
     pub wall_s: f64,
@@ -183,6 +198,7 @@ impl Summary {
         let s = i.scenario;
         let mut rtt = i.rtt_us;
         rtt.sort_by(f64::total_cmp);
+        let mut window = None;
         let (ffr, dp_mean, dp_peak, pa_mean, pd_mean, ifr, ifr_error) =
             match Record::new(i.t, i.p_a, i.p_d, i.period) {
                 Ok(r) => {
@@ -194,7 +210,13 @@ impl Summary {
                     });
                     let (dm, dpk) = d.map_or((f64::NAN, f64::NAN), |d| (d.mean_pa, d.peak_pa));
                     let (v, e) = match ifr {
-                        Ok(v) => (Some(v.value), None),
+                        Ok(v) => {
+                            window = v
+                                .windows
+                                .last()
+                                .map(|w| [w.t_start_s - i.t[0], w.t_end_s - i.t[0]]);
+                            (Some(v.value), None)
+                        }
                         Err(e) => (None, Some(e.to_string())),
                     };
                     (ffr, dm, dpk, pa, pd, v, e)
@@ -214,6 +236,8 @@ impl Summary {
             ffr,
             ifr,
             ifr_error,
+            q_mean_ml_s: super::waveform::trapezoid_mean(i.t, i.q) / crate::units::ML_M3,
+            wave_free_window_s: window,
             dp_mean_pa: dp_mean,
             dp_peak_pa: dp_peak,
             dp_2d_mean_pa: dp_2d_mean,
@@ -230,11 +254,12 @@ impl Summary {
             warmup_wall_time_s: i.warmup_wall_s,
             coupled_wall_time_s: i.coupled_wall_s,
             warmup_change_pa: i.warmup_change_pa,
+            cycle_change_mmhg: i.cycle_change_pa.map(pa_to_mmhg),
             transport: i.transport.to_string(),
             coupling: s.coupling.scheme.as_str().to_string(),
             one_way: s.coupling.one_way,
             network: i.network.to_string(),
-            cycles: s.run.cycles,
+            cycles: i.cycles,
             warmup_cycles: s.run.warmup_cycles,
             window_s: s.coupling.window_s,
             dt_2d_s: s.lesion.dt_s,
@@ -294,6 +319,13 @@ impl Summary {
             "transport / coupling", self.transport, self.coupling,
             if self.one_way { " (one-way)" } else { "" },
             "wall time", self.wall_time_s,
+        ) + &format!(
+            "{:<22} {}{}\n",
+            "coupled cycles",
+            self.cycles,
+            self.cycle_change_mmhg.map_or(String::new(), |c| format!(
+                " (last two differ by {c:.1e} mmHg)"
+            )),
         ) + &match (
             self.aortic_systolic_mmhg,
             self.aortic_diastolic_mmhg,

@@ -147,6 +147,51 @@ fn hyperaemia_lowers_ffr_and_raises_the_pressure_drop() {
     assert!(e.to_string().contains("network.hyperaemia_factor"), "{e}");
 }
 
+/// The periodicity stop: a run ends after its second or a later coupled cycle once that cycle
+/// repeats the one before within `run.periodic_tol_mmhg`. Checked against runs without the
+/// stop (tolerance 0) of the same inputs: a tolerance equal to cycle 2's measured change ends
+/// the run after cycle 2 with that run's numbers bit for bit; one just below it runs on, and
+/// the change falls from cycle to cycle (the coupled run converges to a periodic state).
+#[test]
+fn the_periodicity_stop_ends_a_run_that_repeats() {
+    let run = |cycles: u32, tol: f64, tag: &str| {
+        let mut s = fast_scenario();
+        s.coupling.window_s = 20e-3;
+        s.lesion.dt_s = 10e-3;
+        s.run.cycles = cycles;
+        s.run.periodic_tol_mmhg = tol;
+        let dir = tmp_dir(tag);
+        let id = RunId::new(&run_id(tag)).unwrap();
+        run_in_process(&s, id, &Net1dOptions::new(&dir)).unwrap().0
+    };
+    let per_cycle = |s: &hemocosim::cosim::Summary| s.windows / u64::from(s.cycles);
+    let two = run(2, 0.0, "periodic-2");
+    let c2 = two.cycle_change_mmhg.expect("two cycles have a change");
+    assert_eq!(two.cycles, 2);
+    assert!(c2 > 0.0, "{two:?}");
+
+    let stopped = run(6, c2, "periodic-stop");
+    eprintln!("{}", stopped.table());
+    assert_eq!((stopped.cycles, stopped.windows), (2, two.windows));
+    assert_eq!(stopped.cycle_change_mmhg, Some(c2));
+    assert_eq!(stopped.ffr.to_bits(), two.ffr.to_bits());
+    assert_eq!(stopped.dp_mean_pa.to_bits(), two.dp_mean_pa.to_bits());
+
+    let on = run(6, 0.999 * c2, "periodic-on");
+    assert!(on.cycles > 2, "{on:?}");
+    assert_eq!(on.windows, u64::from(on.cycles) * per_cycle(&two));
+    let c_last = on.cycle_change_mmhg.unwrap();
+    assert!(
+        c_last < c2,
+        "cycle {}: {c_last} mmHg, cycle 2: {c2}",
+        on.cycles
+    );
+    eprintln!(
+        "cycle 2 changed by {c2:.2e} mmHg, cycle {} by {c_last:.2e}",
+        on.cycles
+    );
+}
+
 /// The 2D side checks every accepted step against its domain: with the co-simulation's 6 D
 /// downstream, the recirculation past the 70 % (area) lesion reattaches inside at every step
 /// (the longest reattachment is reported and lies before the outlet); with 1 D downstream it
@@ -158,7 +203,11 @@ fn recirculation_is_checked_against_the_2d_domain() {
         s.lesion.downstream_d = downstream_d;
         let dir = tmp_dir(&format!("recirculation-{downstream_d}"));
         let id = RunId::new(&run_id("recirc")).unwrap();
-        let (_, rep) = run_in_process(&s, id, &Net1dOptions::new(&dir)).unwrap();
+        let (sum, rep) = run_in_process(&s, id, &Net1dOptions::new(&dir)).unwrap();
+        // every coupled window is one accepted 2D step, the last one (closed by the FINAL
+        // exchange) included: the warning's "N of M steps" counts them all
+        assert_eq!(rep.steps, sum.windows);
+        assert!(rep.recirculation_at_outlet_steps <= rep.steps);
         eprintln!(
             "{downstream_d} D: longest reattachment {:?} D, outlet {} D, {} steps at the outlet",
             rep.reattachment_max_d, rep.outlet_d, rep.recirculation_at_outlet_steps

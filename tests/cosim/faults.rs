@@ -19,9 +19,12 @@ const LIMIT: Duration = Duration::from_secs(240);
 fn start_long_run(transport: &str, id: &str, dir: &Path) -> std::process::Child {
     let mut s = fast_scenario();
     s.run.cycles = 20;
+    s.run.periodic_tol_mmhg = 0.0;
     let scenario = write_scenario(dir, &s);
     let sup = spawn(&[
         "run",
+        "--state",
+        "rest",
         scenario.to_str().unwrap(),
         "--transport",
         transport,
@@ -162,6 +165,8 @@ fn killing_net1d_is_reported_and_a_restart_works() {
     let out = run(
         &[
             "run",
+            "--state",
+            "rest",
             scenario.to_str().unwrap(),
             "--run-id",
             &id,
@@ -189,6 +194,8 @@ fn two_runs_at_once_do_not_cross_talk() {
             let scenario = write_scenario(d, &fast_scenario());
             spawn(&[
                 "run",
+                "--state",
+                "rest",
                 scenario.to_str().unwrap(),
                 "--run-id",
                 &run_id("twin"),

@@ -100,7 +100,7 @@ fn cli_run_inlet_heart() {
     let out = dir.join("out");
     // `hemocosim run SCENARIO [extra] --heart HEART --out OUT`
     let run = |extra: &[&str], limit: u64| {
-        let mut args = vec!["run", scenario.to_str().unwrap()];
+        let mut args = vec!["run", "--state", "rest", scenario.to_str().unwrap()];
         args.extend_from_slice(extra);
         args.extend([
             "--heart",

@@ -21,9 +21,11 @@ fn heart_process_run<'a>(
     transport: &'a str,
     id: &'a str,
     out: &'a str,
-) -> [&'a str; 11] {
+) -> [&'a str; 13] {
     [
         "run",
+        "--state",
+        "rest",
         scenario,
         "--inlet",
         "heart",
@@ -299,6 +301,7 @@ fn killing_the_heart_is_reported_over_zenoh() {
 fn kill_the_heart(transport: &str) {
     let mut s = heart_scenario();
     s.run.cycles = 30;
+    s.run.periodic_tol_mmhg = 0.0;
     let dir = tmp_dir(&format!("bus-kill-{transport}"));
     let scenario = write_scenario(&dir, &s);
     let id = run_id("hk");
@@ -413,7 +416,15 @@ fn heart_process_bad_input_is_refused() {
     s.inlet.kind = InletKind::Network;
     let scenario = write_scenario(&dir, &s);
     let sc = scenario.to_str().unwrap();
-    let o = run_cmd(&["run", sc, "--heart-process", "--out", dir.to_str().unwrap()]);
+    let o = run_cmd(&[
+        "run",
+        "--state",
+        "rest",
+        sc,
+        "--heart-process",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
         String::from_utf8_lossy(&o.stderr).contains("--heart-process needs --inlet heart"),
@@ -423,6 +434,8 @@ fn heart_process_bad_input_is_refused() {
     let long = "x".repeat(27);
     let o = run_cmd(&[
         "run",
+        "--state",
+        "rest",
         sc,
         "--inlet",
         "heart",

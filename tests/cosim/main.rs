@@ -8,6 +8,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod clinical;
 mod coupling;
 mod coupling_scheme;
 mod faults;

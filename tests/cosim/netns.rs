@@ -153,6 +153,7 @@ fn zenoh_across_namespaces_works_and_a_cut_link_is_detected() {
     let dir = tmp_dir("netns-cut");
     let mut long = fast_scenario();
     long.run.cycles = 20;
+    long.run.periodic_tol_mmhg = 0.0;
     let scenario = write_scenario(&dir, &long);
     let (sc, out) = (scenario.to_str().unwrap(), dir.to_str().unwrap());
     let (net, local) = participants(&ns, &run_id("cut"), sc, out, 17448);

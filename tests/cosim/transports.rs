@@ -56,6 +56,8 @@ fn two_processes_match_in_process(transport: &str, tag: &str, s: &Scenario) {
     let out = run(
         &[
             "run",
+            "--state",
+            "rest",
             scenario.to_str().unwrap(),
             "--transport",
             transport,
@@ -164,6 +166,8 @@ fn zenoh_tls_bad_settings_are_refused_naming_the_field() {
         let out = run(
             &[
                 "run",
+                "--state",
+                "rest",
                 scenario.to_str().unwrap(),
                 "--transport",
                 "zenoh",

@@ -3,6 +3,7 @@
 //! participants). Parse, one library call (`hemocosim::cosim::process`), print.
 
 use anyhow::{bail, Context, Result};
+use hemocosim::checkup::{self, Checkup, State};
 use hemocosim::cosim::overrides::Overrides;
 use hemocosim::cosim::process::{self, Outcome};
 use hemocosim::cosim::{self, InletKind, Net1dOptions, Scenario, SchemeName, TransportKind};
@@ -146,11 +147,15 @@ pub fn heart(c: &CoupleArgs) -> Result<()> {
 /// `hemocosim local2d --couple` as child processes (or two threads with
 /// `--transport in-process`), supervise them, and print the results.
 ///
-/// Writes DIR/run.mcap (every message of the run), DIR/summary.json (ffr, ifr, dp_mean_pa,
-/// exchanges, rtt_median_us, rtt_p99_us, wall_time_s, transport, coupling, …) and
-/// DIR/scenario.toml (the resolved scenario both participants ran). The default scenario is
-/// arterial61 with a 70 % area lesion in the proximal LAD, Carreau–Yasuda blood, explicit
-/// coupling over iceoryx2. With `--inlet heart --heart-process` the heart is a third child,
+/// A clinical run: the patient at rest and in hyperaemia, two coupled runs at once. Writes
+/// DIR/summary.json (FFR, iFR, resting Pd/Pa, CFR, each index against its cut-off: FFR ≤ 0.80,
+/// iFR ≤ 0.89; mean and peak ΔP, Pa, Pd and lesion flow of each state), DIR/waveforms.png (Pa,
+/// Pd and flow over the last beat of each state, the wave-free window shaded), and per state
+/// DIR/<state>/run.mcap (every message of the run), summary.json (ffr, ifr, dp_mean_pa,
+/// exchanges, rtt_median_us, wall_time_s, transport, coupling, …), waveform.csv and
+/// scenario.toml (the resolved scenario both participants ran). `--state` runs one of them.
+/// The default scenario is arterial61 with a 70 % area lesion in the proximal LAD,
+/// Carreau–Yasuda blood, explicit coupling over iceoryx2. With `--inlet heart --heart-process` the heart is a third child,
 /// `hemocosim heart --couple`. If a participant dies, the others are stopped and the run
 /// fails naming it.
 #[derive(Debug, clap::Args)]
@@ -167,11 +172,16 @@ pub struct RunArgs {
     /// One-way coupling: the 1D network keeps its Young–Tsai lesion and only drives the 2D model.
     #[arg(long)]
     one_way: bool,
-    /// Hyperaemia: divide the coronary microvascular resistances by FACTOR (> 1; about 3–5 at
-    /// maximal hyperaemia), so that `ffr` is a hyperaemic FFR (scenario key
-    /// `network.hyperaemia_factor`; default: rest).
+    /// The hyperaemic state's coronary microvascular resistances are the resting ones divided
+    /// by FACTOR (> 1; about 3–5 at maximal hyperaemia; scenario key
+    /// `network.hyperaemia_factor`; default 4).
     #[arg(long, value_name = "FACTOR")]
     hyperaemia: Option<f64>,
+    /// Run one state only, into DIR itself (run.mcap, summary.json of the coupled run,
+    /// waveform.csv, waveforms.png): `rest` (iFR, resting Pd/Pa) or `hyperaemia` (FFR). Default:
+    /// both, at once, into DIR/rest/ and DIR/hyperaemia/, with the clinical DIR/summary.json.
+    #[arg(long, value_enum)]
+    state: Option<State>,
     /// Coupled cardiac cycles (after the scenario's warm-up cycles).
     #[arg(long)]
     cycles: Option<u32>,
@@ -204,6 +214,7 @@ pub struct RunArgs {
 
 /// Runs `hemocosim run`.
 pub fn run(args: RunArgs) -> Result<()> {
+    let wall = std::time::Instant::now();
     let mut s = load_scenario(args.scenario.as_deref())?;
     Overrides {
         transport: args.transport,
@@ -225,13 +236,84 @@ pub fn run(args: RunArgs) -> Result<()> {
             .unwrap_or(0);
         format!("run-{}-{t}", std::process::id())
     });
-    let run_id = RunId::new(&id).map_err(|e| anyhow::anyhow!("--run-id {id:?}: {e}"))?;
+    let states: Vec<State> = match args.state {
+        Some(st) => vec![st],
+        None => State::BOTH.to_vec(),
+    };
+    // Two states at once need two run ids: `<id>-r` and `<id>-h`.
+    let run_id_of = |st: State| -> Result<RunId> {
+        let full = match args.state {
+            Some(_) => id.clone(),
+            None => format!("{id}-{}", &st.name()[..1]),
+        };
+        RunId::new(&full).map_err(|e| anyhow::anyhow!("--run-id {id:?} (as {full:?}): {e}"))
+    };
+    for st in &states {
+        let run_id = run_id_of(*st)?;
+        check_transport(&checkup::state_scenario(&s, *st), &run_id)?;
+    }
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let runner = |sc: &Scenario, name: &str, dir: &Path| -> Result<cosim::Summary> {
+        let st = if name == State::Rest.name() {
+            State::Rest
+        } else {
+            State::Hyperaemia
+        };
+        let dir = if args.state.is_some() { &args.out } else { dir };
+        run_one(sc, run_id_of(st)?, dir)
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if args.state.is_some() {
+        let st = states[0];
+        let summary = runner(&checkup::state_scenario(&s, st), st.name(), &args.out)?;
+        let check = Checkup::new(&s, &[(st, &summary)], wall.elapsed().as_secs_f64());
+        let png = single_state_figure(&args.out, st, &summary, &check)?;
+        if s.transport.kind == TransportKind::InProcess {
+            println!("{}", summary.table());
+        }
+        println!("{}", check.table());
+        println!("-> {}", args.out.join("summary.json").display());
+        println!("-> {}", png.display());
+        return Ok(());
+    }
+    let summaries = checkup::run_states(&s, &states, &args.out, cores, runner)?;
+    let runs: Vec<(State, &cosim::Summary)> = states.iter().copied().zip(&summaries).collect();
+    let check = Checkup::new(&s, &runs, wall.elapsed().as_secs_f64());
+    let path = args.out.join("summary.json");
+    check.write(&path)?;
+    let png = checkup::write_waveforms(&args.out, &runs, &check)?;
+    print!("{}", check.table());
+    println!("-> {}", path.display());
+    println!("-> {}", png.display());
+    Ok(())
+}
+
+/// The figure of a one-state run: the state's waveform from `out/waveform.csv`.
+fn single_state_figure(
+    out: &Path,
+    st: State,
+    summary: &cosim::Summary,
+    check: &Checkup,
+) -> Result<PathBuf> {
+    let panel = hemocosim::checkup::figure::Panel {
+        state: st,
+        waveform: cosim::Waveform::read_csv(&out.join("waveform.csv"))?,
+        wave_free_s: summary.wave_free_window_s,
+    };
+    let fig = hemocosim::checkup::figure::waveforms(&[panel], check)?;
+    let [_, png] = fig.write(out)?;
+    Ok(png)
+}
+
+/// Refuses, before anything starts, transport settings a participant could not open with.
+fn check_transport(s: &Scenario, run_id: &RunId) -> Result<()> {
     #[cfg(feature = "zenoh")]
     if s.transport.kind == TransportKind::Zenoh {
         // Both participants run here: refuse settings either could not open with, before
         // starting them.
         for who in [Participant::Net1d, Participant::Local2d] {
-            cosim::zenoh_options(&s, &run_id, who)?
+            cosim::zenoh_options(s, run_id, who)?
                 .validate()
                 .with_context(|| format!("the scenario's [transport] for {who}"))?;
         }
@@ -239,30 +321,31 @@ pub fn run(args: RunArgs) -> Result<()> {
     if s.inlet.process {
         run_id
             .heart_link()
-            .map_err(|e| anyhow::anyhow!("--run-id {id:?}: {e}"))?;
+            .map_err(|e| anyhow::anyhow!("--run-id {:?}: {e}", run_id.as_str()))?;
     }
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create {}", args.out.display()))?;
-    let scenario_path = args.out.join("scenario.toml");
+    Ok(())
+}
+
+/// One coupled run of scenario `s` as run `run_id` into `out`: two threads (in-process) or
+/// supervised participant processes.
+fn run_one(s: &Scenario, run_id: RunId, out: &Path) -> Result<cosim::Summary> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let scenario_path = out.join("scenario.toml");
     std::fs::write(&scenario_path, s.to_toml())
         .with_context(|| format!("cannot write {}", scenario_path.display()))?;
     if s.transport.kind == TransportKind::InProcess {
-        let mut opts = Net1dOptions::new(&args.out);
+        let mut opts = Net1dOptions::new(out);
         opts.stop = stop_flag();
-        let summary = cosim::run_in_process(&s, run_id, &opts)?.0;
-        println!("{}", summary.table());
-    } else {
-        // The net1d child prints the table.
-        let exe = std::env::current_exe().context("cannot find the hemocosim executable")?;
-        process::supervise(
-            &exe,
-            &id,
-            &scenario_path,
-            &args.out,
-            s.inlet.process,
-            &stop_flag(),
-        )?;
+        return Ok(cosim::run_in_process(s, run_id, &opts)?.0);
     }
-    println!("-> {}", args.out.join("summary.json").display());
-    Ok(())
+    // The net1d child prints its run's table.
+    let exe = std::env::current_exe().context("cannot find the hemocosim executable")?;
+    Ok(process::supervise(
+        &exe,
+        run_id.as_str(),
+        &scenario_path,
+        out,
+        s.inlet.process,
+        &stop_flag(),
+    )?)
 }

@@ -28,6 +28,7 @@ use super::pacing::Heartbeat;
 use super::scenario::{InletKind, Scenario, SchemeName};
 use super::setup;
 use super::summary::{self, BeatRecord, Summary};
+use super::waveform::Waveform;
 use super::CosimError;
 use crate::coupling::{Coupler, IterationReport};
 use crate::heart::{HeartInlet, InletCoupling};
@@ -119,7 +120,7 @@ pub fn run_net1d_with_heart<L: Link, H: Link>(
         let result = drive(&mut link, heart, s, opts, wall, |_| Ok(()));
         let closed = link.close();
         // A signal interrupts blocking waits too (iceoryx2 reports it as its own error).
-        let mut summary = result.map_err(|e| {
+        let (mut summary, waveform) = result.map_err(|e| {
             if stopped(&opts.stop) {
                 CosimError::Interrupted
             } else {
@@ -129,6 +130,7 @@ pub fn run_net1d_with_heart<L: Link, H: Link>(
         closed?;
         summary.wall_time_s = wall.elapsed().as_secs_f64();
         summary.write(&opts.out_dir.join("summary.json"))?;
+        waveform.write_csv(&opts.out_dir.join("waveform.csv"))?;
         return Ok(summary);
     }
     let backend = link.backend();
@@ -161,7 +163,7 @@ pub fn run_net1d_with_heart<L: Link, H: Link>(
     let finished = finish_shared(recorder);
     let closed = inner.close();
     // A signal interrupts blocking waits too (iceoryx2 reports it as its own error).
-    let mut summary = result.map_err(|e| {
+    let (mut summary, waveform) = result.map_err(|e| {
         if stopped(&opts.stop) {
             CosimError::Interrupted
         } else {
@@ -173,6 +175,7 @@ pub fn run_net1d_with_heart<L: Link, H: Link>(
     summary.mcap_counts = summary::counts_map(&rec.counts);
     summary.wall_time_s = wall.elapsed().as_secs_f64();
     summary.write(&opts.out_dir.join("summary.json"))?;
+    waveform.write_csv(&opts.out_dir.join("waveform.csv"))?;
     Ok(summary)
 }
 
@@ -342,6 +345,8 @@ struct Coupled {
     p_a: Vec<f64>,
     /// Distal pressure at each of `t` [Pa].
     p_d: Vec<f64>,
+    /// Lesion flow at each of `t` [m³/s].
+    q: Vec<f64>,
     /// The 2D model's pressure drop of each window [Pa].
     dp_2d: Vec<f64>,
     /// Coupling iterations in all, and the most in one window.
@@ -353,6 +358,24 @@ struct Coupled {
     rtt_us: Vec<f64>,
     /// Wall time of the coupled windows and the closing exchange [s].
     wall_s: f64,
+    /// Coupled windows run (fewer than planned when the periodicity stop ended the run).
+    windows: usize,
+    /// [`Coupled::cycle_change`] after the last cycle (None: one cycle).
+    cycle_change_pa: Option<f64>,
+}
+
+impl Coupled {
+    /// The largest change of P_a, P_d and the 2D pressure drop at a window end from the
+    /// cycle before to the last one [Pa]; needs two cycles of `per_cycle` windows on record.
+    fn cycle_change(&self, per_cycle: usize) -> f64 {
+        let lag = |v: &[f64]| {
+            let n = v.len();
+            (n - per_cycle..n)
+                .map(|j| (v[j] - v[j - per_cycle]).abs())
+                .fold(0.0, f64::max)
+        };
+        lag(&self.p_a).max(lag(&self.p_d)).max(lag(&self.dp_2d))
+    }
 }
 
 /// The coupled windows from the warmed-up state: per window one coupling step (its
@@ -381,16 +404,21 @@ fn couple<K: Link, H: Link>(
         t: Vec::with_capacity(w.total + 1),
         p_a: Vec::with_capacity(w.total + 1),
         p_d: Vec::with_capacity(w.total + 1),
+        q: Vec::with_capacity(w.total + 1),
         dp_2d: Vec::with_capacity(w.total),
         iterations_total: 0,
         iterations_max: 0,
         partner_timings: 0,
         rtt_us: Vec::new(),
         wall_s: 0.0,
+        windows: w.total,
+        cycle_change_pa: None,
     };
+    let periodic_tol_pa = crate::units::mmhg_to_pa(s.run.periodic_tol_mmhg);
     rec.t.push(t0);
     rec.p_a.push(y0.p_proximal);
     rec.p_d.push(y0.p_distal);
+    rec.q.push(y0.q);
     let mut iterations: Vec<CouplingIteration> = Vec::with_capacity(64);
     let coupled_wall = Instant::now();
     let mut proxy = Local2dProxy::new(link, s, w.total + 1);
@@ -444,13 +472,24 @@ fn couple<K: Link, H: Link>(
         rec.t.push(t1);
         rec.p_a.push(y.p_proximal);
         rec.p_d.push(y.p_distal);
+        rec.q.push(y.q);
         rec.dp_2d.push(proxy.last.dp_pa);
         pulse.beat(proxy.link)?;
+        let done = k + 1;
+        if done % w.per_cycle == 0 && done >= 2 * w.per_cycle {
+            let change = rec.cycle_change(w.per_cycle);
+            rec.cycle_change_pa = Some(change);
+            if periodic_tol_pa > 0.0 && change <= periodic_tol_pa && done < w.total {
+                rec.windows = done;
+                break;
+            }
+        }
     }
+    let windows = rec.windows;
     // Closing exchange: the accepted end state, flagged FINAL; the 2D side answers and stops.
-    proxy.begin_step(w.total as u64);
+    proxy.begin_step(windows as u64);
     let fin = InterfaceSample::from_y(coupler.y()).to_state(
-        t0 + w.total as f64 * w.window,
+        t0 + windows as f64 * w.window,
         w.window,
         flags::FINAL | flags::CONVERGED,
     );
@@ -461,7 +500,7 @@ fn couple<K: Link, H: Link>(
     rec.wall_s = coupled_wall.elapsed().as_secs_f64();
     // The 2D side's last timing was published before its final answer.
     let deadline = Instant::now() + Duration::from_millis(200);
-    while rec.partner_timings < w.total as u64 && Instant::now() < deadline {
+    while rec.partner_timings < windows as u64 && Instant::now() < deadline {
         match proxy.link.try_recv::<StepTiming>()? {
             Some(_) => rec.partner_timings += 1,
             None => std::thread::sleep(Duration::from_millis(1)),
@@ -479,7 +518,7 @@ fn drive<K: Link, H: Link>(
     opts: &Net1dOptions,
     wall: Instant,
     tick: impl Fn(&mut K) -> Result<(), crate::record::RecordError>,
-) -> Result<Summary, CosimError> {
+) -> Result<(Summary, Waveform), CosimError> {
     let (mut side, site, w) = build_side(s, heart_link)?;
     link.handshake(s.transport.handshake_timeout())?;
     if let Some(heart) = remote_heart(&mut side) {
@@ -501,14 +540,17 @@ fn drive<K: Link, H: Link>(
         t: &rec.t[last..],
         p_a: &rec.p_a[last..],
         p_d: &rec.p_d[last..],
+        q: &rec.q[last..],
         dp_2d: &rec.dp_2d[rec.dp_2d.len() - w.per_cycle..],
         rtt_us: rec.rtt_us,
-        windows: w.total as u64,
+        windows: rec.windows as u64,
         iterations_total: rec.iterations_total,
         iterations_max: rec.iterations_max,
         partner_timings: rec.partner_timings,
         steps_1d: side.steps,
         warmup_change_pa: warm.change_pa,
+        cycle_change_pa: rec.cycle_change_pa,
+        cycles: (rec.windows / w.per_cycle) as u32,
         warmup_wall_s: warm.wall_s,
         coupled_wall_s: rec.wall_s,
         wall_s: wall.elapsed().as_secs_f64(),
@@ -516,6 +558,12 @@ fn drive<K: Link, H: Link>(
         heart: side.heart.as_ref().and_then(|h| h.last),
     };
     let summary = Summary::from_inputs(input);
+    let waveform = Waveform::new(
+        &rec.t[last..],
+        &rec.p_a[last..],
+        &rec.p_d[last..],
+        &rec.q[last..],
+    );
     if let Some(HeartDrive {
         inlet: HeartKind::Remote { heart, .. },
         ..
@@ -523,5 +571,5 @@ fn drive<K: Link, H: Link>(
     {
         heart.link.close()?;
     }
-    Ok(summary)
+    Ok((summary, waveform))
 }

@@ -260,11 +260,14 @@ impl CouplingInput {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RunInput {
-    /// Coupled cardiac cycles, ≥ 1 (default 4: about a minute in a release build); FFR and
-    /// iFR come from the last one.
+    /// Coupled cardiac cycles at most, ≥ 1 (default 4); FFR and iFR come from the last one.
     pub cycles: u32,
     /// Uncoupled 1D cycles (Young–Tsai lesion) before coupling starts, ≥ 0 (default 3).
     pub warmup_cycles: u32,
+    /// Periodicity stop [mmHg], ≥ 0 (default 1e-3; 0: always run `cycles`): the run ends after
+    /// its second or a later coupled cycle once that cycle repeats the one before — P_a, P_d
+    /// and the 2D pressure drop at every window end within this tolerance.
+    pub periodic_tol_mmhg: f64,
 }
 
 impl Default for RunInput {
@@ -272,6 +275,7 @@ impl Default for RunInput {
         Self {
             cycles: 4,
             warmup_cycles: 3,
+            periodic_tol_mmhg: 1e-3,
         }
     }
 }
@@ -503,6 +507,10 @@ impl Scenario {
         if self.run.warmup_cycles > 1000 {
             return Err(bad("run.warmup_cycles", "≤ 1000", self.run.warmup_cycles));
         }
+        let tol = self.run.periodic_tol_mmhg;
+        if !(tol.is_finite() && tol >= 0.0) {
+            return Err(bad("run.periodic_tol_mmhg", "≥ 0", tol));
+        }
         self.transport.validate()
     }
 }
@@ -546,6 +554,10 @@ mod tests {
                 "lesion.mesh_level",
             ),
             ("[lesion]\nmesh_level = 7\n", "lesion.mesh_level"),
+            (
+                "[run]\nperiodic_tol_mmhg = -1e-3\n",
+                "run.periodic_tol_mmhg",
+            ),
             (
                 "[network]\nhyperaemia_factor = 1.0\n",
                 "network.hyperaemia_factor",

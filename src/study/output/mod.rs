@@ -58,7 +58,7 @@
 mod charts;
 mod csv;
 mod summary;
-mod svg;
+pub(crate) mod svg;
 mod types;
 
 use std::path::{Path, PathBuf};
