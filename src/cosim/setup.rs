@@ -1,7 +1,7 @@
 //! Building both models of a scenario: the 1D network with the coupled link, and the 2D lesion
 //! whose geometry matches the replaced piece of the 1D vessel.
 
-use super::scenario::{LesionGeometry, MeshLayout, Scenario};
+use super::scenario::{IrregularityReference, LesionGeometry, MeshLayout, Scenario};
 use super::CosimError;
 use crate::network1d::lumped::YoungTsai;
 use crate::network1d::network::LinkSpec;
@@ -191,11 +191,12 @@ pub fn lesion_spec(
 
 /// The 2D domain's vessel of scenario `s` at radius `radius` [m] with a lesion of length
 /// `lesion_length` [m]: straight extensions of `[lesion] upstream_d` and `downstream_d`, the
-/// scenario's severity and outline (the irregular ripple: ε = 0.05 R0, 6 ripples).
+/// scenario's severity and outline (the irregular ripple: ε = 0.05 R0, 6 ripples; with
+/// `irregularity_reference = "mla"` under the envelope that gives the smooth minimal lumen).
 pub fn lesion_vessel(s: &Scenario, radius: f64, lesion_length: f64) -> Vessel {
     let l = &s.lesion;
     let d = 2.0 * radius;
-    Vessel {
+    let v = Vessel {
         radius,
         outlet_radius: radius,
         upstream: l.upstream_d * d,
@@ -210,6 +211,10 @@ pub fn lesion_vessel(s: &Scenario, radius: f64, lesion_length: f64) -> Vessel {
                 ripples: 6,
             },
         },
+    };
+    match l.irregularity_reference {
+        IrregularityReference::Envelope => v,
+        IrregularityReference::Mla => v.with_smooth_minimal_lumen(),
     }
 }
 

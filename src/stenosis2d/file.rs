@@ -59,9 +59,24 @@ pub struct LesionInput {
     pub irregularity_amplitude: f64,
     /// Ripples N over the lesion of `irregular` (default 6).
     pub irregularity_ripples: u32,
+    /// What the severity of `irregular` grades: `envelope` (the seed's: the ripple under the
+    /// cosine envelope of that severity; default) or `mla` (the envelope made shallower so
+    /// that the minimal lumen equals the smooth lesion's of that severity).
+    pub irregularity_reference: IrregularityReference,
     /// CSV of the `table` shape: columns z [mm], R [mm], z increasing (path relative to the
     /// case file). Replaces the vessel lengths and radius.
     pub profile_csv: Option<PathBuf>,
+}
+
+/// What an irregular lesion's severity grades.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IrregularityReference {
+    /// The cosine envelope of that severity, the ripple under it (the seed's).
+    #[default]
+    Envelope,
+    /// The minimal lumen: the smooth lesion's of that severity.
+    Mla,
 }
 
 /// Lesion shape names.
@@ -84,6 +99,7 @@ impl Default for LesionInput {
             shape: ShapeName::Cosine,
             irregularity_amplitude: 0.05,
             irregularity_ripples: 6,
+            irregularity_reference: IrregularityReference::Envelope,
             profile_csv: None,
         }
     }
@@ -645,7 +661,16 @@ impl CaseFile {
                 return Err(field("lesion.severity", "in (0, 1) exclusive", severity));
             }
         }
-        Ok(Vessel {
+        if l.shape != ShapeName::Irregular
+            && l.irregularity_reference != IrregularityReference::Envelope
+        {
+            return Err(field(
+                "lesion.irregularity_reference",
+                "\"mla\" only with shape = \"irregular\"",
+                "\"mla\"",
+            ));
+        }
+        let vessel = Vessel {
             radius: r0,
             outlet_radius: v.outlet_radius_mm.unwrap_or(v.radius_mm) * MM_M,
             upstream: v.upstream_d * d,
@@ -654,6 +679,13 @@ impl CaseFile {
             severity,
             severity_kind,
             shape,
+        };
+        Ok(match l.irregularity_reference {
+            IrregularityReference::Envelope => vessel,
+            IrregularityReference::Mla => {
+                vessel.validate()?;
+                vessel.with_smooth_minimal_lumen()
+            }
         })
     }
 }
@@ -678,6 +710,28 @@ mod tests {
     fn example(name: &str) -> Case {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
         CaseFile::load(&dir.join(name)).unwrap()
+    }
+
+    /// `irregularity_reference = "mla"`: the irregular lesion's minimal lumen is the smooth
+    /// lesion's throat of the given severity; `envelope` (the default) keeps the seed's outline.
+    #[test]
+    fn mla_reference_matches_the_smooth_minimal_lumen() {
+        let spec = |text: &str| {
+            CaseFile::parse(text)
+                .unwrap()
+                .validate(Path::new("."))
+                .unwrap()
+                .spec
+        };
+        let base = "[lesion]\nseverity = 0.7\nseverity_kind = \"diameter\"\n";
+        let smooth = spec(base).vessel.minimal_lumen().1;
+        let envelope = spec(&format!("{base}shape = \"irregular\"\n"));
+        let mla = spec(&format!(
+            "{base}shape = \"irregular\"\nirregularity_reference = \"mla\"\n"
+        ));
+        assert!(envelope.vessel.minimal_lumen().1 < 0.95 * smooth);
+        assert!((mla.vessel.minimal_lumen().1 / smooth - 1.0).abs() < 1e-9);
+        assert!(mla.vessel.severity < 0.7);
     }
 
     /// An empty case file is the default spec: the defaults documented on [`CaseFile`]'s keys
@@ -760,6 +814,10 @@ mod tests {
             ("[solver]\nthreads = 0", "solver.threads"),
             ("[solver]\nstep_tol = -1.0", "solver.step_tol"),
             ("[output]\nprobe_d = inf", "output.probe_d"),
+            (
+                "[lesion]\nirregularity_reference = \"mla\"",
+                "lesion.irregularity_reference",
+            ),
         ] {
             let e = CaseFile::parse(text)
                 .unwrap()

@@ -237,6 +237,38 @@ impl Vessel {
         }
     }
 
+    /// The irregular lesion with its envelope made shallower so that its minimal lumen equals
+    /// the smooth lesion's throat R0 (1 − δ) (`irregularity_reference = "mla"`): the ripple
+    /// stays, the severity (in its kind) becomes the envelope's whose ripple's narrowest lumen
+    /// is the smooth throat, found by bisection to 1e-13 R0. Any other shape comes back as it
+    /// is.
+    pub fn with_smooth_minimal_lumen(&self) -> Vessel {
+        if !matches!(self.shape, LesionShape::Irregular { .. }) {
+            return self.clone();
+        }
+        let delta = self.severity_kind.radius_reduction(self.severity);
+        let target = self.radius * (1.0 - delta);
+        let with_delta = |d: f64| {
+            let mut v = self.clone();
+            v.severity = match self.severity_kind {
+                SeverityKind::Diameter => d,
+                SeverityKind::Area => 1.0 - (1.0 - d) * (1.0 - d),
+            };
+            v
+        };
+        // the minimal lumen shrinks as δ grows: bisect on δ ∈ (0, δ]
+        let (mut lo, mut hi) = (0.0, delta);
+        while hi - lo > 1e-13 {
+            let mid = 0.5 * (lo + hi);
+            if with_delta(mid).minimal_lumen().1 > target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        with_delta(0.5 * (lo + hi))
+    }
+
     /// Reference diameter D = 2 R0 [m] (for a table: twice the inlet radius).
     pub fn diameter(&self) -> f64 {
         match &self.shape {
@@ -321,6 +353,25 @@ mod tests {
                 (0.85..0.89).contains(&mla_ratio),
                 "{s}: MLA ratio {mla_ratio}"
             );
+        }
+    }
+
+    /// `irregularity_reference = "mla"`: the irregular lesion made to the smooth lesion's
+    /// minimal lumen (to 1e-9 R0), with a shallower envelope and the same ripple; a cosine
+    /// lesion is unchanged.
+    #[test]
+    fn an_irregular_lesion_matched_to_the_smooth_minimal_lumen() {
+        for (kind, s) in [(SeverityKind::Area, 0.7), (SeverityKind::Diameter, 0.5)] {
+            let smooth = vessel(kind, s, LesionShape::Cosine);
+            assert_eq!(smooth.with_smooth_minimal_lumen(), smooth);
+            let shape = LesionShape::Irregular {
+                amplitude: 0.05,
+                ripples: 6,
+            };
+            let v = vessel(kind, s, shape.clone()).with_smooth_minimal_lumen();
+            let r = v.minimal_lumen().1;
+            assert!((r - smooth.minimal_lumen().1).abs() < 1e-9 * 1.5e-3, "{r}");
+            assert!(v.severity < s && v.severity_kind == kind && v.shape == shape);
         }
     }
 

@@ -49,7 +49,7 @@ pub mod waveform;
 pub mod womersley;
 
 pub use case::{Case, CaseResult, RunError};
-pub use file::{CaseError, CaseFile};
+pub use file::{CaseError, CaseFile, IrregularityReference};
 pub use geometry::{LesionShape, SeverityKind, Vessel};
 pub use mesh::{GradedSpec, Mesh, MeshSpec, UniformSpec};
 pub use model::{InletProfile, LesionModel, LesionState, Outputs};

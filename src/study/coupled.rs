@@ -128,6 +128,7 @@ pub fn scenario(study: &Study, case: &CaseSpec, state: CardiacState) -> Scenario
         Geometry::Smooth => LesionGeometry::Smooth,
         Geometry::Irregular => LesionGeometry::Irregular,
     };
+    s.lesion.irregularity_reference = study.lesion2d.irregularity_reference;
     let (mesh, level) = study.lesion2d.layout(true);
     s.lesion.mesh = Some(mesh);
     s.lesion.mesh_level = (mesh == crate::cosim::MeshLayout::Uniform).then_some(level);

@@ -437,6 +437,10 @@ mod tests {
                         },
                         irregularity_amplitude: l.irregularity_amplitude,
                         irregularity_ripples: l.irregularity_ripples,
+                        irregularity_reference: match c.geometry {
+                            Geometry::Smooth => Default::default(),
+                            Geometry::Irregular => l.irregularity_reference,
+                        },
                         profile_csv: None,
                     },
                     blood: BloodInput {

@@ -7,7 +7,9 @@ use serde::{Deserialize, Serialize};
 use super::output::{Geometry, Rheology, SeverityKind, StudyOutputError};
 use crate::clinical::ClinicalError;
 use crate::network1d::StepError;
-use crate::stenosis2d::{self, LesionShape, LesionSpec, MeshSpec, SolveError, SpecError, Vessel};
+use crate::stenosis2d::{
+    self, IrregularityReference, LesionShape, LesionSpec, MeshSpec, SolveError, SpecError, Vessel,
+};
 use crate::units::MM_M;
 
 use super::*;
@@ -77,6 +79,9 @@ pub struct Lesion2dSettings {
     pub irregularity_amplitude: f64,
     /// Ripples over an irregular lesion, ≥ 1 (default 6).
     pub irregularity_ripples: u32,
+    /// What an irregular lesion's severity grades: `envelope` (the seed's cosine envelope,
+    /// default) or `mla` (its minimal lumen equals the smooth lesion's).
+    pub irregularity_reference: IrregularityReference,
     /// `graded` (the grid-converged resolution of `local2d`, docs/grid-convergence.md; then no
     /// `mesh_level`) or `uniform` (at `mesh_level`). Not given: `uniform` if `mesh_level` is
     /// given, else `graded` one-way and `uniform` level 0 for `--coupled` (see
@@ -122,6 +127,7 @@ impl Default for Lesion2dSettings {
             probe_d: 15.0,
             irregularity_amplitude: 0.05,
             irregularity_ripples: 6,
+            irregularity_reference: IrregularityReference::Envelope,
             mesh: None,
             mesh_level: None,
             steps_per_cycle: 100,
@@ -556,6 +562,10 @@ impl Study {
             vtk: false,
             ..LesionSpec::default()
         };
+        let mut spec = spec;
+        if l.irregularity_reference == IrregularityReference::Mla {
+            spec.vessel = spec.vessel.with_smooth_minimal_lumen();
+        }
         spec.validate().map_err(|cause| StudyError::Case2d {
             case: c.id(),
             cause,

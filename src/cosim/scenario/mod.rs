@@ -10,6 +10,7 @@ pub use transport::{SecureLink, TransportInput, TransportKind, ZenohTlsInput};
 use crate::coupling::{AcceleratorKind, Convergence, CouplingScheme};
 use crate::network1d::SchemeKind;
 use crate::severity::SeverityKind;
+pub use crate::stenosis2d::IrregularityReference;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -124,6 +125,10 @@ pub struct LesionInput {
     pub rheology: String,
     /// `smooth` or `irregular` (default `smooth`).
     pub geometry: LesionGeometry,
+    /// What the severity of an `irregular` lesion grades: `envelope` (the seed's cosine
+    /// envelope, default) or `mla` (the envelope made shallower so that the minimal lumen is
+    /// the smooth lesion's).
+    pub irregularity_reference: IrregularityReference,
     /// `graded` (the grid-converged default resolution of `local2d`; then `mesh_level`,
     /// `cells_per_d` and `radial_cells` are not given) or `uniform`. Default: `uniform` if one
     /// of those three keys is given, else `graded` ([`LesionInput::layout`]).
@@ -169,6 +174,7 @@ impl Default for LesionInput {
             severity_kind: None,
             rheology: "carreau-yasuda".into(),
             geometry: LesionGeometry::Smooth,
+            irregularity_reference: IrregularityReference::Envelope,
             mesh: None,
             mesh_level: None,
             cells_per_d: None,
@@ -418,6 +424,15 @@ impl Scenario {
         if !(l.severity > 0.0 && l.severity < 1.0) {
             return Err(bad("lesion.severity", "in (0, 1) exclusive", l.severity));
         }
+        if l.irregularity_reference == IrregularityReference::Mla
+            && l.geometry != LesionGeometry::Irregular
+        {
+            return Err(bad(
+                "lesion.irregularity_reference",
+                "\"mla\" only with geometry = \"irregular\"",
+                "\"mla\"",
+            ));
+        }
         if l.severity_kind.is_none() && l.severity != LesionInput::default().severity {
             return Err(bad(
                 "lesion.severity_kind",
@@ -557,6 +572,10 @@ mod tests {
             (
                 "[run]\nperiodic_tol_mmhg = -1e-3\n",
                 "run.periodic_tol_mmhg",
+            ),
+            (
+                "[lesion]\nirregularity_reference = \"mla\"\n",
+                "lesion.irregularity_reference",
             ),
             (
                 "[network]\nhyperaemia_factor = 1.0\n",
