@@ -5,7 +5,7 @@
 use super::{Checkup, State};
 use crate::cosim::Waveform;
 use crate::study::output::svg::{nice_ticks, tick_label, Anchor, Svg};
-use crate::study::output::{Figure, StudyOutputError};
+use crate::study::output::{Figure, StudyOutputError, AXIS_STYLE as AXIS, GRID_STYLE as GRID};
 use crate::units::{pa_to_mmhg, ML_M3};
 
 /// One state's column.
@@ -28,8 +28,6 @@ const P_TOP: f64 = 92.0;
 const P_BOTTOM: f64 = 352.0;
 const Q_TOP: f64 = 402.0;
 const Q_BOTTOM: f64 = 560.0;
-const AXIS: &str = r##"stroke="#222222" stroke-width="1.2""##;
-const GRID: &str = r##"stroke="#dddddd" stroke-width="0.8""##;
 const PA: &str = r##"stroke="#000000" stroke-width="2""##;
 const PD: &str = r##"stroke="#0072B2" stroke-width="2""##;
 const Q: &str = r##"stroke="#009E73" stroke-width="2""##;

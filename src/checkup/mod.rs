@@ -61,18 +61,21 @@ pub fn state_scenario(s: &Scenario, state: State) -> Scenario {
     let mut out = s.clone();
     out.network.hyperaemia_factor = match state {
         State::Rest => None,
-        State::Hyperaemia => Some(
-            s.network
-                .hyperaemia_factor
-                .unwrap_or(DEFAULT_HYPERAEMIA_FACTOR),
-        ),
+        State::Hyperaemia => Some(hyperaemia_factor(s)),
     };
     out
 }
 
-/// Runs `states` of scenario `s` with `runner(scenario, run-id suffix, folder)` into
+/// The hyperaemic state's factor: the scenario's, else [`DEFAULT_HYPERAEMIA_FACTOR`].
+pub fn hyperaemia_factor(s: &Scenario) -> f64 {
+    s.network
+        .hyperaemia_factor
+        .unwrap_or(DEFAULT_HYPERAEMIA_FACTOR)
+}
+
+/// Runs `states` of scenario `s` with `runner(state's scenario, state, folder)` into
 /// `out/<state>/`; two states run at once (each scenario's `lesion.threads`, unless given,
-/// half of `cores`). Returns the summaries in the order of `states`; the first error wins,
+/// half of `cores`, at most the co-simulation's default). Returns the summaries in the order of `states`; the first error wins,
 /// after every run has ended (each finalises its own recording).
 pub fn run_states<F, E>(
     s: &Scenario,
@@ -82,25 +85,26 @@ pub fn run_states<F, E>(
     runner: F,
 ) -> Result<Vec<Summary>, E>
 where
-    F: Fn(&Scenario, &str, &Path) -> Result<Summary, E> + Sync,
+    F: Fn(&Scenario, State, &Path) -> Result<Summary, E> + Sync,
     E: Send,
 {
-    let jobs: Vec<(Scenario, &'static str, PathBuf)> = states
+    let max = crate::cosim::setup::MAX_DEFAULT_ASSEMBLY_THREADS;
+    let jobs: Vec<(Scenario, State, PathBuf)> = states
         .iter()
         .map(|&st| {
             let mut sc = state_scenario(s, st);
             if states.len() > 1 && sc.lesion.threads.is_none() {
-                sc.lesion.threads = Some((cores / states.len()).clamp(1, 4) as u32);
+                sc.lesion.threads = Some((cores / states.len()).clamp(1, max) as u32);
             }
-            (sc, st.name(), out.join(st.name()))
+            (sc, st, out.join(st.name()))
         })
         .collect();
     let results: Vec<Result<Summary, E>> = std::thread::scope(|scope| {
         let handles: Vec<_> = jobs
             .iter()
-            .map(|(sc, name, dir)| {
+            .map(|(sc, st, dir)| {
                 let runner = &runner;
-                scope.spawn(move || runner(sc, name, dir))
+                scope.spawn(move || runner(sc, *st, dir))
             })
             .collect();
         handles
@@ -188,8 +192,9 @@ pub struct LesionFigures {
     /// Area stenosis 1 − A_min/A_ref of the outline.
     pub area_stenosis: f64,
     /// The narrowest lumen of the 2D domain's wall (the irregular ripple cuts below the
-    /// envelope's throat beside it).
-    pub minimal_lumen: MinimalLumen,
+    /// envelope's throat beside it), at the runs' lesion radius and length (absent without a
+    /// run).
+    pub minimal_lumen: Option<MinimalLumen>,
     /// Blood model.
     pub rheology: String,
     /// Smooth or irregular.
@@ -240,23 +245,20 @@ impl Checkup {
                 (Some(r), Some(h)) if r.q_mean_ml_s > 0.0 => Some(h.q_mean_ml_s / r.q_mean_ml_s),
                 _ => None,
             },
-            hyperaemia_factor: hyp.and_then(|_| {
-                state_scenario(s, State::Hyperaemia)
-                    .network
-                    .hyperaemia_factor
-            }),
+            hyperaemia_factor: hyp.map(|_| hyperaemia_factor(s)),
             rest: rest.map(|r| StateFigures::new(r, State::Rest)),
             hyperaemia: hyp.map(|h| StateFigures::new(h, State::Hyperaemia)),
             lesion: LesionFigures {
                 vessel: s.network.vessel.clone(),
                 diameter_stenosis: s.severity_kind().radius_reduction(l.severity),
                 area_stenosis: s.severity_kind().area_reduction(l.severity),
-                minimal_lumen: {
-                    let (r, len) = runs.first().map_or((1.5e-3, 10e-3), |(_, s)| {
-                        (s.lesion_radius_m, s.lesion_length_m)
-                    });
-                    MinimalLumen::of(&crate::cosim::setup::lesion_vessel(s, r, len))
-                },
+                minimal_lumen: runs.first().map(|(_, run)| {
+                    MinimalLumen::of(&crate::cosim::setup::lesion_vessel(
+                        s,
+                        run.lesion_radius_m,
+                        run.lesion_length_m,
+                    ))
+                }),
                 rheology: l.rheology.clone(),
                 geometry: l.geometry,
             },
@@ -288,15 +290,16 @@ impl Checkup {
             },
             l.vessel
         );
-        let m = &l.minimal_lumen;
-        t.push_str(&format!(
-            "{:<27} MLD {:.2} mm, MLA {:.2} mm² ({:.1} % DS, {:.1} % AS)\n",
-            "minimal lumen",
-            m.mld_mm,
-            m.mla_mm2,
-            100.0 * m.diameter_stenosis,
-            100.0 * m.area_stenosis
-        ));
+        if let Some(m) = &l.minimal_lumen {
+            t.push_str(&format!(
+                "{:<27} MLD {:.2} mm, MLA {:.2} mm² ({:.1} % DS, {:.1} % AS)\n",
+                "minimal lumen",
+                m.mld_mm,
+                m.mla_mm2,
+                100.0 * m.diameter_stenosis,
+                100.0 * m.area_stenosis
+            ));
+        }
         let mut row = |k: &str, v: String| t.push_str(&format!("{k:<27} {v}\n"));
         if let Some(f) = &self.ffr {
             row(
@@ -338,16 +341,17 @@ impl Checkup {
     }
 }
 
-/// Reads each state's `waveform.csv` from `out/<state>/` and writes `out/waveforms.png` and
-/// `.svg`; returns the PNG's path.
+/// Reads each state's `waveform.csv` from `dir_of(state)` (`out/<state>/` for a two-state
+/// run, `out` for one state) and writes `out/waveforms.png` and `.svg`; returns the PNG's path.
 pub fn write_waveforms(
     out: &Path,
     runs: &[(State, &Summary)],
     checkup: &Checkup,
+    dir_of: impl Fn(State) -> PathBuf,
 ) -> Result<PathBuf, CosimError> {
     let mut panels = Vec::with_capacity(runs.len());
     for (st, sum) in runs {
-        let w = Waveform::read_csv(&out.join(st.name()).join("waveform.csv"))?;
+        let w = Waveform::read_csv(&dir_of(*st).join("waveform.csv"))?;
         panels.push(figure::Panel {
             state: *st,
             waveform: w,
@@ -382,27 +386,11 @@ mod tests {
             .contains("≤ 0.89: significant"));
 
         let mut s = Scenario::default();
-        assert_eq!(
-            state_scenario(&s, State::Rest).network.hyperaemia_factor,
-            None
-        );
-        assert_eq!(
-            state_scenario(&s, State::Hyperaemia)
-                .network
-                .hyperaemia_factor,
-            Some(DEFAULT_HYPERAEMIA_FACTOR)
-        );
+        let factors =
+            |s: &Scenario| State::BOTH.map(|st| state_scenario(s, st).network.hyperaemia_factor);
+        assert_eq!(factors(&s), [None, Some(DEFAULT_HYPERAEMIA_FACTOR)]);
         s.network.hyperaemia_factor = Some(3.0);
-        assert_eq!(
-            state_scenario(&s, State::Rest).network.hyperaemia_factor,
-            None
-        );
-        assert_eq!(
-            state_scenario(&s, State::Hyperaemia)
-                .network
-                .hyperaemia_factor,
-            Some(3.0)
-        );
+        assert_eq!(factors(&s), [None, Some(3.0)]);
 
         let json = r#"{"ffr":0.95,"ifr":0.97,"ifr_error":null,"dp_mean_pa":100.0,
             "dp_peak_pa":200.0,"dp_2d_mean_pa":100.0,"p_a_mean_mmhg":90.0,"p_d_mean_mmhg":89.0,

@@ -233,7 +233,7 @@ pub fn lesion_simulation(s: &Scenario) -> Result<Simulation, CosimError> {
 
 /// Most threads the 2D side's element assembly takes by default: the gain flattens beyond
 /// (the calling thread adds the helpers' element vectors in order).
-const MAX_DEFAULT_ASSEMBLY_THREADS: usize = 4;
+pub const MAX_DEFAULT_ASSEMBLY_THREADS: usize = 4;
 
 /// The 2D side's assembly threads: `[lesion] threads`, or the host's cores up to
 /// [`MAX_DEFAULT_ASSEMBLY_THREADS`].

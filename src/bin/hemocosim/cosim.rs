@@ -254,21 +254,13 @@ pub fn run(args: RunArgs) -> Result<()> {
     }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
-    let runner = |sc: &Scenario, name: &str, dir: &Path| -> Result<cosim::Summary> {
-        let st = if name == State::Rest.name() {
-            State::Rest
-        } else {
-            State::Hyperaemia
-        };
-        let dir = if args.state.is_some() { &args.out } else { dir };
-        run_one(sc, run_id_of(st)?, dir)
-    };
+    let runner = |sc: &Scenario, st: State, dir: &Path| run_one(sc, run_id_of(st)?, dir);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    if args.state.is_some() {
-        let st = states[0];
-        let summary = runner(&checkup::state_scenario(&s, st), st.name(), &args.out)?;
+    if let Some(st) = args.state {
+        let summary = runner(&checkup::state_scenario(&s, st), st, &args.out)?;
         let check = Checkup::new(&s, &[(st, &summary)], wall.elapsed().as_secs_f64());
-        let png = single_state_figure(&args.out, st, &summary, &check)?;
+        let png =
+            checkup::write_waveforms(&args.out, &[(st, &summary)], &check, |_| args.out.clone())?;
         if s.transport.kind == TransportKind::InProcess {
             println!("{}", summary.table());
         }
@@ -282,28 +274,11 @@ pub fn run(args: RunArgs) -> Result<()> {
     let check = Checkup::new(&s, &runs, wall.elapsed().as_secs_f64());
     let path = args.out.join("summary.json");
     check.write(&path)?;
-    let png = checkup::write_waveforms(&args.out, &runs, &check)?;
+    let png = checkup::write_waveforms(&args.out, &runs, &check, |st| args.out.join(st.name()))?;
     print!("{}", check.table());
     println!("-> {}", path.display());
     println!("-> {}", png.display());
     Ok(())
-}
-
-/// The figure of a one-state run: the state's waveform from `out/waveform.csv`.
-fn single_state_figure(
-    out: &Path,
-    st: State,
-    summary: &cosim::Summary,
-    check: &Checkup,
-) -> Result<PathBuf> {
-    let panel = hemocosim::checkup::figure::Panel {
-        state: st,
-        waveform: cosim::Waveform::read_csv(&out.join("waveform.csv"))?,
-        wave_free_s: summary.wave_free_window_s,
-    };
-    let fig = hemocosim::checkup::figure::waveforms(&[panel], check)?;
-    let [_, png] = fig.write(out)?;
-    Ok(png)
 }
 
 /// Refuses, before anything starts, transport settings a participant could not open with.

@@ -43,8 +43,8 @@ const PALETTE: [&str; 7] = [
     "#0072B2", "#E69F00", "#009E73", "#CC79A7", "#D55E00", "#56B4E9", "#000000",
 ];
 
-const AXIS_STYLE: &str = r##"stroke="#222222" stroke-width="1.2""##;
-const GRID_STYLE: &str = r##"stroke="#dddddd" stroke-width="0.8""##;
+pub(crate) const AXIS_STYLE: &str = r##"stroke="#222222" stroke-width="1.2""##;
+pub(crate) const GRID_STYLE: &str = r##"stroke="#dddddd" stroke-width="0.8""##;
 const CUTOFF_STYLE: &str = r##"stroke="#c00000" stroke-width="1.8" stroke-dasharray="9 5""##;
 /// Value labels above bars: a white halo keeps them readable where the cut-off line crosses.
 const VALUE_LABEL_STYLE: &str = r##"fill="#333333" stroke="white" stroke-width="2.4" stroke-linejoin="round" paint-order="stroke""##;

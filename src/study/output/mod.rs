@@ -66,6 +66,7 @@ use std::path::{Path, PathBuf};
 pub use charts::{
     fig10_dp, fig5_waveforms, fig8_ffr, fig9_ifr, Figure, FIGURE_HEIGHT, FIGURE_WIDTH, PNG_SCALE,
 };
+pub(crate) use charts::{AXIS_STYLE, GRID_STYLE};
 pub use csv::{
     parse_study_csv, parse_table1_csv, read_study_csv, read_table1_csv, study_csv, table1_csv,
     write_study_csv, write_table1_csv, STUDY_COLUMNS, TABLE1_COLUMNS,
