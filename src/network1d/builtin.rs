@@ -3,6 +3,7 @@
 //! | name | what | source |
 //! |---|---|---|
 //! | `arterial61` | 55-artery Stergiopulos/Sherwin network + 6 coronary segments, stenosed proximal LAD | table of Sherwin et al. 2003 (via pylsewave); coronary dimensions from Reymond et al. 2009 (via first_blood) |
+//! | `arterial69` | the same 55 arteries + a physiological coronary tree (LAD with septal and diagonals, LCx with marginals, RCA), Kim beds with P_im on every terminal, 50 % DS proximal-LAD stenosis | [`coronary`]: Dodge et al. 1992 diameters, Murray-law beds (docs/coronary-physiology.md) |
 //! | `boileau-single-pulse` | Boileau 2015 case 1: 10 m straight tube, Gaussian flow pulse, non-reflecting outlet | Boileau et al. 2015, Nektar++ `singlePulse.xml` parameters |
 //! | `boileau-cca`, `boileau-uta`, `boileau-aortic-bifurcation` | Boileau 2015 cases 2–4 | openBF `models/boileau2015` |
 //! | `matthys37` | Matthys 2007 in-vitro 37 silicone tubes | openBF `models/matthys2007` |
@@ -28,9 +29,15 @@ use super::tube::Blood;
 use super::vessel::{CosineStenosis, SeverityKind, VesselSpec};
 use crate::units::MMHG_PA;
 
+mod coronary;
+pub use coronary::{
+    arterial69, bed_resistances, Segment, CORONARY_TREE, LAD_TERRITORY, REST_LEFT_FLOW,
+};
+
 /// Names of the built-in networks.
 pub const NAMES: &[&str] = &[
     "arterial61",
+    "arterial69",
     "boileau-single-pulse",
     "boileau-cca",
     "boileau-uta",
@@ -208,16 +215,15 @@ pub fn kim_coronary(r: f64, p_im_peak: f64, inlet: &SigmoidPressure) -> Coronary
     }
 }
 
-/// Builds `arterial61` with a proximal-LAD stenosis of `severity` (fraction) of kind `kind`.
-pub fn arterial61(severity: f64, kind: SeverityKind, coronary: CoronaryOutlets) -> Network {
+/// The 55 arteries of `Arterial_Network_55.txt` joined as in Sherwin et al. 2003, every outlet
+/// R_t = 0; node 1 is the end of the ascending aorta, where the coronaries take off.
+fn systemic55() -> Vec<VesselSpec> {
     let table = include_str!("builtin/Arterial_Network_55.txt");
-    let inlet = SigmoidPressure::default();
-    let mut vessels = Vec::with_capacity(61);
+    let mut vessels = Vec::with_capacity(70);
     let mut has_child = [false; 56];
     for &(_, p) in &PARENT_55 {
         has_child[p as usize] = true;
     }
-    let rt0 = || Some(Outlet::Reflection { rt: 0.0 });
     for line in table.lines().filter(|l| !l.trim().is_empty()) {
         let f: Vec<&str> = line.split('&').map(str::trim).collect();
         let id: u32 = f[0].parse().expect("built-in table id");
@@ -235,28 +241,64 @@ pub fn arterial61(severity: f64, kind: SeverityKind, coronary: CoronaryOutlets) 
             profile: 2.0,
             points: None,
             stenosis: None,
-            outlet: if has_child[id as usize] { None } else { rt0() },
+            outlet: if has_child[id as usize] {
+                None
+            } else {
+                Some(Outlet::Reflection { rt: 0.0 })
+            },
         });
     }
+    vessels
+}
+
+/// A coronary segment `l_mm` long from Ø `d_in_mm` to `d_out_mm`, wall h = Ø/10 (Reymond 2009),
+/// Young's modulus `e` [Pa], ending in `outlet` if it is terminal.
+#[allow(clippy::too_many_arguments)]
+fn coronary_segment(
+    name: &str,
+    from: u32,
+    to: u32,
+    l_mm: f64,
+    d_in_mm: f64,
+    d_out_mm: f64,
+    e: f64,
+    outlet: Option<Outlet>,
+) -> VesselSpec {
+    VesselSpec {
+        name: name.into(),
+        from,
+        to,
+        length: l_mm * 1e-3,
+        radius_in: 0.5 * d_in_mm * 1e-3,
+        radius_out: Some(0.5 * d_out_mm * 1e-3),
+        wall_thickness: Some(0.05 * (d_in_mm + d_out_mm) * 1e-3),
+        young_modulus: e,
+        external_pressure: 0.0,
+        profile: 2.0,
+        points: None,
+        stenosis: None,
+        outlet,
+    }
+}
+
+/// Builds `arterial61` with a proximal-LAD stenosis of `severity` (fraction) of kind `kind`.
+pub fn arterial61(severity: f64, kind: SeverityKind, coronary: CoronaryOutlets) -> Network {
+    let inlet = SigmoidPressure::default();
+    let mut vessels = systemic55();
+    let rt0 = || Some(Outlet::Reflection { rt: 0.0 });
+    let cor = |name: &str, from, to, l_mm, d_in_mm, d_out_mm, e, terminal: bool| {
+        coronary_segment(
+            name,
+            from,
+            to,
+            l_mm,
+            d_in_mm,
+            d_out_mm,
+            e,
+            if terminal { rt0() } else { None },
+        )
+    };
     // coronaries: node 1 is the end of the ascending aorta
-    let cor =
-        |name: &str, from, to, l_mm: f64, d_in_mm: f64, d_out_mm: f64, e: f64, terminal: bool| {
-            VesselSpec {
-                name: name.into(),
-                from,
-                to,
-                length: l_mm * 1e-3,
-                radius_in: 0.5 * d_in_mm * 1e-3,
-                radius_out: Some(0.5 * d_out_mm * 1e-3),
-                wall_thickness: Some(0.05 * (d_in_mm + d_out_mm) * 1e-3),
-                young_modulus: e,
-                external_pressure: 0.0,
-                profile: 2.0,
-                points: None,
-                stenosis: None,
-                outlet: if terminal { rt0() } else { None },
-            }
-        };
     vessels.push(cor("left_main", 1, 101, 5.0, 4.9, 4.7, 7.73e5, false));
     let mut lad = cor("lad_proximal", 101, 102, 15.0, 3.8, 3.066, 8.6e5, false);
     lad.stenosis = Some(CosineStenosis {
@@ -295,8 +337,14 @@ pub fn arterial61(severity: f64, kind: SeverityKind, coronary: CoronaryOutlets) 
             });
         }
     }
+    sherwin_network("arterial61", inlet, vessels)
+}
+
+/// A network of the Sherwin family: blood ρ = 1060 kg/m³, μ = 3.5 mPa·s, the sigmoid aortic
+/// inlet, starting at rest at its diastolic pressure.
+fn sherwin_network(name: &str, inlet: SigmoidPressure, vessels: Vec<VesselSpec>) -> Network {
     Network::new(NetworkSpec {
-        name: "arterial61".into(),
+        name: name.into(),
         blood: Blood {
             density: 1060.0,
             viscosity: 3.5e-3,
@@ -306,7 +354,7 @@ pub fn arterial61(severity: f64, kind: SeverityKind, coronary: CoronaryOutlets) 
         vessels,
         links: Vec::new(),
     })
-    .expect("built-in arterial61 is valid")
+    .unwrap_or_else(|e| panic!("built-in {name} is valid: {e}"))
 }
 
 /// A built-in network by name.
@@ -323,6 +371,7 @@ pub fn by_name(name: &str) -> Option<Network> {
             CoronaryOutlets::Windkessel,
         )),
         "arterial61-coronary-kim" => Ok(arterial61(0.5, SeverityKind::Area, CoronaryOutlets::Kim)),
+        "arterial69" => Ok(arterial69(0.5, SeverityKind::Diameter)),
         "boileau-single-pulse" => parse_toml(SINGLE_PULSE, |_| unreachable!("no files")),
         "boileau-cca" => openbf(
             include_str!("builtin/cca.yaml"),

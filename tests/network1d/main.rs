@@ -12,6 +12,7 @@ mod box_scheme;
 mod cli;
 mod connectivity;
 mod coronary;
+mod coronary_tree;
 mod inputs;
 mod local_time_stepping;
 mod lumped;
