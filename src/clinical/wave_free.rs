@@ -3,9 +3,12 @@
 //! [`END_MARGIN_S`] before end-diastole.
 //!
 //! A beat is analysed foot to foot: the record's beat window `[a, a + T)` is rotated to start at
-//! its P_a minimum (the foot, end-diastole of the previous beat), using the periodicity of the
-//! converged state (`p(t + T) = p(t)`), so that every beat is complete without the next one.
-//! On the rotated beat, resampled uniformly:
+//! its foot (end-diastole of the previous beat), using the periodicity of the converged state
+//! (`p(t + T) = p(t)`), so that every beat is complete without the next one. The foot is found
+//! by the intersecting tangents: the tangent to P_a at its steepest systolic rise meets the
+//! horizontal through the lowest P_a of the half beat before that rise. (The P_a minimum alone
+//! is no foot where diastole is flat: the minimum can then fall anywhere in diastole, and the
+//! window with it.) On the rotated beat, resampled uniformly:
 //! 1. the systolic peak is the P_a maximum;
 //! 2. after the steepest systolic fall, the dicrotic notch is the first local minimum of P_a
 //!    (dP/dt turns non-negative) or, where the fall only pauses (a shoulder), the point of largest
@@ -29,7 +32,7 @@ const TAIL_FRACTION: f64 = 0.05;
 pub struct WaveFreeWindow {
     /// The beat window of the record this comes from.
     pub beat: Beat,
-    /// Foot of the beat (P_a minimum, start of the upstroke) [s].
+    /// Foot of the beat (start of the systolic upstroke, by intersecting tangents) [s].
     pub t_foot_s: f64,
     /// Systolic peak of P_a [s].
     pub t_peak_s: f64,
@@ -96,17 +99,8 @@ fn beat_window(r: &Record<'_>, k: usize, beat: Beat) -> Result<WaveFreeWindow, C
             .count();
     let n = in_beat.max(400);
     let h = period / n as f64;
-    let at = |i: usize| beat.t_start + i as f64 * h;
 
-    // The foot: P_a minimum of the beat window.
-    let foot = (0..n)
-        .map(|i| (i, super::record::interp(r.t, r.p_a, at(i))))
-        .fold(
-            (0, f64::INFINITY),
-            |m, (i, v)| if v < m.1 { (i, v) } else { m },
-        )
-        .0;
-    let t_foot = at(foot);
+    let t_foot = foot(r, beat, n);
     // The rotated beat, foot to foot (n + 1 samples, the last is the next foot).
     let p: Vec<f64> = (0..=n)
         .map(|i| periodic_value(r.t, r.p_a, beat, t_foot + i as f64 * h))
@@ -176,6 +170,37 @@ fn beat_window(r: &Record<'_>, k: usize, beat: Beat) -> Result<WaveFreeWindow, C
         t_start_s: t_start,
         t_end_s: t_end,
     })
+}
+
+/// The foot of `beat` sampled at `n` uniform points (intersecting tangents, see the module
+/// documentation), in `[beat.t_start, beat.t_end)`.
+fn foot(r: &Record<'_>, beat: Beat, n: usize) -> f64 {
+    let period = beat.t_end - beat.t_start;
+    let h = period / n as f64;
+    let p: Vec<f64> = (0..n)
+        .map(|i| super::record::interp(r.t, r.p_a, beat.t_start + i as f64 * h))
+        .collect();
+    let next = |i: usize| p[(i + 1) % n];
+    // steepest rise over the cyclic beat, between samples `up` and `up + 1`
+    let up = (0..n).fold(0, |m, i| {
+        if next(i) - p[i] > next(m) - p[m] {
+            i
+        } else {
+            m
+        }
+    });
+    let slope = (next(up) - p[up]) / h;
+    let p_mid = 0.5 * (p[up] + next(up));
+    let p_min = (0..=n / 2)
+        .map(|k| p[(up + n - k) % n])
+        .fold(f64::INFINITY, f64::min);
+    let t = beat.t_start + (up as f64 + 0.5) * h;
+    let t_foot = if slope > 0.0 {
+        t - (p_mid - p_min) / slope
+    } else {
+        t
+    };
+    beat.t_start + (t_foot - beat.t_start).rem_euclid(period)
 }
 
 fn argmax(v: &[f64]) -> usize {

@@ -79,6 +79,37 @@ fn notch_and_window_are_where_constructed() {
     }
 }
 
+/// A flat diastole whose lowest point lies mid-diastole (the sigmoid aortic inlet of the 1D
+/// networks, 80–120 mmHg, plus a 0.3 mmHg dip at τ = 0.55 s): the foot is the start of the
+/// upstroke by intersecting tangents, not the minimum. Analytic: the sigmoid's steepest rise is
+/// at t_on (P = 100 mmHg, slope 40/(4 k_on)), so the tangent meets the minimum 79.7 mmHg at
+/// t_on − 20.3 mmHg / slope = 0.0496 s; the window then lies in late diastole and ends 5 ms
+/// before the next foot.
+#[test]
+fn foot_of_a_flat_diastole_is_the_upstroke() {
+    use hemocosim::network1d::boundary::SigmoidPressure;
+    let s = SigmoidPressure::default();
+    let period = s.period;
+    let pa_at = |x: f64| {
+        let tau = x.rem_euclid(period);
+        s.eval(x) / MMHG_PA - 0.3 * (-((tau - 0.55) / 0.05).powi(2)).exp()
+    };
+    let t: Vec<f64> = (0..=3000).map(|i| i as f64 * 1e-3).collect();
+    let pa = sample(&t, pa_at);
+    let r = Record::new(&t, &pa, &pa, period).unwrap();
+    let expected = s.t_on - (100.0 - 79.7) / (40.0 / (4.0 * s.k_on));
+    for w in wave_free(&r).unwrap() {
+        let foot = w.t_foot_s.rem_euclid(period);
+        assert!(
+            (foot - expected).abs() < 2e-3,
+            "foot {foot} against {expected}"
+        );
+        assert!(w.t_notch_s.rem_euclid(period) > s.t_off, "{w:?}");
+        assert!((w.t_end_s - (w.t_foot_s + period - END_MARGIN_S)).abs() < 1e-12);
+        assert!(w.t_start_s.rem_euclid(period) > 0.5, "{w:?}");
+    }
+}
+
 /// A notch that is only a shoulder (the fall pauses but P_a never rises) is found too.
 #[test]
 fn shoulder_notch_is_found() {
