@@ -106,7 +106,7 @@ pub fn coupled_network(s: &Scenario) -> Result<(Network, LesionSite), CosimError
                 field: "network.hyperaemia_factor",
                 detail: format!(
                     "network {} has no Windkessel or coronary outlet whose resistance \
-                     hyperaemia could lower (use arterial61-coronary-wk or \
+                     hyperaemia could lower (use arterial69, arterial61-coronary-wk or \
                      arterial61-coronary-kim)",
                     net.name
                 ),

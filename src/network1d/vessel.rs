@@ -126,8 +126,8 @@ impl VesselSpec {
 }
 
 /// Hyperaemia: divides the resistances of every Windkessel (R1, R2) and coronary (R_a,
-/// R_a-micro, R_v) outlet by `factor` ([`Outlet::dilate`]) — in the built-in
-/// `arterial61-coronary-*` networks these are exactly the three coronary beds (every other
+/// R_a-micro, R_v) outlet by `factor` ([`Outlet::dilate`]) — in the built-in `arterial69`
+/// and `arterial61-coronary-*` networks these are exactly the coronary beds (every other
 /// outlet is reflection-free). Returns how many outlets were changed.
 pub fn dilate(vessels: &mut [VesselSpec], factor: f64) -> usize {
     let mut n = 0;

@@ -111,11 +111,17 @@ pub struct CoupledCaseRecord {
     pub wall_s: f64,
 }
 
-/// The coupled run of `case` in `state`: the default scenario with the study's severity,
-/// rheology, geometry, 1D grid, 2D mesh level and co-simulation settings, in process.
+/// The network of the study, one-way and two-way: `arterial61-coronary-wk`, pinned here so that
+/// the two stay on one network when the co-simulation's default moves to `arterial69`.
+pub const STUDY_NETWORK: &str = "arterial61-coronary-wk";
+
+/// The coupled run of `case` in `state`: the default scenario on the study's network
+/// ([`STUDY_NETWORK`], the one-way study's) with the study's severity, rheology, geometry, 1D
+/// grid, 2D mesh level and co-simulation settings, in process.
 pub fn scenario(study: &Study, case: &CaseSpec, state: CardiacState) -> Scenario {
     let c = &study.coupled;
     let mut s = Scenario::default();
+    s.network.name = STUDY_NETWORK.into();
     s.network.dx_mm = study.network1d.dx_mm;
     s.network.hyperaemia_factor = match state {
         CardiacState::Rest => None,

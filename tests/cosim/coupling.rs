@@ -116,15 +116,16 @@ fn one_way_reproduces_the_uncoupled_network() {
 /// Hyperaemia (coronary microvascular resistances divided by 4, the study's default) raises the
 /// lesion flow, so the coupled run's pressure drop grows and FFR falls below the resting Pd/Pa —
 /// the physiological reason FFR is measured in hyperaemia. The hyperaemic value is checked
-/// against an independent second method, the one-way study of `clinical::study` (same network,
-/// lesion and factor): FFR 0.887–0.933 for the 70 % lesions across rheologies and geometries
+/// against an independent second method, the one-way study of `clinical::study` (same network —
+/// the study's `arterial61-coronary-wk`, pinned — lesion and factor): FFR 0.887–0.933 for the 70 % lesions across rheologies and geometries
 /// (docs/study.md); the coarse coupled mesh here must land in the same band widened by
 /// 0.03. Measured: rest 0.982 (ΔP 222 Pa), hyperaemia 0.914 (ΔP 1033 Pa). A network without
 /// resistive outlets cannot be made hyperaemic: refused naming the field.
 #[test]
 fn hyperaemia_lowers_ffr_and_raises_the_pressure_drop() {
-    let rest_s = fast_scenario();
-    let mut hyp_s = fast_scenario();
+    let mut rest_s = fast_scenario();
+    rest_s.network.name = hemocosim::study::coupled::STUDY_NETWORK.into();
+    let mut hyp_s = rest_s.clone();
     hyp_s.network.hyperaemia_factor = Some(4.0);
     let run = |s: &hemocosim::cosim::Scenario, tag: &str| {
         let dir = tmp_dir(tag);
