@@ -266,6 +266,12 @@ pub fn run_case(
         dp_peak_mmhg: pa_to_mmhg(h.dp_peak_pa),
         pa_mean_mmhg: h.p_a_mean_mmhg,
         pd_mean_mmhg: h.p_d_mean_mmhg,
+        lumen: crate::stenosis2d::MinimalLumen::of(&crate::cosim::setup::lesion_vessel(
+            &scenario(study, c, CardiacState::Hyperaemia),
+            h.lesion_radius_m,
+            h.lesion_length_m,
+        ))
+        .into(),
         wall_s,
     };
     Ok(CoupledCaseRecord {

@@ -370,6 +370,7 @@ pub fn run_case(
         dp_peak_mmhg: hyper.dp_peak_mmhg,
         pa_mean_mmhg: hyper.pa_mean_mmhg,
         pd_mean_mmhg: hyper.pd_mean_mmhg,
+        lumen: crate::stenosis2d::MinimalLumen::of(&case.vessel).into(),
         wall_s,
     };
     Ok(CaseRecord {

@@ -187,6 +187,21 @@ fn coarse_study_shows_the_seeds_findings_and_resumes() {
     assert_eq!(first.cases_ran.len(), 8);
     assert_seed_findings(&first.cases);
     assert_young_tsai_magnitude(&study, &first.records);
+    // The minimal lumen columns: a smooth lesion's is its outline's severity (golden-section
+    // search against the closed form 1 − (1 − δ)² at the throat, to 1e-9); the irregular one is
+    // tighter (the ripple cuts below the throat).
+    for c in &first.cases {
+        let outline = c.severity_kind.area_reduction(c.severity);
+        let l = c.lumen;
+        assert!(l.mla_area_stenosis >= outline - 1e-9, "{c:?}");
+        if c.geometry == Geometry::Smooth {
+            assert!((l.mla_area_stenosis - outline).abs() < 1e-9, "{c:?}");
+        } else {
+            assert!(l.mla_area_stenosis > outline + 0.01, "{c:?}");
+        }
+        let d_ratio = 1.0 - l.mld_diameter_stenosis;
+        assert!((1.0 - d_ratio * d_ratio - l.mla_area_stenosis).abs() < 1e-12);
+    }
     // Hyperaemia raises the lesion flow (the coronary resistances are 4× lower).
     for r in &first.records {
         assert!(
@@ -217,7 +232,7 @@ fn coarse_study_shows_the_seeds_findings_and_resumes() {
     };
     assert_eq!(
         header("study.csv"),
-        "severity,severity_kind,rheology,geometry,ffr,ifr,dp_mean_mmhg,dp_peak_mmhg,pa_mean_mmhg,pd_mean_mmhg,wall_s"
+        "severity,severity_kind,rheology,geometry,ffr,ifr,dp_mean_mmhg,dp_peak_mmhg,pa_mean_mmhg,pd_mean_mmhg,mld_mm,mla_mm2,mld_diameter_stenosis,mla_area_stenosis,wall_s"
     );
     assert_eq!(header("study.csv"), STUDY_COLUMNS.join(","));
     assert_eq!(header("table1.csv"), TABLE1_COLUMNS.join(","));

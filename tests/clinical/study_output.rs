@@ -4,11 +4,11 @@ use crate::common::tmp_dir;
 use hemocosim::study::output::{
     fig10_dp, fig5_waveforms, fig8_ffr, fig9_ifr, parse_study_csv, read_study_csv, read_table1_csv,
     study_csv, summary_table, write_study_csv, write_study_outputs, write_table1_csv, Figure,
-    Geometry, Rheology, SeverityKind, StudyCase, StudyOutputError, Table1Row, FIGURE_HEIGHT,
+    Geometry, Lumen, Rheology, SeverityKind, StudyCase, StudyOutputError, Table1Row, FIGURE_HEIGHT,
     FIGURE_WIDTH, PNG_SCALE,
 };
 
-const HEADER: &str = "severity,severity_kind,rheology,geometry,ffr,ifr,dp_mean_mmhg,dp_peak_mmhg,pa_mean_mmhg,pd_mean_mmhg,wall_s";
+const HEADER: &str = "severity,severity_kind,rheology,geometry,ffr,ifr,dp_mean_mmhg,dp_peak_mmhg,pa_mean_mmhg,pd_mean_mmhg,mld_mm,mla_mm2,mld_diameter_stenosis,mla_area_stenosis,wall_s";
 
 /// A synthetic 24-case study shaped like the seed's: indices fall with severity, irregular
 /// lesions lower than smooth, rheologies slightly apart. One FFR sits exactly on the cut-off.
@@ -42,6 +42,12 @@ fn study() -> Vec<StudyCase> {
                     dp_peak_mmhg: 2.7 * dp,
                     pa_mean_mmhg: pa,
                     pd_mean_mmhg: pa - dp,
+                    lumen: Lumen {
+                        mld_mm: 3.0 * (1.0 - severity).sqrt(),
+                        mla_mm2: 7.07 * (1.0 - severity),
+                        mld_diameter_stenosis: 1.0 - (1.0 - severity).sqrt(),
+                        mla_area_stenosis: severity,
+                    },
                     wall_s: 12.5 + (si * 8 + ri * 2) as f64 * 0.1,
                 });
             }
@@ -87,7 +93,7 @@ fn waveforms() -> Vec<(String, Vec<(f64, f64)>)> {
         .collect()
 }
 
-fn bits(c: &StudyCase) -> [u64; 8] {
+fn bits(c: &StudyCase) -> [u64; 12] {
     [
         c.severity,
         c.ffr,
@@ -96,6 +102,10 @@ fn bits(c: &StudyCase) -> [u64; 8] {
         c.dp_peak_mmhg,
         c.pa_mean_mmhg,
         c.pd_mean_mmhg,
+        c.lumen.mld_mm,
+        c.lumen.mla_mm2,
+        c.lumen.mld_diameter_stenosis,
+        c.lumen.mla_area_stenosis,
         c.wall_s,
     ]
     .map(f64::to_bits)

@@ -634,6 +634,12 @@ mod tests {
             dp_peak_mmhg: dp,
             pa_mean_mmhg: 90.0,
             pd_mean_mmhg: 90.0 - dp,
+            lumen: crate::study::output::Lumen {
+                mld_mm: 1.5,
+                mla_mm2: 1.77,
+                mld_diameter_stenosis: 0.5,
+                mla_area_stenosis: 0.75,
+            },
             wall_s: 1.0,
         }
     }

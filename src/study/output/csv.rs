@@ -6,11 +6,11 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::str::FromStr;
 
-use super::types::{StudyCase, Table1Row};
+use super::types::{Lumen, StudyCase, Table1Row};
 use super::StudyOutputError;
 
 /// The columns of `study.csv`, in order.
-pub const STUDY_COLUMNS: [&str; 11] = [
+pub const STUDY_COLUMNS: [&str; 15] = [
     "severity",
     "severity_kind",
     "rheology",
@@ -21,6 +21,10 @@ pub const STUDY_COLUMNS: [&str; 11] = [
     "dp_peak_mmhg",
     "pa_mean_mmhg",
     "pd_mean_mmhg",
+    "mld_mm",
+    "mla_mm2",
+    "mld_diameter_stenosis",
+    "mla_area_stenosis",
     "wall_s",
 ];
 
@@ -40,7 +44,7 @@ pub fn study_csv(cases: &[StudyCase]) -> String {
         // `{:?}` on f64 is the shortest text that parses back to the same bits.
         let _ = writeln!(
             out,
-            "{:?},{},{},{},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
+            "{:?},{},{},{},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
             c.severity,
             c.severity_kind,
             c.rheology,
@@ -51,6 +55,10 @@ pub fn study_csv(cases: &[StudyCase]) -> String {
             c.dp_peak_mmhg,
             c.pa_mean_mmhg,
             c.pd_mean_mmhg,
+            c.lumen.mld_mm,
+            c.lumen.mla_mm2,
+            c.lumen.mld_diameter_stenosis,
+            c.lumen.mla_area_stenosis,
             c.wall_s
         );
     }
@@ -108,7 +116,13 @@ pub fn parse_study_csv(text: &str, origin: &str) -> Result<Vec<StudyCase>, Study
             dp_peak_mmhg: f.get(7)?,
             pa_mean_mmhg: f.get(8)?,
             pd_mean_mmhg: f.get(9)?,
-            wall_s: f.get(10)?,
+            lumen: Lumen {
+                mld_mm: f.get(10)?,
+                mla_mm2: f.get(11)?,
+                mld_diameter_stenosis: f.get(12)?,
+                mla_area_stenosis: f.get(13)?,
+            },
+            wall_s: f.get(14)?,
         })
     })
 }
@@ -233,6 +247,12 @@ mod tests {
             dp_peak_mmhg: f64::MAX,
             pa_mean_mmhg: 93.303,
             pd_mean_mmhg: -0.0,
+            lumen: Lumen {
+                mld_mm: 1.0 / 3.0,
+                mla_mm2: 1e300,
+                mld_diameter_stenosis: 0.3,
+                mla_area_stenosis: f64::MIN_POSITIVE,
+            },
             wall_s: 5e-324,
         }
     }
@@ -247,6 +267,9 @@ mod tests {
             (a.dp_mean_mmhg, b.dp_mean_mmhg),
             (a.dp_peak_mmhg, b.dp_peak_mmhg),
             (a.pd_mean_mmhg, b.pd_mean_mmhg),
+            (a.lumen.mld_mm, b.lumen.mld_mm),
+            (a.lumen.mla_mm2, b.lumen.mla_mm2),
+            (a.lumen.mla_area_stenosis, b.lumen.mla_area_stenosis),
             (a.wall_s, b.wall_s),
         ] {
             assert_eq!(x.to_bits(), y.to_bits());

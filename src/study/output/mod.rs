@@ -15,8 +15,8 @@
 //!
 //! ```no_run
 //! use hemocosim::study::output::{
-//!     read_study_csv, summary_table, write_study_outputs, Geometry, Rheology, SeverityKind,
-//!     StudyCase, Table1Row,
+//!     read_study_csv, summary_table, write_study_outputs, Geometry, Lumen, Rheology,
+//!     SeverityKind, StudyCase, Table1Row,
 //! };
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! let dir = std::path::Path::new("study-out");
@@ -34,6 +34,12 @@
 //!     dp_peak_mmhg: 14.8,
 //!     pa_mean_mmhg: 93.0,
 //!     pd_mean_mmhg: 86.9,
+//!     lumen: Lumen {
+//!         mld_mm: 2.26,
+//!         mla_mm2: 4.0,
+//!         mld_diameter_stenosis: 0.225,
+//!         mla_area_stenosis: 0.40,
+//!     },
 //!     wall_s: 21.4,
 //! });
 //! let table1 = [Table1Row {
@@ -72,7 +78,9 @@ pub use csv::{
     write_study_csv, write_table1_csv, STUDY_COLUMNS, TABLE1_COLUMNS,
 };
 pub use summary::{ffr_flagged, ifr_flagged, summary_table, table1_text};
-pub use types::{CaseKey, Geometry, Rheology, SeverityKind, StudyCase, Table1Row, UnknownName};
+pub use types::{
+    CaseKey, Geometry, Lumen, Rheology, SeverityKind, StudyCase, Table1Row, UnknownName,
+};
 
 /// What can go wrong writing or reading study outputs. `file` is a path or the origin name
 /// given to a parse function; `line` and `column` count from 1.

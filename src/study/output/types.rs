@@ -130,8 +130,37 @@ pub struct StudyCase {
     pub pa_mean_mmhg: f64,
     /// Mean distal pressure P_d [mmHg].
     pub pd_mean_mmhg: f64,
+    /// The minimal lumen of the 2D lesion: its diameter [mm] and area [mm²] and the diameter
+    /// and area stenosis they give against the vessel's reference diameter (for an irregular
+    /// lesion tighter than its outline's severity; see
+    /// [`MinimalLumen`](crate::stenosis2d::MinimalLumen)).
+    pub lumen: Lumen,
     /// Wall-clock time the case took [s].
     pub wall_s: f64,
+}
+
+/// The minimal lumen columns of `study.csv`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Lumen {
+    /// Minimal lumen diameter MLD [mm].
+    pub mld_mm: f64,
+    /// Minimal lumen area MLA [mm²].
+    pub mla_mm2: f64,
+    /// Diameter stenosis of the minimal lumen, 1 − MLD / D (fraction).
+    pub mld_diameter_stenosis: f64,
+    /// Area stenosis of the minimal lumen, 1 − MLA / A0 (fraction).
+    pub mla_area_stenosis: f64,
+}
+
+impl From<crate::stenosis2d::MinimalLumen> for Lumen {
+    fn from(m: crate::stenosis2d::MinimalLumen) -> Self {
+        Lumen {
+            mld_mm: m.mld_mm,
+            mla_mm2: m.mla_mm2,
+            mld_diameter_stenosis: m.diameter_stenosis,
+            mla_area_stenosis: m.area_stenosis,
+        }
+    }
 }
 
 impl StudyCase {
