@@ -182,13 +182,8 @@ fn foot(r: &Record<'_>, beat: Beat, n: usize) -> f64 {
         .collect();
     let next = |i: usize| p[(i + 1) % n];
     // steepest rise over the cyclic beat, between samples `up` and `up + 1`
-    let up = (0..n).fold(0, |m, i| {
-        if next(i) - p[i] > next(m) - p[m] {
-            i
-        } else {
-            m
-        }
-    });
+    let rise: Vec<f64> = (0..n).map(|i| next(i) - p[i]).collect();
+    let up = argmax(&rise);
     let slope = (next(up) - p[up]) / h;
     let p_mid = 0.5 * (p[up] + next(up));
     let p_min = (0..=n / 2)
