@@ -27,7 +27,7 @@ use serde::{Deserialize, Serialize};
 use super::output::{Geometry, StudyCase};
 use super::{
     field_err, inputs_hash, CardiacState, CaseSpec, Network1dSettings, Study, StudyError,
-    SAVE_VERSION,
+    SAVE_VERSION, STUDY_NETWORK,
 };
 use crate::cosim::scenario::{
     CouplingInput, LesionGeometry, RunInput, Scenario, ScenarioError, TransportKind,
@@ -110,10 +110,6 @@ pub struct CoupledCaseRecord {
     /// Wall time [s] (both runs).
     pub wall_s: f64,
 }
-
-/// The network of the study, one-way and two-way: `arterial61-coronary-wk`, pinned here so that
-/// the two stay on one network when the co-simulation's default moves to `arterial69`.
-pub const STUDY_NETWORK: &str = "arterial61-coronary-wk";
 
 /// The coupled run of `case` in `state`: the default scenario on the study's network
 /// ([`STUDY_NETWORK`], the one-way study's) with the study's severity, rheology, geometry, 1D

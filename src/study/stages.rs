@@ -4,7 +4,8 @@ use std::time::Instant;
 
 use super::output::{SeverityKind, StudyCase};
 use crate::clinical::{ffr, ifr, pressure_drop, Record};
-use crate::network1d::builtin::{arterial61, CoronaryOutlets};
+use crate::network1d::builtin;
+use crate::network1d::edit::set_stenosis_severity;
 use crate::network1d::lumped::{PressureDrop as _, YoungTsai};
 use crate::network1d::tube::Blood;
 use crate::network1d::{Network, Simulation, SolverOptions};
@@ -20,7 +21,12 @@ pub(super) fn pct_label(s: f64) -> String {
     format!("{} %", (s * 100.0 * 1e6).round() / 1e6)
 }
 
-/// `arterial61` with the stenosis and the coronary Windkessels, resistances divided by
+/// The network of the study, one-way and two-way: `arterial61-coronary-wk` (`arterial61` with
+/// Reymond's coronary Windkessels), named once so that the two modes stay on one network when
+/// the co-simulation's default moves to `arterial69`.
+pub const STUDY_NETWORK: &str = "arterial61-coronary-wk";
+
+/// [`STUDY_NETWORK`] with its stenosis at `severity` of kind `kind`, resistances divided by
 /// `divisor` (1 at rest); grid spacing `dx` [m] in every vessel but `lad_proximal`, which gets
 /// `lesion_dx` [m] (points = ⌈L/Δx⌉ + 1, at least 3).
 pub fn study_network(
@@ -30,7 +36,10 @@ pub fn study_network(
     dx: f64,
     lesion_dx: f64,
 ) -> Network {
-    let mut spec = arterial61(severity, kind, CoronaryOutlets::Windkessel).into_spec();
+    let net = builtin::by_name(STUDY_NETWORK).expect("the study's network is built in");
+    let mut spec = set_stenosis_severity(net, severity, kind)
+        .expect("the study's severities are validated")
+        .into_spec();
     crate::network1d::vessel::dilate(&mut spec.vessels, divisor);
     for v in spec.vessels.iter_mut() {
         let h = if v.name == "lad_proximal" {
@@ -40,7 +49,7 @@ pub fn study_network(
         };
         v.points = Some(((v.length / h).ceil() as usize + 1).max(3));
     }
-    Network::new(spec).expect("arterial61 with scaled coronary resistances is valid")
+    Network::new(spec).expect("the study's network with scaled coronary resistances is valid")
 }
 
 /// One 1D run to periodic convergence; the lesion waveforms of the last cycle.

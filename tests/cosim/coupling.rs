@@ -124,7 +124,7 @@ fn one_way_reproduces_the_uncoupled_network() {
 #[test]
 fn hyperaemia_lowers_ffr_and_raises_the_pressure_drop() {
     let mut rest_s = fast_scenario();
-    rest_s.network.name = hemocosim::study::coupled::STUDY_NETWORK.into();
+    rest_s.network.name = hemocosim::study::STUDY_NETWORK.into();
     let mut hyp_s = rest_s.clone();
     hyp_s.network.hyperaemia_factor = Some(4.0);
     let run = |s: &hemocosim::cosim::Scenario, tag: &str| {
