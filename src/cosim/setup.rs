@@ -5,6 +5,7 @@ use super::scenario::{IrregularityReference, LesionGeometry, MeshLayout, Scenari
 use super::CosimError;
 use crate::network1d::lumped::YoungTsai;
 use crate::network1d::network::LinkSpec;
+use crate::network1d::sensor::{self, Sensor};
 use crate::network1d::{builtin, io, Network, SolverOptions};
 use crate::stenosis2d::{
     LesionShape, LesionSpec, MeshSpec, NewtonParams, Rheology, Simulation, UniformSpec, Vessel,
@@ -131,6 +132,70 @@ pub fn coupled_network(s: &Scenario) -> Result<(Network, LesionSite), CosimError
             young_tsai,
         },
     ))
+}
+
+/// The clinical pressure sensors of a coupled network (as [`coupled_network`] builds it): P_a
+/// at the ostium of the lesion's branch (`[sensors] ostium`, or found upstream), P_d
+/// `[sensors] p_d_distance_mm` past the lesion's distal end (the `<vessel>_post` inlet) along
+/// the main branch ([`crate::network1d::sensor`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClinicalSensors {
+    /// Where P_a is read.
+    pub p_a: Sensor,
+    /// Where P_d is read.
+    pub p_d: Sensor,
+}
+
+impl ClinicalSensors {
+    /// The sensors of scenario `s` in its coupled network `net`.
+    pub fn new(s: &Scenario, net: &Network) -> Result<Self, CosimError> {
+        let post = format!("{}_post", s.network.vessel);
+        let (before, after) = match (net.vessel_id(&s.network.vessel), net.vessel_id(&post)) {
+            (Some(b), Some(a)) => (b, a),
+            _ => {
+                return Err(CosimError::Setup {
+                    field: "network.vessel",
+                    detail: format!("{} is not split at {:?}", net.name, s.network.vessel),
+                })
+            }
+        };
+        let ostium = match &s.sensors.ostium {
+            Some(name) => net.vessel_id(name).ok_or_else(|| CosimError::Setup {
+                field: "sensors.ostium",
+                detail: format!("network {} has no vessel {name:?}", net.name),
+            })?,
+            None => sensor::ostium(net, before).map_err(|e| CosimError::Setup {
+                field: "sensors.ostium",
+                detail: format!("{e}; name the ostium's vessel"),
+            })?,
+        };
+        let p_d =
+            sensor::downstream(net, after, 0.0, s.sensors.p_d_distance_mm * 1e-3).map_err(|e| {
+                CosimError::Setup {
+                    field: "sensors.p_d_distance_mm",
+                    detail: e.to_string(),
+                }
+            })?;
+        Ok(Self {
+            p_a: Sensor {
+                vessel: ostium,
+                x: 0.0,
+            },
+            p_d,
+        })
+    }
+
+    /// (P_a, P_d) [Pa] in the simulation's current state.
+    pub fn sample(&self, sim: &crate::network1d::Simulation) -> (f64, f64) {
+        let p = |c: &Sensor| {
+            c.pressure(
+                sim.solver.grid(c.vessel),
+                sim.network.vessels[c.vessel.index()].length,
+                &sim.state,
+            )
+        };
+        (p(&self.p_a), p(&self.p_d))
+    }
 }
 
 /// The 1D solver options of a scenario.
@@ -281,5 +346,33 @@ mod tests {
             mesh("[lesion]\nmesh = \"uniform\"\n"),
             MeshSpec::Uniform(UniformSpec::level(0))
         );
+    }
+    /// The clinical sensors of the split network: on `arterial69`, P_a at the left-main
+    /// ostium and P_d 25 mm past the lesion's end (5 mm of `lad_proximal_post`, then 20 mm
+    /// into `lad_mid`); a named ostium is taken as given; a wire beyond the LAD's end or an
+    /// unknown ostium is refused naming the field.
+    #[test]
+    fn the_sensors_sit_at_the_ostium_and_past_the_lesion() {
+        let mut s = Scenario::default();
+        s.network.name = "arterial69".into();
+        let (net, _) = coupled_network(&s).unwrap();
+        let c = ClinicalSensors::new(&s, &net).unwrap();
+        assert_eq!(c.p_a.label(&net), "left_main at 0.0 mm");
+        assert_eq!(c.p_d.label(&net), "lad_mid at 20.0 mm");
+        s.sensors.ostium = Some("lad_proximal".into());
+        s.sensors.p_d_distance_mm = 2.0;
+        let c = ClinicalSensors::new(&s, &net).unwrap();
+        assert_eq!(c.p_a.label(&net), "lad_proximal at 0.0 mm");
+        assert_eq!(c.p_d.label(&net), "lad_proximal_post at 2.0 mm");
+        s.sensors.p_d_distance_mm = 200.0;
+        let e = ClinicalSensors::new(&s, &net).unwrap_err().to_string();
+        assert!(
+            e.contains("sensors.p_d_distance_mm") && e.contains("lad_distal"),
+            "{e}"
+        );
+        s.sensors = Default::default();
+        s.sensors.ostium = Some("nowhere".into());
+        let e = ClinicalSensors::new(&s, &net).unwrap_err().to_string();
+        assert!(e.contains("sensors.ostium") && e.contains("nowhere"), "{e}");
     }
 }

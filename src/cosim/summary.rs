@@ -45,7 +45,92 @@ impl BeatRecord {
     };
 }
 
+/// FFR, iFR and the pressures of one pair of P_a and P_d series over the last coupled cycle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Indices {
+    /// Whole-cycle mean P_d / mean P_a.
+    pub ffr: f64,
+    /// Mean P_d / P_a over the wave-free window (`null`: see `ifr_error`).
+    pub ifr: Option<f64>,
+    /// Why `ifr` could not be computed.
+    pub ifr_error: Option<String>,
+    /// The wave-free window, from the cycle's start [s].
+    pub wave_free_window_s: Option<[f64; 2]>,
+    /// Mean and peak P_a − P_d [Pa].
+    pub dp_mean_pa: f64,
+    /// See `dp_mean_pa`.
+    pub dp_peak_pa: f64,
+    /// Mean P_a and P_d [mmHg].
+    pub p_a_mean_mmhg: f64,
+    /// See `p_a_mean_mmhg`.
+    pub p_d_mean_mmhg: f64,
+}
+
+impl Indices {
+    /// The indices of samples `p_a`, `p_d` at times `t` over one cardiac `period`; NaN and an
+    /// `ifr_error` when the record is unusable.
+    pub fn new(t: &[f64], p_a: &[f64], p_d: &[f64], period: f64) -> Self {
+        let r = match Record::new(t, p_a, p_d, period) {
+            Ok(r) => r,
+            Err(e) => {
+                return Self {
+                    ffr: f64::NAN,
+                    ifr: None,
+                    ifr_error: Some(e.to_string()),
+                    wave_free_window_s: None,
+                    dp_mean_pa: f64::NAN,
+                    dp_peak_pa: f64::NAN,
+                    p_a_mean_mmhg: f64::NAN,
+                    p_d_mean_mmhg: f64::NAN,
+                }
+            }
+        };
+        let (ffr, pa, pd) = clinical::ffr(&r).map_or((f64::NAN, f64::NAN, f64::NAN), |f| {
+            (f.value, f.p_a_mean_pa, f.p_d_mean_pa)
+        });
+        let (dp_mean_pa, dp_peak_pa) =
+            clinical::pressure_drop(&r).map_or((f64::NAN, f64::NAN), |d| (d.mean_pa, d.peak_pa));
+        let (ifr, ifr_error, wave_free_window_s) = match clinical::ifr(&r) {
+            Ok(v) => (
+                Some(v.value),
+                None,
+                v.windows
+                    .last()
+                    .map(|w| [w.t_start_s - t[0], w.t_end_s - t[0]]),
+            ),
+            Err(e) => (None, Some(e.to_string()), None),
+        };
+        Self {
+            ffr,
+            ifr,
+            ifr_error,
+            wave_free_window_s,
+            dp_mean_pa,
+            dp_peak_pa,
+            p_a_mean_mmhg: pa_to_mmhg(pa),
+            p_d_mean_mmhg: pa_to_mmhg(pd),
+        }
+    }
+}
+
+/// [`Indices`] at the clinical sensors, and where they are.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SensorIndices {
+    /// Where P_a is read: `<vessel> at <x> mm (ostium)`.
+    pub p_a_site: String,
+    /// Where P_d is read: `<vessel> at <x> mm (<d> mm past the lesion)`.
+    pub p_d_site: String,
+    /// The indices there.
+    #[serde(flatten)]
+    pub indices: Indices,
+}
+
 /// The results of a coupled run (`DIR/summary.json`). Pressures in Pa unless the key says mmHg.
+///
+/// FFR, iFR, ΔP and the mean P_a and P_d at the top level are those of the 1D pressures at the
+/// two ends of the 2D domain (the lesion's own pressure drop); `sensors` holds the same
+/// indices where a clinical measurement reads them in the 1D network (P_a at the ostium, a
+/// guiding catheter; P_d a distance past the lesion, a pressure wire; `[sensors]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// Whole-cycle mean P_d / mean P_a over the last coupled cycle (dimensionless).
@@ -72,6 +157,9 @@ pub struct Summary {
     pub p_a_mean_mmhg: f64,
     /// See `p_a_mean_mmhg`.
     pub p_d_mean_mmhg: f64,
+    /// The indices at the clinical sensors (`null` in summaries written before they existed).
+    #[serde(default)]
+    pub sensors: Option<SensorIndices>,
     /// Which physiological state the scenario is in.
     pub physiological_state: String,
     /// Interface-state / lesion-response pairs exchanged (the closing one included).
@@ -157,6 +245,7 @@ pub(crate) struct Inputs<'a> {
     pub t: &'a [f64],
     pub p_a: &'a [f64],
     pub p_d: &'a [f64],
+    pub sensors: SensorSeries<'a>,
     pub q: &'a [f64],
     pub dp_2d: &'a [f64],
     pub rtt_us: Vec<f64>,
@@ -173,6 +262,15 @@ pub(crate) struct Inputs<'a> {
     pub wall_s: f64,
     pub site: &'a LesionSite,
     pub heart: Option<BeatRecord>,
+}
+
+/// P_a and P_d at the clinical sensors, and where they are.
+#[derive(Debug)]
+pub(crate) struct SensorSeries<'a> {
+    pub p_a: &'a [f64],
+    pub p_d: &'a [f64],
+    pub p_a_site: String,
+    pub p_d_site: String,
 }
 
 /// The `q`-quantile (0–1) of sorted data, nearest rank.
@@ -198,51 +296,25 @@ impl Summary {
         let s = i.scenario;
         let mut rtt = i.rtt_us;
         rtt.sort_by(f64::total_cmp);
-        let mut window = None;
-        let (ffr, dp_mean, dp_peak, pa_mean, pd_mean, ifr, ifr_error) =
-            match Record::new(i.t, i.p_a, i.p_d, i.period) {
-                Ok(r) => {
-                    let f = clinical::ffr(&r);
-                    let d = clinical::pressure_drop(&r);
-                    let ifr = clinical::ifr(&r);
-                    let (ffr, pa, pd) = f.map_or((f64::NAN, f64::NAN, f64::NAN), |f| {
-                        (f.value, f.p_a_mean_pa, f.p_d_mean_pa)
-                    });
-                    let (dm, dpk) = d.map_or((f64::NAN, f64::NAN), |d| (d.mean_pa, d.peak_pa));
-                    let (v, e) = match ifr {
-                        Ok(v) => {
-                            window = v
-                                .windows
-                                .last()
-                                .map(|w| [w.t_start_s - i.t[0], w.t_end_s - i.t[0]]);
-                            (Some(v.value), None)
-                        }
-                        Err(e) => (None, Some(e.to_string())),
-                    };
-                    (ffr, dm, dpk, pa, pd, v, e)
-                }
-                Err(e) => (
-                    f64::NAN,
-                    f64::NAN,
-                    f64::NAN,
-                    f64::NAN,
-                    f64::NAN,
-                    None,
-                    Some(e.to_string()),
-                ),
-            };
+        let sensors = SensorIndices {
+            indices: Indices::new(i.t, i.sensors.p_a, i.sensors.p_d, i.period),
+            p_a_site: i.sensors.p_a_site,
+            p_d_site: i.sensors.p_d_site,
+        };
+        let lesion = Indices::new(i.t, i.p_a, i.p_d, i.period);
         let dp_2d_mean = i.dp_2d.iter().sum::<f64>() / i.dp_2d.len().max(1) as f64;
         Summary {
-            ffr,
-            ifr,
-            ifr_error,
+            ffr: lesion.ffr,
+            ifr: lesion.ifr,
+            ifr_error: lesion.ifr_error,
             q_mean_ml_s: super::waveform::trapezoid_mean(i.t, i.q) / crate::units::ML_M3,
-            wave_free_window_s: window,
-            dp_mean_pa: dp_mean,
-            dp_peak_pa: dp_peak,
+            wave_free_window_s: lesion.wave_free_window_s,
+            dp_mean_pa: lesion.dp_mean_pa,
+            dp_peak_pa: lesion.dp_peak_pa,
             dp_2d_mean_pa: dp_2d_mean,
-            p_a_mean_mmhg: pa_to_mmhg(pa_mean),
-            p_d_mean_mmhg: pa_to_mmhg(pd_mean),
+            p_a_mean_mmhg: lesion.p_a_mean_mmhg,
+            p_d_mean_mmhg: lesion.p_d_mean_mmhg,
+            sensors: Some(sensors),
             physiological_state: physiological_state(s),
             exchanges: rtt.len() as u64,
             windows: i.windows,
@@ -337,6 +409,15 @@ impl Summary {
                 "heart (aortic root)"
             ),
             _ => String::new(),
-        }
+        } + &self.sensors.as_ref().map_or(String::new(), |c| {
+            let f = &c.indices;
+            format!(
+                "{:<22} FFR {:.3}, iFR {}, mean ΔP {:.2} mmHg, Pa / Pd {:.1} / {:.1} mmHg\n{:<22} Pa {}\n{:<22} Pd {}\n",
+                "clinical sensors", f.ffr, f.ifr.map_or("n/a".to_string(), |v| format!("{v:.3}")),
+                pa_to_mmhg(f.dp_mean_pa), f.p_a_mean_mmhg, f.p_d_mean_mmhg,
+                "", c.p_a_site,
+                "", c.p_d_site,
+            )
+        })
     }
 }

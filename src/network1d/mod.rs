@@ -22,7 +22,8 @@
 //! 1. data: [`tube`] (tube law, [`Blood`]), [`boundary`] (inlet and outlet models: parameters,
 //!    explicit solves, box linearisations), [`lumped`], [`vessel`], [`network`], [`io`],
 //!    [`builtin`], [`edit`] (changes to a built network);
-//! 2. the discretisation and the step's data: [`options`], [`grid`], [`state`], [`probe`];
+//! 2. the discretisation and the step's data: [`options`], [`grid`], [`state`], [`probe`],
+//!    [`sensor`] (clinical P_a / P_d positions);
 //! 3. node conditions and schemes: [`junction`], [`explicit`], [`implicit`];
 //! 4. [`solver`] (one [`Solver`] over both implementations), then [`simulation`];
 //! 5. over whole runs: [`summary`] (`summary.json` of a run) and [`grid_study`] (one run per
@@ -64,6 +65,7 @@ pub mod lumped;
 pub mod network;
 pub mod options;
 pub mod probe;
+pub mod sensor;
 pub mod simulation;
 pub mod solver;
 pub mod state;

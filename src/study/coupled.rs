@@ -10,7 +10,9 @@
 //! What differs from the one-way study, by construction of the coupled run:
 //! - P_a and P_d are the 1D pressures at the two ends of the 2D domain, 1 D before the lesion
 //!   and 6 D past it (the co-simulation's domain), not the 2D section averages at the inlet and
-//!   at [`Lesion2dSettings::probe_d`](super::Lesion2dSettings::probe_d);
+//!   at [`Lesion2dSettings::probe_d`](super::Lesion2dSettings::probe_d); each run's
+//!   `summary.json` also gives the indices at the clinical sensors (`sensors`: P_a at the
+//!   left-main ostium, P_d 25 mm past the lesion);
 //! - the 2D step is [`CoupledSettings::dt_s`] (default 2 ms, one coupling window) instead of a
 //!   period / [`Lesion2dSettings::steps_per_cycle`](super::Lesion2dSettings::steps_per_cycle);
 //! - FFR, iFR and ΔP come from the last coupled cycle of each run.

@@ -119,7 +119,8 @@ fn one_way_reproduces_the_uncoupled_network() {
 /// against an independent second method, the one-way study of `clinical::study` (same network —
 /// the study's `arterial61-coronary-wk`, pinned — lesion and factor): FFR 0.887–0.933 for the 70 % lesions across rheologies and geometries
 /// (docs/study.md); the coarse coupled mesh here must land in the same band widened by
-/// 0.03. Measured: rest 0.982 (ΔP 222 Pa), hyperaemia 0.914 (ΔP 1033 Pa). A network without
+/// 0.03. The clinical sensors (`sensors`) read a lower FFR: their P_d lies past the 2D
+/// outlet. Measured: rest 0.982 (ΔP 222 Pa), hyperaemia 0.914 (ΔP 1033 Pa). A network without
 /// resistive outlets cannot be made hyperaemic: refused naming the field.
 #[test]
 fn hyperaemia_lowers_ffr_and_raises_the_pressure_drop() {
@@ -140,6 +141,26 @@ fn hyperaemia_lowers_ffr_and_raises_the_pressure_drop() {
     assert!(hyp.dp_mean_pa > 2.0 * rest.dp_mean_pa, "{rest:?} {hyp:?}");
     assert!(hyp.ffr < rest.ffr - 0.03, "{rest:?} {hyp:?}");
     assert!((0.857..0.963).contains(&hyp.ffr), "{hyp:?}");
+    // The clinical sensors: P_a at the left-main ostium, P_d 25 mm past the lesion (its 2.5 mm
+    // post-lesion piece, then 22.5 mm into the tapering lad_distal). The ostium is 7.5 mm
+    // upstream of the 2D inlet, across the left-main division: the same mean pressure within
+    // 1 mmHg. The static pressure there rises by what the dynamic head loses where the flow
+    // slows (the junctions conserve total pressure; the left main carries LAD and LCx flow):
+    // measured 0.003 mmHg at rest, 0.67 mmHg in hyperaemia. The
+    // wire is downstream of the 2D outlet with forward mean flow: a lower mean pressure, so
+    // the clinical FFR is below the lesion's own.
+    for s in [&rest, &hyp] {
+        let c = s.sensors.as_ref().expect("the clinical sensors");
+        assert_eq!(c.p_a_site, "left_main at 0.0 mm (ostium)");
+        assert_eq!(c.p_d_site, "lad_distal at 22.5 mm (25 mm past the lesion)");
+        let f = &c.indices;
+        assert!((f.p_a_mean_mmhg - s.p_a_mean_mmhg).abs() < 1.0, "{s:?}");
+        assert!(
+            s.p_a_mean_mmhg > s.p_d_mean_mmhg && s.p_d_mean_mmhg > f.p_d_mean_mmhg,
+            "{s:?}"
+        );
+        assert!(f.ffr < s.ffr && f.dp_mean_pa > s.dp_mean_pa, "{s:?}");
+    }
 
     let mut bad = fast_scenario();
     bad.network.name = "arterial61".into();

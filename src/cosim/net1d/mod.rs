@@ -213,13 +213,14 @@ impl Windows {
     }
 }
 
-/// The network of scenario `s` with the coupled link, its heart if the scenario has one, and
-/// the windows of the run.
+/// The network of scenario `s` with the coupled link, its heart if the scenario has one, the
+/// clinical sensors and the windows of the run.
 fn build_side<H: Link>(
     s: &Scenario,
     heart_link: Option<H>,
-) -> Result<(Net1dSide<H>, setup::LesionSite, Windows), CosimError> {
-    let (net, site) = setup::coupled_network(s)?;
+) -> Result<(Net1dSide<H>, Site, Windows), CosimError> {
+    let (net, lesion) = setup::coupled_network(s)?;
+    let sensors = setup::ClinicalSensors::new(s, &net)?;
     let sim = Simulation::new(net, &setup::solver_options(s)).map_err(|e| CosimError::Setup {
         field: "network",
         detail: e.to_string(),
@@ -249,12 +250,18 @@ fn build_side<H: Link>(
     let windows = Windows::new(s, period)?;
     let mut side = Net1dSide::new(
         sim,
-        site.link,
+        lesion.link,
         s.coupling.one_way,
         s.coupling.scheme == SchemeName::Explicit,
     );
     side.heart = heart;
-    Ok((side, site, windows))
+    Ok((side, Site { lesion, sensors }, windows))
+}
+
+/// Where the run is measured: the replaced lesion and the clinical sensors.
+struct Site {
+    lesion: setup::LesionSite,
+    sensors: setup::ClinicalSensors,
 }
 
 /// The remote heart of `side`, if the heart is a participant of its own.
@@ -345,6 +352,10 @@ struct Coupled {
     p_a: Vec<f64>,
     /// Distal pressure at each of `t` [Pa].
     p_d: Vec<f64>,
+    /// P_a and P_d at the clinical sensors at each of `t` [Pa].
+    sensor_p_a: Vec<f64>,
+    /// See `sensor_p_a`.
+    sensor_p_d: Vec<f64>,
     /// Lesion flow at each of `t` [m³/s].
     q: Vec<f64>,
     /// The 2D model's pressure drop of each window [Pa].
@@ -365,6 +376,11 @@ struct Coupled {
 }
 
 impl Coupled {
+    fn push_sensors(&mut self, (p_a, p_d): (f64, f64)) {
+        self.sensor_p_a.push(p_a);
+        self.sensor_p_d.push(p_d);
+    }
+
     /// The largest change of P_a, P_d and the 2D pressure drop at a window end from the
     /// cycle before to the last one [Pa]; needs two cycles of `per_cycle` windows on record.
     fn cycle_change(&self, per_cycle: usize) -> f64 {
@@ -386,13 +402,13 @@ fn couple<K: Link, H: Link>(
     link: &mut K,
     s: &Scenario,
     opts: &Net1dOptions,
-    site: &setup::LesionSite,
+    site: &Site,
     w: Windows,
     pulse: &mut Pulse<impl Fn(&mut K) -> Result<(), crate::record::RecordError>>,
 ) -> Result<Coupled, CosimError> {
     let t0 = side.sim.state.t;
     let y0 = side.interface();
-    let x0 = interface::young_tsai_x(&site.young_tsai, y0.q, &side.sim.network.blood);
+    let x0 = interface::young_tsai_x(&site.lesion.young_tsai, y0.q, &side.sim.network.blood);
     let mut coupler = Coupler::new(
         s.coupling.to_scheme(),
         ["net1d", "local2d"],
@@ -404,6 +420,8 @@ fn couple<K: Link, H: Link>(
         t: Vec::with_capacity(w.total + 1),
         p_a: Vec::with_capacity(w.total + 1),
         p_d: Vec::with_capacity(w.total + 1),
+        sensor_p_a: Vec::with_capacity(w.total + 1),
+        sensor_p_d: Vec::with_capacity(w.total + 1),
         q: Vec::with_capacity(w.total + 1),
         dp_2d: Vec::with_capacity(w.total),
         iterations_total: 0,
@@ -419,6 +437,7 @@ fn couple<K: Link, H: Link>(
     rec.p_a.push(y0.p_proximal);
     rec.p_d.push(y0.p_distal);
     rec.q.push(y0.q);
+    rec.push_sensors(site.sensors.sample(&side.sim));
     let mut iterations: Vec<CouplingIteration> = Vec::with_capacity(64);
     let coupled_wall = Instant::now();
     let mut proxy = Local2dProxy::new(link, s, w.total + 1);
@@ -473,6 +492,7 @@ fn couple<K: Link, H: Link>(
         rec.p_a.push(y.p_proximal);
         rec.p_d.push(y.p_distal);
         rec.q.push(y.q);
+        rec.push_sensors(site.sensors.sample(&side.sim));
         rec.dp_2d.push(proxy.last.dp_pa);
         pulse.beat(proxy.link)?;
         let done = k + 1;
@@ -540,6 +560,16 @@ fn drive<K: Link, H: Link>(
         t: &rec.t[last..],
         p_a: &rec.p_a[last..],
         p_d: &rec.p_d[last..],
+        sensors: summary::SensorSeries {
+            p_a: &rec.sensor_p_a[last..],
+            p_d: &rec.sensor_p_d[last..],
+            p_a_site: format!("{} (ostium)", site.sensors.p_a.label(&side.sim.network)),
+            p_d_site: format!(
+                "{} ({} mm past the lesion)",
+                site.sensors.p_d.label(&side.sim.network),
+                s.sensors.p_d_distance_mm
+            ),
+        },
         q: &rec.q[last..],
         dp_2d: &rec.dp_2d[rec.dp_2d.len() - w.per_cycle..],
         rtt_us: rec.rtt_us,
@@ -554,7 +584,7 @@ fn drive<K: Link, H: Link>(
         warmup_wall_s: warm.wall_s,
         coupled_wall_s: rec.wall_s,
         wall_s: wall.elapsed().as_secs_f64(),
-        site: &site,
+        site: &site.lesion,
         heart: side.heart.as_ref().and_then(|h| h.last),
     };
     let summary = Summary::from_inputs(input);
