@@ -111,6 +111,10 @@ fn serve<L: Link>(
     link.handshake(s.transport.handshake_timeout())?;
     let mut sim = setup::lesion_simulation(s)?;
     let substeps = s.substeps_2d();
+    // The 2D steps of one cardiac cycle: the predictor's guess one cycle before is the state
+    // this many steps back.
+    let per_cycle = u64::from(substeps) * setup::windows_per_cycle(s)?;
+    let mut predictor = s.lesion.predictor.then(|| sim.predictor());
     let timeout = s.transport.exchange_timeout();
     let mut report = Local2dReport {
         exchanges: 0,
@@ -213,10 +217,13 @@ fn serve<L: Link>(
             let w = f64::from(j) / f64::from(substeps);
             let q = window.at_fraction(Y_Q, w);
             let p = window.at_fraction(Y_P_DISTAL, w);
-            rep = Some(
-                sim.step(q, p)
-                    .map_err(|source| CosimError::Solve2d { source })?,
-            );
+            let k = msg.step * u64::from(substeps) + u64::from(j - 1);
+            let (cycle, slot) = ((k / per_cycle) as u32, (k % per_cycle) as usize);
+            let step = match predictor.as_mut() {
+                Some(pr) => sim.step_predicted(q, p, pr, cycle, slot),
+                None => sim.step(q, p),
+            };
+            rep = Some(step.map_err(|source| CosimError::Solve2d { source })?);
             report.solver_steps += 1;
             if let Some(r) = &rep {
                 report.newton_iterations += u64::from(r.stats.iterations);

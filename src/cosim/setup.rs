@@ -1,7 +1,7 @@
 //! Building both models of a scenario: the 1D network with the coupled link, and the 2D lesion
 //! whose geometry matches the replaced piece of the 1D vessel.
 
-use super::scenario::{IrregularityReference, LesionGeometry, MeshLayout, Scenario};
+use super::scenario::{InletKind, IrregularityReference, LesionGeometry, MeshLayout, Scenario};
 use super::CosimError;
 use crate::network1d::lumped::YoungTsai;
 use crate::network1d::network::LinkSpec;
@@ -196,6 +196,17 @@ impl ClinicalSensors {
         };
         (p(&self.p_a), p(&self.p_d))
     }
+}
+
+/// Coupling windows per cardiac cycle of scenario `s` (the heart's period with the heart inlet,
+/// else the network's inlet period), at least 1. The 1D side refuses a period that is not a
+/// whole number of windows.
+pub fn windows_per_cycle(s: &Scenario) -> Result<u64, CosimError> {
+    let period = match s.inlet.kind {
+        InletKind::Heart => s.inlet.heart.period,
+        InletKind::Network => coupled_network(s)?.0.inlet.period(),
+    };
+    Ok(((period / s.coupling.window_s).round() as u64).max(1))
 }
 
 /// The 1D solver options of a scenario.

@@ -64,6 +64,36 @@ impl Simulation {
         self.solver.step(&self.model, &mut self.state, q, p_out)
     }
 
+    /// [`Simulation::step`] from `predictor`'s guess for step `slot` (0-based) of cycle `cycle`
+    /// (0-based) of a periodic sequence of steps; the predictor then records the converged
+    /// state for the next step and the next cycle ([`super::predictor`]). The retries of a
+    /// failed step start from the old state, as in [`Simulation::step`].
+    pub fn step_predicted(
+        &mut self,
+        q: f64,
+        p_out: f64,
+        predictor: &mut Predictor,
+        cycle: u32,
+        slot: usize,
+    ) -> Result<StepReport, SolveError> {
+        let guess = predictor.guess(&self.state, cycle, slot);
+        let stats = self
+            .solver
+            .advance(&self.model, &mut self.state, q, p_out, guess)?;
+        predictor.record(&self.state.x, slot);
+        Ok(StepReport {
+            t: self.state.t,
+            stats,
+            outputs: self.model.outputs(&self.state.x),
+            ddp_dq: self.solver.ddp_dq(&self.model),
+        })
+    }
+
+    /// An adaptive predictor for this simulation's states ([`Simulation::step_predicted`]).
+    pub fn predictor(&self) -> Predictor {
+        Predictor::new(true, self.model.dofs(), 2 * self.model.mesh.nodes.len())
+    }
+
     /// A copy of the state, for [`Simulation::restore`].
     pub fn checkpoint(&self) -> LesionState {
         self.state.clone()

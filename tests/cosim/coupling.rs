@@ -245,3 +245,35 @@ fn recirculation_is_checked_against_the_2d_domain() {
         }
     }
 }
+
+/// The 2D side's adaptive predictor (`[lesion] predictor`, default on) changes where each
+/// step's Newton iteration starts, not where it ends: against the same run started from the
+/// linear extrapolation alone (second method), three coupled cycles give FFR and iFR within
+/// 1e-6 and the mean ΔP within 1e-5 relative (the step's Newton tolerance is 1e-4 on the
+/// velocity update), in fewer Newton iterations (from the second cycle the state one cycle
+/// before is a guess at hand).
+#[test]
+fn the_2d_predictor_keeps_the_answer_in_fewer_iterations() {
+    let run = |predictor: bool, tag: &str| {
+        let mut s = fast_scenario();
+        s.coupling.window_s = 20e-3;
+        s.lesion.dt_s = 10e-3;
+        s.run.cycles = 3;
+        s.run.periodic_tol_mmhg = 0.0;
+        s.lesion.predictor = predictor;
+        let dir = tmp_dir(tag);
+        let id = RunId::new(&run_id(tag)).unwrap();
+        run_in_process(&s, id, &Net1dOptions::new(&dir)).unwrap()
+    };
+    let (on, on2d) = run(true, "predictor-on");
+    let (off, off2d) = run(false, "predictor-off");
+    eprintln!(
+        "Newton iterations {} with the predictor, {} without; FFR {} / {}",
+        on2d.newton_iterations, off2d.newton_iterations, on.ffr, off.ffr
+    );
+    assert_eq!(on2d.solver_steps, off2d.solver_steps);
+    assert!((on.ffr - off.ffr).abs() < 1e-6, "{on:?} {off:?}");
+    assert!((on.ifr.unwrap() - off.ifr.unwrap()).abs() < 1e-6);
+    assert!((on.dp_mean_pa / off.dp_mean_pa - 1.0).abs() < 1e-5);
+    assert!(on2d.newton_iterations < off2d.newton_iterations);
+}

@@ -155,6 +155,11 @@ pub struct LesionInput {
     /// Threads of the 2D side's element assembly, ≥ 1 (default: the host's cores, at most 4).
     /// The results do not depend on it; the 1D side waits while the 2D side solves.
     pub threads: Option<u32>,
+    /// Start each 2D step's Newton iteration from the best of the linear and quadratic
+    /// extrapolations and the state one cardiac cycle before (`local2d`'s adaptive predictor,
+    /// [`crate::stenosis2d::predictor`]; it keeps one 2D state per step of the cycle); false:
+    /// the linear extrapolation alone. Default true.
+    pub predictor: bool,
 }
 
 impl LesionInput {
@@ -188,6 +193,7 @@ impl Default for LesionInput {
             dt_s: 2e-3,
             newton_tol: 1e-9,
             threads: None,
+            predictor: true,
         }
     }
 }
