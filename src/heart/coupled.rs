@@ -286,6 +286,10 @@ pub struct InletCoupling {
     /// (coronary outlet vessel, k) of [`Intramyocardial::LeftVentricle`], found at the first
     /// step.
     p_im_scale: Option<Vec<(VesselId, f64)>>,
+    /// Box scheme: the network's state at the start of the step (scratch, kept between
+    /// steps) and the LV pressure of the last committed step.
+    start: Option<State>,
+    last_lv: Option<f64>,
 }
 
 /// The local heart of a [`HeartInlet`] during one step: its stepper, its committed state and
@@ -401,6 +405,8 @@ impl InletCoupling {
         Ok(InletCoupling {
             params,
             p_im_scale: None,
+            start: None,
+            last_lv: None,
         })
     }
 
@@ -420,6 +426,9 @@ impl InletCoupling {
         st: &mut State,
         dt: f64,
     ) -> Result<InletStep, H::Error> {
+        if solver.inlet_area_slope(net).is_some() {
+            return self.step_box(heart, net, solver, st, dt);
+        }
         let v = net.inlet_vessel;
         let g = solver.grid(v);
         let rho = net.blood.density;
@@ -455,22 +464,7 @@ impl InletCoupling {
             }
             (q_lin, p_lin, z) = (q, p, zq);
         };
-        solver.set_inlet_override(Some(InletValue::Flow(out.aortic_flow)));
-        if self.params.intramyocardial == Intramyocardial::LeftVentricle {
-            let scales = self
-                .p_im_scale
-                .get_or_insert_with(|| intramyocardial_scales(net));
-            for &(v, k) in scales.iter() {
-                solver.set_intramyocardial_pressure_of(v, Some(k * out.lv_pressure));
-            }
-        }
-        let stats = solver.step(net, st, dt);
-        solver.set_inlet_override(None);
-        if let Some(scales) = &self.p_im_scale {
-            for &(v, _) in scales.iter() {
-                solver.set_intramyocardial_pressure_of(v, None);
-            }
-        }
+        let stats = self.network_step(net, solver, st, dt, out.aortic_flow, Some(out.lv_pressure));
         let stats = stats.map_err(CoupledError::from)?;
         heart.commit();
         let g = solver.grid(v);
@@ -483,6 +477,127 @@ impl InletCoupling {
             iterations,
             stats,
         })
+    }
+
+    /// [`InletCoupling::step`] with the box scheme, which has no outgoing characteristic: the
+    /// network is stepped with a trial inlet flow and answers with its inlet pressure and,
+    /// from the tree elimination's root relation, dp/dQ ([`Solver::inlet_area_slope`]). The
+    /// heart steps against that linear load; the network steps again, from the same start,
+    /// with the heart's flow, until the heart's and the network's inlet pressures agree
+    /// within `tolerance_pa` or `max_iterations` heart solves are done. The first network
+    /// step is at the committed aortic flow. So a step costs one network step more than its
+    /// heart solves; on an error neither the heart nor the network has changed.
+    fn step_box<H: AorticHeart>(
+        &mut self,
+        heart: &mut H,
+        net: &Network,
+        solver: &mut Solver,
+        st: &mut State,
+        dt: f64,
+    ) -> Result<InletStep, H::Error> {
+        let mut start = self.start.take().unwrap_or_else(|| st.clone());
+        start.clone_from(st);
+        let result = self.box_iterations(heart, net, solver, st, &start, dt);
+        if result.is_err() {
+            solver.rewind();
+            st.clone_from(&start);
+        }
+        self.start = Some(start);
+        result
+    }
+
+    fn box_iterations<H: AorticHeart>(
+        &mut self,
+        heart: &mut H,
+        net: &Network,
+        solver: &mut Solver,
+        st: &mut State,
+        start: &State,
+        dt: f64,
+    ) -> Result<InletStep, H::Error> {
+        let t1 = start.t + dt;
+        let mut q = heart.committed_flow();
+        let lv = self.last_lv;
+        let (mut p, mut z, _) = self.box_network_step(net, solver, st, dt, q, lv)?;
+        let mut stats;
+        let mut iterations = 0;
+        let out = loop {
+            let load = LinearLoad { p0: p - z * q, z };
+            let out = heart.trial(t1, dt, load, iterations)?;
+            iterations += 1;
+            q = out.aortic_flow;
+            solver.rewind();
+            st.clone_from(start);
+            (p, z, stats) = self.box_network_step(net, solver, st, dt, q, Some(out.lv_pressure))?;
+            if (out.aortic_pressure - p).abs() <= self.params.tolerance_pa
+                || iterations >= self.params.max_iterations
+            {
+                break out;
+            }
+        };
+        heart.commit();
+        self.last_lv = Some(out.lv_pressure);
+        let g = solver.grid(net.inlet_vessel);
+        Ok(InletStep {
+            heart: out,
+            p_inlet: p,
+            q_inlet: st.q[g.offset],
+            gap_pa: out.aortic_pressure - p,
+            iterations,
+            stats,
+        })
+    }
+
+    /// The network's step with inlet flow `q`, and with [`Intramyocardial::LeftVentricle`] the
+    /// coronary beds' P_im from the LV pressure `lv` (their own tables when `None`); both
+    /// overrides are cleared after the step.
+    fn network_step(
+        &mut self,
+        net: &Network,
+        solver: &mut Solver,
+        st: &mut State,
+        dt: f64,
+        q: f64,
+        lv: Option<f64>,
+    ) -> Result<StepStats, NetStepError> {
+        solver.set_inlet_override(Some(InletValue::Flow(q)));
+        let scales: &[(VesselId, f64)] =
+            if self.params.intramyocardial == Intramyocardial::LeftVentricle {
+                self.p_im_scale
+                    .get_or_insert_with(|| intramyocardial_scales(net))
+            } else {
+                &[]
+            };
+        for &(v, k) in scales {
+            solver.set_intramyocardial_pressure_of(v, lv.map(|p| k * p));
+        }
+        let stats = solver.step(net, st, dt);
+        solver.set_inlet_override(None);
+        for &(v, _) in scales {
+            solver.set_intramyocardial_pressure_of(v, None);
+        }
+        stats
+    }
+
+    /// One box step with inlet flow `q` (and, with [`Intramyocardial::LeftVentricle`], the
+    /// coronary beds' P_im from the LV pressure `lv`); returns the inlet pressure, dp/dQ there
+    /// and the step's statistics.
+    fn box_network_step(
+        &mut self,
+        net: &Network,
+        solver: &mut Solver,
+        st: &mut State,
+        dt: f64,
+        q: f64,
+        lv: Option<f64>,
+    ) -> Result<(f64, f64, StepStats), CoupledError> {
+        let stats = self.network_step(net, solver, st, dt, q, lv)?;
+        let v = net.inlet_vessel;
+        let g = solver.grid(v);
+        let a = st.a[g.offset];
+        let dp_da = g.profile.beta[0] / (2.0 * a.sqrt());
+        let slope = solver.inlet_area_slope(net).unwrap_or(f64::NAN);
+        Ok((solver.pressure_at(st, v, 0), dp_da * slope, stats))
     }
 }
 
@@ -578,16 +693,19 @@ pub fn run_heart_driven(
         for k in 0..s {
             let tk = t0 + period * (k + 1) as f64 / s as f64;
             let span = tk - sim.state.t;
-            // the inlet vessel takes one sub-step per heart step, so that the characteristic
-            // the heart is linearised on is the one the 1D step uses
-            let dt_cfl =
-                sim.solver
-                    .stable_dt(&sim.network, &sim.state)
-                    .min(sim.solver.vessel_stable_dt(
-                        &sim.network,
-                        &sim.state,
-                        sim.network.inlet_vessel,
-                    ));
+            // explicit schemes: the inlet vessel takes one sub-step per heart step, so that the
+            // characteristic the heart is linearised on is the one the 1D step uses; the box
+            // scheme: its own step
+            let dt_net = sim.solver.stable_dt(&sim.network, &sim.state);
+            let dt_cfl = if sim.solver.scheme() == crate::network1d::SchemeKind::Box {
+                dt_net
+            } else {
+                dt_net.min(sim.solver.vessel_stable_dt(
+                    &sim.network,
+                    &sim.state,
+                    sim.network.inlet_vessel,
+                ))
+            };
             let n = (span / dt_cfl).ceil().max(1.0);
             let dt = span / n;
             for _ in 0..n as u64 {

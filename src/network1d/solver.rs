@@ -267,6 +267,46 @@ impl Solver {
         }
     }
 
+    /// Box scheme: undoes the last step's effect on the scheme's history
+    /// ([`BoxScheme::rewind`]), so that after the caller restores the step's start state the
+    /// step can be taken again (with another inlet value) as if for the first time. The
+    /// explicit schemes keep no history: nothing to do.
+    pub fn rewind(&mut self) {
+        if let Method::Implicit(b) = &mut self.method {
+            b.rewind();
+        }
+    }
+
+    /// Box scheme: copies what it remembers between steps into `h` ([`BoxScheme::history`]);
+    /// false (and `h` untouched) with the explicit schemes, which remember nothing.
+    pub fn history(&self, h: &mut implicit::BoxHistory) -> bool {
+        match &self.method {
+            Method::Implicit(b) => {
+                b.history(h);
+                true
+            }
+            Method::Explicit(_) => false,
+        }
+    }
+
+    /// Box scheme: restores a history saved by [`Solver::history`] with the state of its time,
+    /// so that stepping on from that state repeats the run exactly.
+    pub fn set_history(&mut self, h: &implicit::BoxHistory) {
+        if let Method::Implicit(b) = &mut self.method {
+            b.set_history(h);
+        }
+    }
+
+    /// Box scheme: dA/dQ at the inlet as the network answered the last step
+    /// ([`BoxScheme::inlet_area_slope`]); `None` with the explicit schemes (they have the
+    /// outgoing characteristic instead, [`Solver::end_characteristic`]).
+    pub fn inlet_area_slope(&self, net: &Network) -> Option<f64> {
+        match &self.method {
+            Method::Implicit(b) => Some(b.inlet_area_slope(net)),
+            Method::Explicit(_) => None,
+        }
+    }
+
     /// Value of a probe in state `st`.
     pub fn probe(&self, net: &Network, st: &State, p: &Probe) -> f64 {
         let _ = net;

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::output::{Geometry, Rheology, SeverityKind, StudyOutputError};
 use crate::clinical::ClinicalError;
-use crate::network1d::StepError;
+use crate::network1d::{SchemeKind, StepError};
 use crate::stenosis2d::{
     self, IrregularityReference, LesionShape, LesionSpec, MeshSpec, SolveError, SpecError, Vessel,
 };
@@ -45,6 +45,9 @@ pub struct Network1dSettings {
     pub tolerance_mmhg: f64,
     /// Samples per cycle of the waveforms handed to the 2D model, ≥ 20 (default 200).
     pub samples_per_cycle: usize,
+    /// The 1D scheme (default `box`, the implicit box scheme at its 2 ms step; `lcg` the
+    /// seed's explicit scheme, `muscl`).
+    pub scheme: SchemeKind,
 }
 
 impl Default for Network1dSettings {
@@ -55,6 +58,7 @@ impl Default for Network1dSettings {
             max_cycles: 12,
             tolerance_mmhg: 0.05,
             samples_per_cycle: 200,
+            scheme: SchemeKind::Box,
         }
     }
 }

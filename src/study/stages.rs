@@ -64,7 +64,10 @@ pub fn run_network1d(inp: &Network1dInputs) -> Result<Network1dRecord, StudyErro
         s.dx_mm * MM_M,
         s.lesion_dx_mm * MM_M,
     );
-    let opts = SolverOptions::default();
+    let opts = SolverOptions {
+        scheme: s.scheme,
+        ..SolverOptions::default()
+    };
     let lad = net
         .vessel_id("lad_proximal")
         .expect("arterial61 has lad_proximal");

@@ -7,7 +7,7 @@ use crate::common::{hemocosim, read_json, tmp_dir};
 use hemocosim::heart::{
     run_heart_driven, CouplingParams, HeartDrivenConfig, HeartDrivenReport, HeartInlet, HeartParams,
 };
-use hemocosim::network1d::{builtin, Simulation, SolverOptions};
+use hemocosim::network1d::{builtin, SchemeKind, Simulation, SolverOptions};
 use hemocosim::units::MMHG_PA;
 
 /// Beats run. Measured (arterial61, Δx = 4 mm): systolic/diastolic 128.63/78.71 mmHg in beat
@@ -29,9 +29,19 @@ fn print_beats(r: &HeartDrivenReport) {
 }
 
 fn arterial61(coupling: CouplingParams, beats: usize) -> HeartDrivenReport {
+    arterial61_with(SchemeKind::Lcg, 4e-3, coupling, beats)
+}
+
+fn arterial61_with(
+    scheme: SchemeKind,
+    dx: f64,
+    coupling: CouplingParams,
+    beats: usize,
+) -> HeartDrivenReport {
     let net = builtin::by_name("arterial61").unwrap();
     let opts = SolverOptions {
-        dx: Some(4e-3),
+        scheme,
+        dx: Some(dx),
         ..SolverOptions::default()
     };
     let mut sim = Simulation::new(net, &opts).unwrap();
@@ -338,4 +348,41 @@ fn lv_pressure_drives_the_coronary_intramyocardial_pressure() {
     assert!(mean_q > 0.0);
     assert!((100.0..140.0).contains(&s.aortic_systolic_mmhg), "{s:?}");
     assert!((60.0..90.0).contains(&s.aortic_diastolic_mmhg), "{s:?}");
+}
+
+/// The heart at the inlet of the box scheme (second method against LCG): the network is
+/// stepped with the heart's trial flow and answers with its inlet pressure and dp/dQ from the
+/// tree elimination, the heart steps against that, and the network steps again from the same
+/// start until the two inlet pressures agree. Checked: the interface closes to the tolerance
+/// (1e-6 Pa) in at most 4 heart solves per step (measured 2); the 1D inlet volume equals the
+/// heart's outflow; and the third beat agrees with LCG on a 4× finer grid. Measured: the box
+/// scheme (Δx = 4 mm, its 2 ms step) minus LCG at Δx = 1 mm: −0.06 mmHg systolic, +0.36 mmHg
+/// diastolic, +0.13 mL stroke volume, in 1 455 steps against 24 905. (LCG at 4 mm is 1.0 / 1.8
+/// mmHg below the box scheme; `net1d --inlet heart` moves the box scheme's beat by < 1e-3 mmHg
+/// from 4 to 1 mm, and by 0.37 mmHg in diastole from a 2 to a 0.25 ms step.) Asserted:
+/// within 0.3 / 0.6 mmHg and 0.5 %.
+#[test]
+fn the_box_scheme_takes_the_heart_at_its_inlet() {
+    let bx = arterial61_with(SchemeKind::Box, 4e-3, CouplingParams::default(), 3);
+    print_beats(&bx);
+    let lcg = arterial61_with(SchemeKind::Lcg, 1e-3, CouplingParams::default(), 3);
+    print_beats(&lcg);
+    for b in &bx.beats {
+        assert!(b.max_gap_pa <= 1e-6, "{b:?}");
+        assert!(b.max_iterations <= 4, "{b:?}");
+        let v = b.indices.aortic_volume;
+        assert!((b.inlet_volume - v).abs() <= 1e-12 * v, "{b:?}");
+    }
+    let (a, b) = (&bx.beats[2].indices, &lcg.beats[2].indices);
+    eprintln!(
+        "box - lcg: {:.3} / {:.3} mmHg, {:.3} mL; steps {} against {}",
+        (a.p_sys - b.p_sys) / MMHG_PA,
+        (a.p_dia - b.p_dia) / MMHG_PA,
+        (a.aortic_volume - b.aortic_volume) * 1e6,
+        bx.steps,
+        lcg.steps
+    );
+    assert!((a.p_sys - b.p_sys).abs() < 0.3 * MMHG_PA, "{a:?} {b:?}");
+    assert!((a.p_dia - b.p_dia).abs() < 0.6 * MMHG_PA, "{a:?} {b:?}");
+    assert!((a.aortic_volume / b.aortic_volume - 1.0).abs() < 0.005);
 }

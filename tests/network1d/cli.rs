@@ -56,7 +56,8 @@ fn net1d_writes_summary_and_probes() {
     }
     assert_eq!(s["segments"], 3);
     assert_eq!(s["nodes"], 4);
-    assert_eq!(s["scheme"], "lcg");
+    // the default: the box scheme, the network being a tree
+    assert_eq!(s["scheme"], "box");
     assert_eq!(s["cycles_run"], 2);
     let csv = std::fs::read_to_string(out.join("probes.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
@@ -242,10 +243,6 @@ fn net1d_box_scheme_and_its_errors() {
     for (args, needle) in [
         (vec!["--dt-ms", "0"], "field `dt` must be > 0"),
         (vec!["--theta", "0.3"], "field `theta` must be in [0.5, 1]"),
-        (
-            vec!["--inlet", "heart"],
-            "--inlet heart needs --scheme lcg or muscl",
-        ),
     ] {
         let o = command()
             .args(["-q", "net1d", "boileau-cca", "--scheme", "box", "--out"])

@@ -113,13 +113,12 @@ fn changed_2d_model_is_reported() {
     assert!(read_summary(&r)["max_abs_diff"].as_f64().unwrap() > 0.0);
 }
 
-/// A changed 1D model (Courant number 0.5 instead of 0.9: other 1D time steps) gives other
-/// interface states; where its implicit iterations part from the recorded ones the drive
-/// stops and says so.
+/// A changed 1D model (a 1 mm grid instead of 2 mm) gives other interface states; where its
+/// implicit iterations part from the recorded ones the drive stops and says so.
 #[test]
 fn changed_1d_model_is_reported() {
     let mut s = implicit_scenario();
-    s.network.cfl = 0.5;
+    s.network.dx_mm = 1.0;
     let r = drive_to(recording(), Driven::Net1d, "drive-1d-cfl", Some(s));
     eprintln!("{r:#?}");
     assert!(r.compared > 0);

@@ -25,10 +25,12 @@ pub struct Args {
     #[arg(default_value = "arterial61")]
     network: String,
 
-    /// Scheme: `lcg` (the seed's, explicit), `muscl` (explicit finite volume cross-check) or
-    /// `box` (implicit Preissmann box scheme: its step is --dt-ms, not limited by the CFL).
-    #[arg(long, default_value = "lcg", value_parser = ["lcg", "muscl", "box"])]
-    scheme: String,
+    /// Scheme: `box` (implicit Preissmann box scheme: its step is --dt-ms, not limited by the
+    /// CFL; the default for networks without merging vessels), `lcg` (the seed's, explicit; the
+    /// default for networks with merging vessels, which the box scheme cannot eliminate) or
+    /// `muscl` (explicit finite volume cross-check).
+    #[arg(long, value_parser = ["lcg", "muscl", "box"])]
+    scheme: Option<String>,
 
     /// Time step of the box scheme [ms], > 0 (default 2); the explicit schemes use --cfl.
     #[arg(long)]
@@ -172,7 +174,16 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(s) = &args.stenosis {
         net = set_stenosis(net, s)?;
     }
-    let scheme: SchemeKind = args.scheme.parse().map_err(anyhow::Error::msg)?;
+    let scheme: SchemeKind = match &args.scheme {
+        Some(s) => s.parse().map_err(anyhow::Error::msg)?,
+        None if net.nodes.iter().any(|n| n.incoming.len() > 1) => {
+            tracing::info!(
+                "the network has merging vessels: scheme lcg (the box scheme needs a tree)"
+            );
+            SchemeKind::Lcg
+        }
+        None => SchemeKind::Box,
+    };
     if !(args.tolerance_mmhg.is_finite() && args.tolerance_mmhg > 0.0) {
         bail!("--tolerance-mmhg must be > 0");
     }
@@ -204,9 +215,6 @@ pub fn run(args: Args) -> Result<()> {
         theta: args.theta,
     };
     if args.inlet == InletKind::Heart {
-        if scheme == SchemeKind::Box {
-            bail!("--inlet heart needs --scheme lcg or muscl: the heart couples through the inlet's outgoing characteristic, which the implicit box scheme has not");
-        }
         return heart_inlet(&args, net, &opts, probes, &names);
     }
     let mut sim = Simulation::new(net, &opts).context("solver options")?;

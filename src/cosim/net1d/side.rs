@@ -7,6 +7,7 @@ use super::super::summary::BeatRecord;
 use super::super::CosimError;
 use crate::coupling::Participant as CouplingParticipant;
 use crate::heart::{HeartInlet, HeartState, InletCoupling};
+use crate::network1d::implicit::BoxHistory;
 use crate::network1d::lumped::ExternalLesion;
 use crate::network1d::StepStats;
 use crate::network1d::{Simulation, State};
@@ -127,7 +128,13 @@ impl<H: Link> Net1dSide<H> {
 }
 
 impl<H: Link> CouplingParticipant for Net1dSide<H> {
-    type Checkpoint = (State, Option<(Option<HeartState>, BeatRecord)>);
+    /// The network's state, the box scheme's history (a re-stepped window continues its
+    /// predictor and time weight instead of restarting them), and the heart's.
+    type Checkpoint = (
+        State,
+        Option<BoxHistory>,
+        Option<(Option<HeartState>, BeatRecord)>,
+    );
     type Error = CosimError;
 
     fn advance(
@@ -169,12 +176,17 @@ impl<H: Link> CouplingParticipant for Net1dSide<H> {
                 (None, h.beat)
             }
         });
-        (self.sim.state.clone(), heart)
+        let mut history = BoxHistory::default();
+        let boxed = self.sim.solver.history(&mut history).then_some(history);
+        (self.sim.state.clone(), boxed, heart)
     }
 
     fn restore(&mut self, checkpoint: &Self::Checkpoint) {
         self.sim.state.clone_from(&checkpoint.0);
-        if let (Some(h), Some((state, beat))) = (&mut self.heart, checkpoint.1) {
+        if let Some(history) = &checkpoint.1 {
+            self.sim.solver.set_history(history);
+        }
+        if let (Some(h), Some((state, beat))) = (&mut self.heart, checkpoint.2) {
             match (&mut h.inlet, state) {
                 (HeartKind::Local(inlet), Some(state)) => inlet.state = state,
                 (HeartKind::Remote { heart, .. }, _) => heart.restore(),

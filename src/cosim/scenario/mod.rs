@@ -65,8 +65,9 @@ pub struct NetworkInput {
     pub name: String,
     /// The vessel whose cosine stenosis the 2D model replaces (default `lad_proximal`).
     pub vessel: String,
-    /// 1D scheme (default `lcg`; `muscl`; or `box`, the implicit box scheme at its 2 ms step, at
-    /// most the coupling window; not with the heart inlet).
+    /// 1D scheme (default `box`, the implicit box scheme at its 2 ms step, at most the coupling
+    /// window; `lcg`, the seed's explicit scheme; `muscl`). The box scheme needs a tree: a
+    /// network with merging vessels needs `lcg` or `muscl`.
     pub scheme: SchemeKind,
     /// Target grid spacing [mm], > 0 (default 2).
     pub dx_mm: f64,
@@ -85,7 +86,7 @@ impl Default for NetworkInput {
         Self {
             name: "arterial61-coronary-wk".into(),
             vessel: "lad_proximal".into(),
-            scheme: SchemeKind::Lcg,
+            scheme: SchemeKind::Box,
             dx_mm: 2.0,
             cfl: 0.9,
             hyperaemia_factor: None,
@@ -412,13 +413,6 @@ impl Scenario {
                 "inlet.process",
                 "false unless inlet.kind = \"heart\"",
                 true,
-            ));
-        }
-        if self.inlet.kind == InletKind::Heart && n.scheme == SchemeKind::Box {
-            return Err(bad(
-                "network.scheme",
-                "lcg or muscl with inlet.kind = \"heart\" (the heart couples through the inlet's outgoing characteristic, which the implicit box scheme has not)",
-                "box",
             ));
         }
         if self.inlet.kind == InletKind::Heart {

@@ -72,16 +72,13 @@ fn bad_input_names_the_field() {
         .unwrap()
         .validate()
         .unwrap();
-    // the box scheme runs the network, but not with the heart at its inlet
-    Scenario::parse("[network]\nscheme = \"box\"\n")
-        .unwrap()
-        .validate()
-        .unwrap();
-    let e = Scenario::parse("[network]\nscheme = \"box\"\n[inlet]\nkind = \"heart\"\n")
-        .unwrap()
-        .validate()
-        .unwrap_err();
-    assert!(e.to_string().contains("network.scheme"), "{e}");
+    // the box scheme runs the network, with the heart at its inlet too
+    for text in [
+        "[network]\nscheme = \"box\"\n",
+        "[network]\nscheme = \"box\"\n[inlet]\nkind = \"heart\"\n",
+    ] {
+        Scenario::parse(text).unwrap().validate().unwrap();
+    }
 }
 
 fn refusal(text: &str) -> String {

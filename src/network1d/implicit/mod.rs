@@ -114,6 +114,29 @@ pub struct BoxScheme {
     since_start: u32,
     /// Per vessel: this step's outlet (its law and capacitor pressures; `None`: not terminal).
     outlet: Vec<Option<BoxOutlet>>,
+    /// The inlet vessel's near relation of the last Newton iteration (scaled, [r_a, r_q, γ]).
+    inlet_rel: [f64; 3],
+    /// What [`BoxScheme::rewind`] restores: the predictor's history and the step count
+    /// before the last step.
+    before_last: Option<Rewind>,
+}
+
+/// The history of the box scheme before a step ([`BoxScheme::rewind`]).
+#[derive(Debug, Clone, Copy)]
+struct Rewind {
+    prev: Option<(f64, f64)>,
+    since_start: u32,
+}
+
+/// What the box scheme remembers between steps (the predictor's previous state and the
+/// steps since its start), for a checkpoint of a run that may step again from an earlier
+/// state ([`BoxScheme::history`], [`BoxScheme::set_history`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct BoxHistory {
+    a_prev: Vec<f64>,
+    q_prev: Vec<f64>,
+    prev: Option<(f64, f64)>,
+    since_start: u32,
 }
 
 /// Settings of the box scheme, validated by [`super::SolverOptions::validate`].
@@ -197,6 +220,8 @@ impl BoxScheme {
             prev: None,
             since_start: 0,
             outlet: vec![None; nv],
+            inlet_rel: [0.0; 3],
+            before_last: None,
         })
     }
 
@@ -209,6 +234,52 @@ impl BoxScheme {
     /// state was changed from outside.
     pub fn reset(&mut self) {
         self.prev = None;
+    }
+
+    /// Copies the scheme's history into `h` (no allocation once `h` has this network's size).
+    pub fn history(&self, h: &mut BoxHistory) {
+        h.a_prev.clone_from(&self.a_prev);
+        h.q_prev.clone_from(&self.q_prev);
+        h.prev = self.prev;
+        h.since_start = self.since_start;
+    }
+
+    /// Restores a history from [`BoxScheme::history`]: the next step from the state of that
+    /// time continues the run as it went on from there.
+    pub fn set_history(&mut self, h: &BoxHistory) {
+        self.a_prev.clone_from(&h.a_prev);
+        self.q_prev.clone_from(&h.q_prev);
+        self.prev = h.prev;
+        self.since_start = h.since_start;
+        self.before_last = None;
+    }
+
+    /// Undoes the last step's effect on the scheme's history, so that the step can be taken
+    /// again from its start state (which the caller restores) as if it had not been taken: the
+    /// same predictor, the same time weight. A second call, or one before any step, does
+    /// nothing.
+    pub fn rewind(&mut self) {
+        if let Some(Rewind { prev, since_start }) = self.before_last.take() {
+            // `finish` swapped the state before the step into `a_prev`; the one before that
+            // is in `a_n`
+            std::mem::swap(&mut self.a_prev, &mut self.a_n);
+            std::mem::swap(&mut self.q_prev, &mut self.q_n);
+            self.prev = prev;
+            self.since_start = since_start;
+        }
+    }
+
+    /// dA/dQ [m²/(m³/s)] at the inlet along the rest of the network's linearised equations
+    /// (the root relation of the tree elimination) at the last Newton iteration: what the
+    /// network answers to a change of the inlet flow over the step, e.g. for a heart at the
+    /// inlet. NaN before any step.
+    pub fn inlet_area_slope(&self, net: &Network) -> f64 {
+        let v = net.inlet_vessel.index();
+        let r = self.inlet_rel;
+        if self.before_last.is_none() || r[0] == 0.0 {
+            return f64::NAN;
+        }
+        -r[1] / r[0] * self.scale_a[v] / self.scale_q[v]
     }
 
     /// Advances `st` by `dt` [s].
@@ -225,6 +296,12 @@ impl BoxScheme {
         // Euler (θ = 1): a start that does not satisfy the equations (e.g. an inflow jump at
         // t = 0) would otherwise excite the undamped mode of θ = ½ for the whole run; one step
         // of first order keeps the scheme second order overall (Rannacher's start-up).
+        let before = Rewind {
+            prev: self.prev,
+            since_start: self.since_start,
+        };
+        // a failed step leaves nothing to rewind
+        self.before_last = None;
         if !matches!(self.prev, Some((t_end, _)) if t_end == st.t) {
             self.since_start = 0;
         }
@@ -323,6 +400,7 @@ impl BoxScheme {
             let a = st.a[g.offset + i];
             st.a.copy_from_slice(&self.a_n);
             st.q.copy_from_slice(&self.q_n);
+            self.since_start = before.since_start;
             if a.is_nan() || a <= 0.0 {
                 return Err(StepError::NegativeArea {
                     vessel: net.vessels[v].name.clone(),
@@ -340,6 +418,7 @@ impl BoxScheme {
             });
         }
         self.finish(net, inp, st, dt, t1, &mut stats);
+        self.before_last = Some(before);
         Ok(stats)
     }
 
@@ -399,6 +478,7 @@ impl BoxScheme {
         let k = g.offset;
         let bc = self.inlet_relation(g, v, st, inlet);
         let r = self.rel_near[v];
+        self.inlet_rel = r;
         let det = r[0] * bc[1] - r[1] * bc[0];
         if det.is_nan() || det.abs() <= 1e-300 {
             return Err(StepError::Boundary {
