@@ -33,6 +33,15 @@
 //! The iterations re-solve only the heart and one scalar equation, never the network, so an
 //! iterated step costs one network step. No allocation per step.
 //!
+//! # The box scheme
+//! The implicit box scheme has no outgoing characteristic. Its step is stepped with a trial
+//! inlet flow instead, and the network answers with its inlet pressure and, from the root
+//! relation of its tree elimination, dA/dQ and so z = dp/dQ ([`Solver::inlet_area_slope`]).
+//! The heart steps against that linear load; the network is stepped again from the same start
+//! ([`Solver::rewind`] restores the scheme's predictor and time weight) with the heart's flow,
+//! until the heart's and the network's inlet pressures agree within `tolerance_pa`. A step
+//! then costs one network step more than its heart solves (measured: 2 solves).
+//!
 //! # Beats
 //! [`run_heart_driven`] runs beats of the heart's period on a [`Simulation`] with CFL-limited
 //! steps (equal steps inside each sampling interval, so the heart's variable-step BDF2 sees

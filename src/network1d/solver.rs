@@ -162,7 +162,8 @@ impl Solver {
     /// W₁ = u + 4c at the outlet end. What a model coupled at that end (a heart at the inlet)
     /// needs to know the 1D side's pressure–flow relation before the step. `dt` must be the
     /// step the vessel itself takes (at most its [`Solver::vessel_stable_dt`]). Explicit schemes
-    /// only: the box scheme has no outgoing characteristic (its coupled heart inlet is refused).
+    /// only: the box scheme has no outgoing characteristic (a heart at its inlet uses
+    /// [`Solver::inlet_area_slope`]).
     pub fn end_characteristic(
         &self,
         net: &Network,

@@ -18,8 +18,9 @@
 //! three-element Windkessel and the Kim coronary bed, each implicit in the end flow; their
 //! linearisations live with the models in [`super::boundary`]), a junction (mass and
 //! total-pressure continuity) or a lumped link (mass and ΔP(Q) + L dQ/dt, Young–Tsai or the
-//! external lesion). The coupled heart inlet of [`crate::heart`] needs the outgoing
-//! characteristic of an explicit scheme and is refused with this one.
+//! external lesion). A heart at the inlet ([`crate::heart`]) has no outgoing characteristic to
+//! linearise on here; it uses the root relation of the elimination instead
+//! ([`BoxScheme::inlet_area_slope`]) and re-steps from the same start ([`BoxScheme::rewind`]).
 //!
 //! ## A step
 //! Newton's method on the whole network, from the linear extrapolation of the last two states.
