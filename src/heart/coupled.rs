@@ -34,7 +34,7 @@
 //! iterated step costs one network step. No allocation per step.
 //!
 //! # The box scheme
-//! The implicit box scheme has no outgoing characteristic. Its step is stepped with a trial
+//! The implicit box scheme has no outgoing characteristic. The network is stepped with a trial
 //! inlet flow instead, and the network answers with its inlet pressure and, from the root
 //! relation of its tree elimination, dA/dQ and so z = dp/dQ ([`Solver::inlet_area_slope`]).
 //! The heart steps against that linear load; the network is stepped again from the same start
