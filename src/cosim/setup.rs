@@ -256,6 +256,7 @@ pub fn lesion_spec(
         mesh,
         newton: NewtonParams {
             tol: l.newton_tol,
+            step_tol: l.step_tol,
             ..NewtonParams::default()
         },
         vtk: false,

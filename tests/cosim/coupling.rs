@@ -255,19 +255,8 @@ fn recirculation_is_checked_against_the_2d_domain() {
 /// 605 against 837: from the second cycle the state one cycle before is a guess at hand).
 #[test]
 fn the_2d_predictor_keeps_the_answer_in_fewer_iterations() {
-    let run = |predictor: bool, tag: &str| {
-        let mut s = fast_scenario();
-        s.coupling.window_s = 20e-3;
-        s.lesion.dt_s = 10e-3;
-        s.run.cycles = 3;
-        s.run.periodic_tol_mmhg = 0.0;
-        s.lesion.predictor = predictor;
-        let dir = tmp_dir(tag);
-        let id = RunId::new(&run_id(tag)).unwrap();
-        run_in_process(&s, id, &Net1dOptions::new(&dir)).unwrap()
-    };
-    let (on, on2d) = run(true, "predictor-on");
-    let (off, off2d) = run(false, "predictor-off");
+    let (on, on2d) = three_cycles("predictor-on", |_| {});
+    let (off, off2d) = three_cycles("predictor-off", |s| s.lesion.predictor = false);
     eprintln!(
         "Newton iterations {} with the predictor, {} without; FFR {} / {}; ΔP {} / {} Pa; \
          cycle changes {:?} / {:?} mmHg",
@@ -285,4 +274,44 @@ fn the_2d_predictor_keeps_the_answer_in_fewer_iterations() {
     assert!((on.ifr.unwrap() - off.ifr.unwrap()).abs() < 1e-5);
     assert!((on.dp_mean_pa / off.dp_mean_pa - 1.0).abs() < 5e-4);
     assert!(on2d.newton_iterations < off2d.newton_iterations);
+}
+
+/// `[lesion] step_tol` loosens the 2D time steps' Newton tolerance: 1e-3 against the default
+/// 1e-4 (second method: the same run), three coupled cycles give FFR and iFR within 1e-5 and
+/// the mean ΔP within 1e-3 relative, in fewer Newton iterations. Measured: FFR 4.4e-7 apart,
+/// ΔP 2.3e-5 relative, 389 against 605 Newton iterations.
+#[test]
+fn a_looser_2d_step_tolerance_keeps_the_indices() {
+    let (loose, loose2d) = three_cycles("step-tol-loose", |s| s.lesion.step_tol = 1e-3);
+    let (tight, tight2d) = three_cycles("step-tol-default", |_| {});
+    eprintln!(
+        "Newton iterations {} at 1e-3, {} at 1e-4; FFR {} / {}; ΔP {} / {} Pa",
+        loose2d.newton_iterations,
+        tight2d.newton_iterations,
+        loose.ffr,
+        tight.ffr,
+        loose.dp_mean_pa,
+        tight.dp_mean_pa
+    );
+    assert!((loose.ffr - tight.ffr).abs() < 1e-5, "{loose:?} {tight:?}");
+    assert!((loose.ifr.unwrap() - tight.ifr.unwrap()).abs() < 1e-5);
+    assert!((loose.dp_mean_pa / tight.dp_mean_pa - 1.0).abs() < 1e-3);
+    assert!(loose2d.newton_iterations < tight2d.newton_iterations);
+}
+
+/// The fast scenario with 20 ms windows of two 10 ms 2D steps, three coupled cycles without the
+/// periodicity stop, changed by `edit`, run in this process.
+fn three_cycles(
+    tag: &str,
+    edit: impl Fn(&mut hemocosim::cosim::Scenario),
+) -> (hemocosim::cosim::Summary, hemocosim::cosim::Local2dReport) {
+    let mut s = fast_scenario();
+    s.coupling.window_s = 20e-3;
+    s.lesion.dt_s = 10e-3;
+    s.run.cycles = 3;
+    s.run.periodic_tol_mmhg = 0.0;
+    edit(&mut s);
+    let dir = tmp_dir(tag);
+    let id = RunId::new(&run_id(tag)).unwrap();
+    run_in_process(&s, id, &Net1dOptions::new(&dir)).unwrap()
 }

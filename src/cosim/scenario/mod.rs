@@ -153,6 +153,12 @@ pub struct LesionInput {
     pub dt_s: f64,
     /// Newton tolerance of the 2D solves, in (0, 1e-2) (default 1e-9).
     pub newton_tol: f64,
+    /// Newton tolerance of the 2D time steps on the relative velocity update, in (0, 1e-2)
+    /// (default 1e-4, as `local2d`). 1e-3 cut the resting `arterial69` run from 432 to 111
+    /// factorisations and 112 to 45 s, moving FFR by 4.5e-7, iFR by 6e-8, the mean ΔP by
+    /// 5.6e-5 and the peak ΔP by 4.2e-4 relative and the longest reattachment from 6.48 to
+    /// 6.58 D (docs/cosim.md).
+    pub step_tol: f64,
     /// Threads of the 2D side's element assembly, ≥ 1 (default: the host's cores, at most 4).
     /// The results do not depend on it; the 1D side waits while the 2D side solves.
     pub threads: Option<u32>,
@@ -193,6 +199,7 @@ impl Default for LesionInput {
             downstream_d: 6.0,
             dt_s: 2e-3,
             newton_tol: 1e-9,
+            step_tol: 1e-4,
             threads: None,
             predictor: true,
         }
@@ -490,6 +497,9 @@ impl Scenario {
         }
         if !(l.newton_tol > 0.0 && l.newton_tol < 1e-2) {
             return Err(bad("lesion.newton_tol", "in (0, 1e-2)", l.newton_tol));
+        }
+        if !(l.step_tol > 0.0 && l.step_tol < 1e-2) {
+            return Err(bad("lesion.step_tol", "in (0, 1e-2)", l.step_tol));
         }
         let c = &self.coupling;
         if !(c.window_s.is_finite() && c.window_s > 0.0 && c.window_s <= 0.1) {

@@ -62,6 +62,8 @@ fn bad_input_names_the_field() {
             "sensors.p_d_distance_mm",
         ),
         ("[sensors]\nostium = \" \"\n", "sensors.ostium"),
+        ("[lesion]\nstep_tol = 0.0\n", "lesion.step_tol"),
+        ("[lesion]\nstep_tol = 0.1\n", "lesion.step_tol"),
     ] {
         let e = refused(text);
         assert!(e.contains(field), "{text}: {e}");
