@@ -198,14 +198,20 @@ impl ClinicalSensors {
     }
 }
 
-/// Coupling windows per cardiac cycle of scenario `s` (the heart's period with the heart inlet,
-/// else the network's inlet period), at least 1. The 1D side refuses a period that is not a
-/// whole number of windows.
-pub fn windows_per_cycle(s: &Scenario) -> Result<u64, CosimError> {
-    let period = match s.inlet.kind {
+/// The cardiac period [s] of scenario `s` on its network `net`: the heart's with the heart
+/// inlet (a heart participant beats with `[inlet.heart] period` too), else the network's inlet
+/// period.
+pub fn cardiac_period(s: &Scenario, net: &Network) -> f64 {
+    match s.inlet.kind {
         InletKind::Heart => s.inlet.heart.period,
-        InletKind::Network => coupled_network(s)?.0.inlet.period(),
-    };
+        InletKind::Network => net.inlet.period(),
+    }
+}
+
+/// Coupling windows per cardiac cycle of scenario `s` ([`cardiac_period`]), at least 1. The
+/// 1D side refuses a period that is not a whole number of windows.
+pub fn windows_per_cycle(s: &Scenario) -> Result<u64, CosimError> {
+    let period = cardiac_period(s, &coupled_network(s)?.0);
     Ok(((period / s.coupling.window_s).round() as u64).max(1))
 }
 

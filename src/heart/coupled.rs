@@ -38,7 +38,7 @@
 //! inlet flow instead, and the network answers with its inlet pressure and, from the root
 //! relation of its tree elimination, dA/dQ and so z = dp/dQ ([`Solver::inlet_area_slope`]).
 //! The heart steps against that linear load; the network is stepped again from the same start
-//! ([`Solver::rewind`] restores the scheme's predictor and time weight) with the heart's flow,
+//! ([`Solver::set_history`] restores the scheme's predictor and time weight) with the heart's flow,
 //! until the heart's and the network's inlet pressures agree within `tolerance_pa`. A step
 //! then costs one network step more than its heart solves (measured: 2 solves).
 //!
@@ -50,12 +50,15 @@
 //! from the 1D inlet) and the 1D inlet volume ∫Q dt, until systolic and diastolic aortic
 //! pressure change by less than a tolerance between beats.
 
+mod box_scheme;
+
 use super::params::{HeartParams, ParamError};
 use super::run::{BeatIndices, HeartSummary, RunFacts};
 use super::solver::{HeartSolver, HeartState, HeartStep, LinearLoad, StepError};
 use crate::network1d::boundary::{area_for_flow, InletValue, Outlet};
+use crate::network1d::implicit::BoxHistory;
 use crate::network1d::{tube, Network, Simulation, Solver, State, VesselId};
-use crate::network1d::{Probe, StepError as NetStepError, StepStats};
+use crate::network1d::{Probe, SchemeKind, StepError as NetStepError, StepStats};
 use crate::units::ML_M3;
 use serde::{Deserialize, Serialize};
 
@@ -295,9 +298,10 @@ pub struct InletCoupling {
     /// (coronary outlet vessel, k) of [`Intramyocardial::LeftVentricle`], found at the first
     /// step.
     p_im_scale: Option<Vec<(VesselId, f64)>>,
-    /// Box scheme: the network's state at the start of the step (scratch, kept between
-    /// steps) and the LV pressure of the last committed step.
+    /// Box scheme: the network's state and the scheme's history at the start of the step
+    /// (scratch, kept between steps) and the LV pressure of the last committed step.
     start: Option<State>,
+    history: BoxHistory,
     last_lv: Option<f64>,
 }
 
@@ -415,6 +419,7 @@ impl InletCoupling {
             params,
             p_im_scale: None,
             start: None,
+            history: BoxHistory::default(),
             last_lv: None,
         })
     }
@@ -435,7 +440,7 @@ impl InletCoupling {
         st: &mut State,
         dt: f64,
     ) -> Result<InletStep, H::Error> {
-        if solver.inlet_area_slope(net).is_some() {
+        if solver.scheme() == SchemeKind::Box {
             return self.step_box(heart, net, solver, st, dt);
         }
         let v = net.inlet_vessel;
@@ -476,85 +481,7 @@ impl InletCoupling {
         let stats = self.network_step(net, solver, st, dt, out.aortic_flow, Some(out.lv_pressure));
         let stats = stats.map_err(CoupledError::from)?;
         heart.commit();
-        let g = solver.grid(v);
-        let p_inlet = solver.pressure_at(st, v, 0);
-        Ok(InletStep {
-            heart: out,
-            p_inlet,
-            q_inlet: st.q[g.offset],
-            gap_pa: out.aortic_pressure - p_inlet,
-            iterations,
-            stats,
-        })
-    }
-
-    /// [`InletCoupling::step`] with the box scheme, which has no outgoing characteristic: the
-    /// network is stepped with a trial inlet flow and answers with its inlet pressure and,
-    /// from the tree elimination's root relation, dp/dQ ([`Solver::inlet_area_slope`]). The
-    /// heart steps against that linear load; the network steps again, from the same start,
-    /// with the heart's flow, until the heart's and the network's inlet pressures agree
-    /// within `tolerance_pa` or `max_iterations` heart solves are done. The first network
-    /// step is at the committed aortic flow. So a step costs one network step more than its
-    /// heart solves; on an error neither the heart nor the network has changed.
-    fn step_box<H: AorticHeart>(
-        &mut self,
-        heart: &mut H,
-        net: &Network,
-        solver: &mut Solver,
-        st: &mut State,
-        dt: f64,
-    ) -> Result<InletStep, H::Error> {
-        let mut start = self.start.take().unwrap_or_else(|| st.clone());
-        start.clone_from(st);
-        let result = self.box_iterations(heart, net, solver, st, &start, dt);
-        if result.is_err() {
-            solver.rewind();
-            st.clone_from(&start);
-        }
-        self.start = Some(start);
-        result
-    }
-
-    fn box_iterations<H: AorticHeart>(
-        &mut self,
-        heart: &mut H,
-        net: &Network,
-        solver: &mut Solver,
-        st: &mut State,
-        start: &State,
-        dt: f64,
-    ) -> Result<InletStep, H::Error> {
-        let t1 = start.t + dt;
-        let mut q = heart.committed_flow();
-        let lv = self.last_lv;
-        let (mut p, mut z, _) = self.box_network_step(net, solver, st, dt, q, lv)?;
-        let mut stats;
-        let mut iterations = 0;
-        let out = loop {
-            let load = LinearLoad { p0: p - z * q, z };
-            let out = heart.trial(t1, dt, load, iterations)?;
-            iterations += 1;
-            q = out.aortic_flow;
-            solver.rewind();
-            st.clone_from(start);
-            (p, z, stats) = self.box_network_step(net, solver, st, dt, q, Some(out.lv_pressure))?;
-            if (out.aortic_pressure - p).abs() <= self.params.tolerance_pa
-                || iterations >= self.params.max_iterations
-            {
-                break out;
-            }
-        };
-        heart.commit();
-        self.last_lv = Some(out.lv_pressure);
-        let g = solver.grid(net.inlet_vessel);
-        Ok(InletStep {
-            heart: out,
-            p_inlet: p,
-            q_inlet: st.q[g.offset],
-            gap_pa: out.aortic_pressure - p,
-            iterations,
-            stats,
-        })
+        Ok(inlet_step(net, solver, st, out, iterations, stats))
     }
 
     /// The network's step with inlet flow `q`, and with [`Intramyocardial::LeftVentricle`] the
@@ -587,26 +514,26 @@ impl InletCoupling {
         }
         stats
     }
+}
 
-    /// One box step with inlet flow `q` (and, with [`Intramyocardial::LeftVentricle`], the
-    /// coronary beds' P_im from the LV pressure `lv`); returns the inlet pressure, dp/dQ there
-    /// and the step's statistics.
-    fn box_network_step(
-        &mut self,
-        net: &Network,
-        solver: &mut Solver,
-        st: &mut State,
-        dt: f64,
-        q: f64,
-        lv: Option<f64>,
-    ) -> Result<(f64, f64, StepStats), CoupledError> {
-        let stats = self.network_step(net, solver, st, dt, q, lv)?;
-        let v = net.inlet_vessel;
-        let g = solver.grid(v);
-        let a = st.a[g.offset];
-        let dp_da = g.profile.beta[0] / (2.0 * a.sqrt());
-        let slope = solver.inlet_area_slope(net).unwrap_or(f64::NAN);
-        Ok((solver.pressure_at(st, v, 0), dp_da * slope, stats))
+/// What a coupled step did, read from the network's state after it.
+fn inlet_step(
+    net: &Network,
+    solver: &Solver,
+    st: &State,
+    heart: HeartStep,
+    iterations: u32,
+    stats: StepStats,
+) -> InletStep {
+    let v = net.inlet_vessel;
+    let p_inlet = solver.pressure_at(st, v, 0);
+    InletStep {
+        heart,
+        p_inlet,
+        q_inlet: st.q[solver.grid(v).offset],
+        gap_pa: heart.aortic_pressure - p_inlet,
+        iterations,
+        stats,
     }
 }
 
@@ -706,7 +633,7 @@ pub fn run_heart_driven(
             // characteristic the heart is linearised on is the one the 1D step uses; the box
             // scheme: its own step
             let dt_net = sim.solver.stable_dt(&sim.network, &sim.state);
-            let dt_cfl = if sim.solver.scheme() == crate::network1d::SchemeKind::Box {
+            let dt_cfl = if sim.solver.scheme() == SchemeKind::Box {
                 dt_net
             } else {
                 dt_net.min(sim.solver.vessel_stable_dt(

@@ -36,6 +36,19 @@ pub struct VesselGrid {
     pub coef_mid: FluxCoefficients,
 }
 
+impl VesselGrid {
+    /// Pressure [Pa] at point `i` of this vessel, `a` being the flat area array of a state:
+    /// the external pressure plus the tube law's transmural pressure.
+    pub fn pressure(&self, a: &[f64], i: usize) -> f64 {
+        self.p_ext
+            + tube::transmural_pressure(
+                a[self.offset + i],
+                self.profile.a0[i],
+                self.profile.beta[i],
+            )
+    }
+}
+
 /// Constants of the momentum flux and source at a set of points, cached so that the step loops
 /// do no more than two square roots and one division per evaluation:
 /// `F = Q²/A + b3·A√A`, `S = −K_R Q/A + A(c1·√A + c2)`, `c = √(bc·√A)`.

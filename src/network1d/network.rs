@@ -559,6 +559,12 @@ impl Network {
             .map(|k| VesselId(k as u32))
     }
 
+    /// The first node where two or more vessels end (a merge), if any: a network without one is
+    /// a tree, as the box scheme needs.
+    pub fn merging_node(&self) -> Option<&Node> {
+        self.nodes.iter().find(|n| n.incoming.len() > 1)
+    }
+
     /// Number of junction nodes (two or more vessel ends, links excluded).
     pub fn junction_count(&self) -> usize {
         self.nodes

@@ -5,7 +5,6 @@
 use super::grid::VesselGrid;
 use super::network::{Network, VesselId};
 use super::state::State;
-use super::tube;
 
 /// Where on a vessel a probe sits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -103,9 +102,7 @@ impl Probe {
             Quantity::A => a,
             Quantity::Q => q,
             Quantity::U => q / a,
-            Quantity::P => {
-                g.p_ext + tube::transmural_pressure(a, g.profile.a0[i], g.profile.beta[i])
-            }
+            Quantity::P => g.pressure(&st.a, i),
         }
     }
 }

@@ -15,7 +15,6 @@
 use super::grid::VesselGrid;
 use super::network::{Network, NodeKind, VesselId};
 use super::state::State;
-use super::tube;
 
 /// A branch take-off: a vessel whose inlet diameter is below this fraction of its parent's
 /// outlet diameter starts at an ostium.
@@ -67,10 +66,7 @@ impl Sensor {
     /// The pressure [Pa] in state `st`, `g` being the grid of the sensor's vessel (`length` its
     /// length): linear between the two grid points around `x`.
     pub fn pressure(&self, g: &VesselGrid, length: f64, st: &State) -> f64 {
-        let p = |i: usize| {
-            g.p_ext
-                + tube::transmural_pressure(st.a[g.offset + i], g.profile.a0[i], g.profile.beta[i])
-        };
+        let p = |i: usize| g.pressure(&st.a, i);
         let s = (self.x / length).clamp(0.0, 1.0) * (g.n - 1) as f64;
         let i = (s.floor() as usize).min(g.n - 2);
         let w = s - i as f64;
@@ -161,7 +157,7 @@ pub fn downstream(
 mod tests {
     use super::*;
     use crate::network1d::builtin;
-    use crate::network1d::{Simulation, SolverOptions};
+    use crate::network1d::{tube, Simulation, SolverOptions};
 
     fn id(net: &Network, name: &str) -> VesselId {
         net.vessel_id(name).unwrap()

@@ -268,16 +268,6 @@ impl Solver {
         }
     }
 
-    /// Box scheme: undoes the last step's effect on the scheme's history
-    /// ([`BoxScheme::rewind`]), so that after the caller restores the step's start state the
-    /// step can be taken again (with another inlet value) as if for the first time. The
-    /// explicit schemes keep no history: nothing to do.
-    pub fn rewind(&mut self) {
-        if let Method::Implicit(b) = &mut self.method {
-            b.rewind();
-        }
-    }
-
     /// Box scheme: copies what it remembers between steps into `h` ([`BoxScheme::history`]);
     /// false (and `h` untouched) with the explicit schemes, which remember nothing.
     pub fn history(&self, h: &mut implicit::BoxHistory) -> bool {
@@ -316,8 +306,7 @@ impl Solver {
 
     /// Pressure [Pa] at point `i` of vessel `v`.
     pub fn pressure_at(&self, st: &State, v: VesselId, i: usize) -> f64 {
-        let g = &self.grids[v.index()];
-        g.p_ext + tube::transmural_pressure(st.a[g.offset + i], g.profile.a0[i], g.profile.beta[i])
+        self.grids[v.index()].pressure(&st.a, i)
     }
 
     /// The coupled-interface state at link `link` (issue #6): flow into the lesion and the

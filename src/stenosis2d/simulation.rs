@@ -76,17 +76,30 @@ impl Simulation {
         cycle: u32,
         slot: usize,
     ) -> Result<StepReport, SolveError> {
-        let guess = predictor.guess(&self.state, cycle, slot);
-        let stats = self
-            .solver
-            .advance(&self.model, &mut self.state, q, p_out, guess)?;
-        predictor.record(&self.state.x, slot);
+        let stats = self.advance_predicted(q, p_out, predictor, cycle, slot)?;
         Ok(StepReport {
             t: self.state.t,
             stats,
             outputs: self.model.outputs(&self.state.x),
             ddp_dq: self.solver.ddp_dq(&self.model),
         })
+    }
+
+    /// The state update of [`Simulation::step_predicted`] without its outputs and ∂ΔP/∂Q.
+    fn advance_predicted(
+        &mut self,
+        q: f64,
+        p_out: f64,
+        predictor: &mut Predictor,
+        cycle: u32,
+        slot: usize,
+    ) -> Result<SolveStats, SolveError> {
+        let guess = predictor.guess(&self.state, cycle, slot);
+        let stats = self
+            .solver
+            .advance(&self.model, &mut self.state, q, p_out, guess)?;
+        predictor.record(&self.state.x, slot);
+        Ok(stats)
     }
 
     /// An adaptive predictor for this simulation's states ([`Simulation::step_predicted`]).
@@ -234,14 +247,10 @@ impl Simulation {
                 let t = run.t_start + step as f64 * dt;
                 let (q, p) = w.at(t);
                 let slot = k as usize - 1;
-                let guess = predictor.guess(&self.state, cycle, slot);
-                let stats = self
-                    .solver
-                    .advance(&self.model, &mut self.state, q, p, guess)?;
+                let stats = self.advance_predicted(q, p, &mut predictor, cycle, slot)?;
                 iterations += u64::from(stats.iterations);
                 factorizations += u64::from(stats.factorizations);
                 let x = &self.state.x;
-                predictor.record(x, slot);
                 cur.push(TimeSample::new(t, q, &self.outputs(), stats.iterations));
                 if Some(k) == run.separation_step {
                     separation = Some(self.model.separation(x));

@@ -176,7 +176,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     let scheme: SchemeKind = match &args.scheme {
         Some(s) => s.parse().map_err(anyhow::Error::msg)?,
-        None if net.nodes.iter().any(|n| n.incoming.len() > 1) => {
+        None if net.merging_node().is_some() => {
             tracing::info!(
                 "the network has merging vessels: scheme lcg (the box scheme needs a tree)"
             );

@@ -241,13 +241,8 @@ fn build_side<H: Link>(
         beat: BeatRecord::EMPTY,
         last: None,
     });
-    // The 1D side counts the heart's beats: a heart participant beats with the scenario's
-    // `[inlet.heart] period` too.
-    let period = match &heart {
-        Some(_) => s.inlet.heart.period,
-        None => sim.period(),
-    };
-    let windows = Windows::new(s, period)?;
+    // The 1D side counts the heart's beats.
+    let windows = Windows::new(s, setup::cardiac_period(s, &sim.network))?;
     let mut side = Net1dSide::new(
         sim,
         lesion.link,

@@ -20,7 +20,8 @@
 //! total-pressure continuity) or a lumped link (mass and ΔP(Q) + L dQ/dt, Young–Tsai or the
 //! external lesion). A heart at the inlet ([`crate::heart`]) has no outgoing characteristic to
 //! linearise on here; it uses the root relation of the elimination instead
-//! ([`BoxScheme::inlet_area_slope`]) and re-steps from the same start ([`BoxScheme::rewind`]).
+//! ([`BoxScheme::inlet_area_slope`]) and re-steps from the same start with the scheme's history
+//! restored ([`BoxScheme::set_history`]).
 //!
 //! ## A step
 //! Newton's method on the whole network, from the linear extrapolation of the last two states.
@@ -117,16 +118,6 @@ pub struct BoxScheme {
     outlet: Vec<Option<BoxOutlet>>,
     /// The inlet vessel's near relation of the last Newton iteration (scaled, [r_a, r_q, γ]).
     inlet_rel: [f64; 3],
-    /// What [`BoxScheme::rewind`] restores: the predictor's history and the step count
-    /// before the last step.
-    before_last: Option<Rewind>,
-}
-
-/// The history of the box scheme before a step ([`BoxScheme::rewind`]).
-#[derive(Debug, Clone, Copy)]
-struct Rewind {
-    prev: Option<(f64, f64)>,
-    since_start: u32,
 }
 
 /// What the box scheme remembers between steps (the predictor's previous state and the
@@ -222,7 +213,6 @@ impl BoxScheme {
             since_start: 0,
             outlet: vec![None; nv],
             inlet_rel: [0.0; 3],
-            before_last: None,
         })
     }
 
@@ -252,22 +242,6 @@ impl BoxScheme {
         self.q_prev.clone_from(&h.q_prev);
         self.prev = h.prev;
         self.since_start = h.since_start;
-        self.before_last = None;
-    }
-
-    /// Undoes the last step's effect on the scheme's history, so that the step can be taken
-    /// again from its start state (which the caller restores) as if it had not been taken: the
-    /// same predictor, the same time weight. A second call, or one before any step, does
-    /// nothing.
-    pub fn rewind(&mut self) {
-        if let Some(Rewind { prev, since_start }) = self.before_last.take() {
-            // `finish` swapped the state before the step into `a_prev`; the one before that
-            // is in `a_n`
-            std::mem::swap(&mut self.a_prev, &mut self.a_n);
-            std::mem::swap(&mut self.q_prev, &mut self.q_n);
-            self.prev = prev;
-            self.since_start = since_start;
-        }
     }
 
     /// dA/dQ [m²/(m³/s)] at the inlet along the rest of the network's linearised equations
@@ -277,7 +251,7 @@ impl BoxScheme {
     pub fn inlet_area_slope(&self, net: &Network) -> f64 {
         let v = net.inlet_vessel.index();
         let r = self.inlet_rel;
-        if self.before_last.is_none() || r[0] == 0.0 {
+        if self.prev.is_none() || r[0] == 0.0 {
             return f64::NAN;
         }
         -r[1] / r[0] * self.scale_a[v] / self.scale_q[v]
@@ -297,12 +271,6 @@ impl BoxScheme {
         // Euler (θ = 1): a start that does not satisfy the equations (e.g. an inflow jump at
         // t = 0) would otherwise excite the undamped mode of θ = ½ for the whole run; one step
         // of first order keeps the scheme second order overall (Rannacher's start-up).
-        let before = Rewind {
-            prev: self.prev,
-            since_start: self.since_start,
-        };
-        // a failed step leaves nothing to rewind
-        self.before_last = None;
         if !matches!(self.prev, Some((t_end, _)) if t_end == st.t) {
             self.since_start = 0;
         }
@@ -401,7 +369,6 @@ impl BoxScheme {
             let a = st.a[g.offset + i];
             st.a.copy_from_slice(&self.a_n);
             st.q.copy_from_slice(&self.q_n);
-            self.since_start = before.since_start;
             if a.is_nan() || a <= 0.0 {
                 return Err(StepError::NegativeArea {
                     vessel: net.vessels[v].name.clone(),
@@ -419,7 +386,6 @@ impl BoxScheme {
             });
         }
         self.finish(net, inp, st, dt, t1, &mut stats);
-        self.before_last = Some(before);
         Ok(stats)
     }
 

@@ -33,7 +33,7 @@ impl Tree {
     /// elimination cannot solve) every node but the inlet has exactly one vessel ending at it,
     /// so every vessel is reached through its inlet end, and runs away from the inlet.
     pub fn new(net: &Network) -> Result<Self, OptionsError> {
-        if let Some(node) = net.nodes.iter().find(|n| n.incoming.len() > 1) {
+        if let Some(node) = net.merging_node() {
             return Err(OptionsError::BoxNeedsTree {
                 node: node.label,
                 count: node.incoming.len(),
