@@ -1,5 +1,6 @@
-//! Network files: our TOML format ([`load_toml`], [`parse_toml`]) and openBF YAML networks
-//! imported as they are ([`parse_openbf_yaml`]).
+//! Network files: our TOML format ([`load_toml`], [`parse_toml`]), openBF YAML networks
+//! imported as they are ([`parse_openbf_yaml`]) and svOneDSolver input files
+//! ([`super::svonedsolver`]).
 //!
 //! ## The TOML format (SI units)
 //! ```toml
@@ -18,6 +19,8 @@
 //! radius_in = 7.581e-3      # m (radius_out for a taper)
 //! wall_thickness = 0.9e-3   # m (absent: openBF's empirical h(r0))
 //! young_modulus = 5.0e5     # Pa; β = (4/3)√π E h / A0 (Sherwin's convention)
+//!                           # or, instead of E and h: stiffness = { k1, k2, k3 },
+//!                           # E h / r0 = k1 e^(k2 r0) + k3 [Pa] (svOneDSolver's materials)
 //! [[vessel]]
 //! name = "d1"
 //! from = 2
@@ -82,6 +85,9 @@ pub enum LoadError {
         /// Cause.
         source: WaveformError,
     },
+    /// An svOneDSolver input file that could not be read.
+    #[error("svOneDSolver file: {0}")]
+    SvOneDSolver(#[from] super::svonedsolver::SvError),
     /// The network failed validation.
     #[error(transparent)]
     Network(#[from] NetworkError),
@@ -112,13 +118,15 @@ pub fn parse_toml(
     Ok(Network::new(spec)?)
 }
 
-/// Loads a network file: `.yaml`/`.yml` as openBF, anything else as our TOML.
+/// Loads a network file: `.yaml`/`.yml` as openBF, `.in` as svOneDSolver, anything else as our
+/// TOML.
 pub fn load(path: &Path) -> Result<Network, LoadError> {
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let text = read(path)?;
     let reader = |name: &str| read(&dir.join(name));
     match path.extension().and_then(|e| e.to_str()) {
         Some("yaml") | Some("yml") => parse_openbf_yaml(&text, reader),
+        Some("in") => Ok(Network::new(super::svonedsolver::parse(&text)?.spec)?),
         _ => parse_toml(&text, reader),
     }
 }
@@ -245,6 +253,7 @@ pub fn parse_openbf_yaml(
             radius_out: (rd != rp).then_some(rd),
             wall_thickness: v.h0,
             young_modulus: v.E,
+            stiffness: None,
             external_pressure: v.Pext.unwrap_or(0.0),
             profile: v.gamma_profile.unwrap_or(9.0),
             points: v.M.map(|m| m.max(3)),

@@ -13,14 +13,16 @@
 //! ([`junction`]) or a lumped pressure-drop element ([`lumped`]: Young–Tsai, and the external
 //! lesion of the coupled interface).
 //!
-//! Data flow: network file ([`io`]: our TOML, or openBF YAML) or a built-in network ([`builtin`])
+//! Data flow: network file ([`io`]: our TOML, openBF YAML, or an svOneDSolver `.in` file:
+//! [`svonedsolver`]) or a built-in network ([`builtin`])
 //! → validated [`network::Network`] → [`Solver`] (grids: [`grid`]; options: [`options`]) +
 //! [`State`] ([`state`]) → [`Simulation::run`] ([`simulation`]: cycles to periodic convergence,
 //! [`probe`]s).
 //!
 //! Layers point downward, each module importing only from those above it:
 //! 1. data: [`tube`] (tube law, [`Blood`]), [`boundary`] (inlet and outlet models: parameters,
-//!    explicit solves, box linearisations), [`lumped`], [`vessel`], [`network`], [`io`],
+//!    explicit solves, box linearisations), [`lumped`], [`vessel`], [`network`],
+//!    [`svonedsolver`], [`io`],
 //!    [`builtin`], [`edit`] (changes to a built network);
 //! 2. the discretisation and the step's data: [`options`], [`grid`], [`state`], [`probe`],
 //!    [`sensor`] (clinical P_a / P_d positions);
@@ -70,6 +72,7 @@ pub mod simulation;
 pub mod solver;
 pub mod state;
 pub mod summary;
+pub mod svonedsolver;
 pub mod tube;
 pub mod vessel;
 

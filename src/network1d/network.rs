@@ -253,7 +253,37 @@ fn validate_vessel(v: &VesselSpec) -> Result<(), NetworkError> {
     if let Some(h) = v.wall_thickness {
         positive(v, "wall_thickness", h)?;
     }
-    positive(v, "young_modulus", v.young_modulus)?;
+    match &v.stiffness {
+        None => positive(v, "young_modulus", v.young_modulus)?,
+        Some(fit) => {
+            let bad = |field, reason: String| NetworkError::InvalidField {
+                vessel: v.name.clone(),
+                field,
+                reason,
+            };
+            if v.young_modulus != 0.0 || v.wall_thickness.is_some() {
+                return Err(bad(
+                    "stiffness",
+                    "replaces young_modulus and wall_thickness: give one or the other".into(),
+                ));
+            }
+            if !(fit.k1.is_finite() && fit.k2.is_finite() && fit.k3.is_finite()) {
+                return Err(bad("stiffness", "k1, k2 and k3 must be finite".into()));
+            }
+            // E h / r0 is monotone in r0: the ends and a stenosis' throat bound it.
+            let throat = v.stenosis.map_or(0.0, |s| s.centre);
+            for x in [0.0, v.length, throat] {
+                let r0 = v.reference_radius(x);
+                let f = fit.eh_over_r0(r0);
+                if !(f.is_finite() && f > 0.0) {
+                    return Err(bad(
+                        "stiffness",
+                        format!("k1 e^(k2 r0) + k3 must be > 0, is {f} Pa at r0 = {r0} m"),
+                    ));
+                }
+            }
+        }
+    }
     positive(v, "profile", v.profile)?;
     finite(v, "external_pressure", v.external_pressure)?;
     if let Some(n) = v.points {

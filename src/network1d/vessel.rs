@@ -69,8 +69,13 @@ pub struct VesselSpec {
     /// `h = r0 (0.2802 e^(−505.3 r0) + 0.1324 e^(−11.14 r0))` is used along the vessel.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wall_thickness: Option<f64>,
-    /// Young's modulus E [Pa], > 0.
+    /// Young's modulus E [Pa], > 0 unless `stiffness` is given (then absent or 0).
+    #[serde(default)]
     pub young_modulus: f64,
+    /// The wall as a fit of `E h / r0` in the reference radius instead of `young_modulus` and
+    /// `wall_thickness` (svOneDSolver's materials).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<StiffnessFit>,
     /// External pressure p_ext [Pa] (default 0).
     #[serde(default)]
     pub external_pressure: f64,
@@ -86,6 +91,30 @@ pub struct VesselSpec {
     /// Outlet condition; required exactly when the outlet node has no other vessel.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub outlet: Option<Outlet>,
+}
+
+/// The wall stiffness as a function of the reference radius, `E h / r0 = k1 e^(k2 r0) + k3`
+/// (Olufsen 1999; svOneDSolver's `OLUFSEN` material, and its `LINEAR` one with k2 = k3 = 0). In
+/// the tube law of [`tube`] this is `β = (4/3) (k1 e^(k2 r0) + k3) / √A0`: the same
+/// pressure-strain modulus `(4/3) E h / r0` as svOneDSolver's.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StiffnessFit {
+    /// k1 [Pa]; k1 e^(k2 r0) + k3 > 0 along the vessel.
+    pub k1: f64,
+    /// k2 [1/m] (default 0).
+    #[serde(default)]
+    pub k2: f64,
+    /// k3 [Pa] (default 0).
+    #[serde(default)]
+    pub k3: f64,
+}
+
+impl StiffnessFit {
+    /// `E h / r0` [Pa] at reference radius `r0` [m].
+    pub fn eh_over_r0(&self, r0: f64) -> f64 {
+        self.k1 * (self.k2 * r0).exp() + self.k3
+    }
 }
 
 fn default_profile() -> f64 {
@@ -121,7 +150,10 @@ impl VesselSpec {
     pub fn wall(&self, x: f64) -> (f64, f64) {
         let r = self.reference_radius(x);
         let a0 = std::f64::consts::PI * r * r;
-        (a0, tube::beta(self.young_modulus, self.thickness(x), a0))
+        match &self.stiffness {
+            Some(fit) => (a0, 4.0 / 3.0 * fit.eh_over_r0(r) / a0.sqrt()),
+            None => (a0, tube::beta(self.young_modulus, self.thickness(x), a0)),
+        }
     }
 }
 

@@ -44,6 +44,7 @@ fn coronary_outlet_reaches_analytic_steady_state() {
             radius_out: None,
             wall_thickness: Some(2e-4),
             young_modulus: 8e5,
+            stiffness: None,
             external_pressure: 0.0,
             profile: 2.0,
             points: Some(11),

@@ -72,6 +72,26 @@ fn bad_numbers_name_vessel_and_field() {
     assert!(m.contains("`d2`") && m.contains("outlet.r2"), "{m}");
 }
 
+/// The wall as a stiffness fit instead of E and h: it loads, gives β = (4/3) G / √A0 with
+/// G = k1 e^(k2 r0) + k3, and is refused beside `young_modulus`, without it when E is missing,
+/// and where the fit is not positive.
+#[test]
+fn stiffness_fit_replaces_young_modulus() {
+    let fit = "wall_thickness = 3e-4\nyoung_modulus = 4e5\noutlet = { kind = \"resistance\"";
+    let with = |s: &str| GOOD.replacen(fit, &format!("{s}\noutlet = {{ kind = \"resistance\""), 1);
+    let net = load(&with("stiffness = { k1 = 2e6, k2 = -100.0, k3 = 8e4 }")).unwrap();
+    let d1 = &net.vessels[1];
+    let (a0, beta) = d1.wall(0.0);
+    let g = 2e6 * (-100.0f64 * 3e-3).exp() + 8e4;
+    assert!((beta * a0.sqrt() / (4.0 / 3.0 * g) - 1.0).abs() < 1e-12);
+    let m = err(&with("young_modulus = 4e5\nstiffness = { k1 = 2e6 }"));
+    assert!(m.contains("`d1`") && m.contains("stiffness"), "{m}");
+    let m = err(&with("wall_thickness = 3e-4"));
+    assert!(m.contains("`d1`") && m.contains("young_modulus"), "{m}");
+    let m = err(&with("stiffness = { k1 = -2e6, k3 = 1e5 }"));
+    assert!(m.contains("`d1`") && m.contains("must be > 0"), "{m}");
+}
+
 /// A terminal vessel without an outlet condition.
 #[test]
 fn missing_outlet_is_an_error() {

@@ -61,6 +61,7 @@ fn stenosis_tube(with_link: bool) -> Network {
         radius_out: None,
         wall_thickness: Some(2e-3),
         young_modulus: 5e7,
+        stiffness: None,
         external_pressure: 0.0,
         profile: 2.0,
         points: Some(21),

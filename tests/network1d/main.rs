@@ -20,6 +20,7 @@ mod networks;
 mod outlets;
 mod schemes;
 mod single_pulse;
+mod svonedsolver;
 mod taper;
 
 use hemocosim::network1d::RunConfig;

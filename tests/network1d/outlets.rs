@@ -70,6 +70,7 @@ fn one_vessel(outlet: Outlet) -> Network {
             radius_out: None,
             wall_thickness: Some(3e-4),
             young_modulus: 7e5,
+            stiffness: None,
             external_pressure: 0.0,
             profile: 2.0,
             points: Some(21),

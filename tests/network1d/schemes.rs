@@ -90,6 +90,7 @@ fn smooth_network_with(length: f64, outlet: Outlet) -> Network {
             radius_out: Some(3e-3),
             wall_thickness: Some(4e-4),
             young_modulus: 4e5,
+            stiffness: None,
             external_pressure: 0.0,
             profile: 2.0,
             points: None,
