@@ -182,7 +182,7 @@ fn serve<L: Link>(
         let solve = Instant::now();
         if !started {
             let t0 = msg.time_s - msg.dt_s;
-            sim.start_steady(msg.q_in_m3_s, msg.p_distal_pa, t0)
+            sim.start_steady_or_partial(msg.q_in_m3_s, msg.p_distal_pa, t0)
                 .map_err(|source| CosimError::Solve2d { source })?;
             last_end = InterfaceSample::from_state(&msg).to_y();
             started = true;

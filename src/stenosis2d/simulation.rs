@@ -8,7 +8,8 @@
 //! [`Simulation::restore`] save and reset the state without allocating.
 //!
 //! [`Simulation::run_periodic`] is the waveform runner on top: steady start at a chosen time of
-//! the waveform, whole cycles of equal steps, and the samples of the last two cycles, from which
+//! the waveform (where no steady flow is found there, at the largest fraction of it that has
+//! one: [`Simulation::start_steady_or_partial`]), whole cycles of equal steps, and the samples of the last two cycles, from which
 //! [`PeriodicResult`] gives the last cycle's series, the cycle-to-cycle change and how far the
 //! last cycle is from closing on its start state (periodicity).
 
@@ -56,6 +57,39 @@ impl Simulation {
         let (state, stats) = self.solver.solve_steady(&self.model, q, p_out, t0)?;
         self.state = state;
         Ok(stats)
+    }
+
+    /// [`Simulation::start_steady`] for a run that steps on from it: where the continuation
+    /// stalls, the state is the steady solution at the largest flow it reached, and the fraction
+    /// of `q` that is comes back (1 when the steady flow at `q` was found). The time steps after
+    /// it carry the flow to the waveform's. Only when not even the first continuation step
+    /// converged is it an error (the state then unchanged).
+    pub fn start_steady_or_partial(
+        &mut self,
+        q: f64,
+        p_out: f64,
+        t0: f64,
+    ) -> Result<(SolveStats, f64), SolveError> {
+        match self
+            .solver
+            .solve_steady_or_partial(&self.model, q, p_out, t0)
+        {
+            Ok((state, stats)) => {
+                self.state = state;
+                Ok((stats, 1.0))
+            }
+            Err(p) if p.reached > 0.0 => {
+                tracing::warn!(
+                    "no steady flow found at {:.3} mL/s (t = {t0} s): the run starts from the steady flow at {:.1} % of it ({})",
+                    q * 1e6,
+                    p.reached * 100.0,
+                    p.error
+                );
+                self.state = p.state;
+                Ok((p.stats, p.reached))
+            }
+            Err(p) => Err(p.error),
+        }
     }
 
     /// One time step of `dt` to inflow `q` [m³/s] and outlet pressure `p_out` [Pa] at the new
@@ -211,7 +245,7 @@ impl Simulation {
         let dt = w.period / f64::from(n);
         self.set_dt(dt);
         let (q0, p0) = w.at(run.t_start);
-        let steady = self.start_steady(q0, p0, run.t_start)?;
+        let (steady, steady_reached) = self.start_steady_or_partial(q0, p0, run.t_start)?;
         tracing::debug!(
             iterations = steady.iterations,
             factorizations = steady.factorizations,
@@ -220,7 +254,12 @@ impl Simulation {
         );
         let mut iterations = u64::from(steady.iterations);
         let mut factorizations = u64::from(steady.factorizations);
-        let start = TimeSample::new(run.t_start, q0, &self.outputs(), steady.iterations);
+        let start = TimeSample::new(
+            run.t_start,
+            q0 * steady_reached,
+            &self.outputs(),
+            steady.iterations,
+        );
         // Two cycle buffers, the current and the previous, sized once; each starts with the
         // sample that ends the cycle before (the steady start for the first).
         let mut cur = Vec::with_capacity(n as usize + 1);
@@ -294,6 +333,7 @@ impl Simulation {
         );
         Ok(PeriodicResult {
             steady,
+            steady_reached,
             last_cycle: cur,
             previous_cycle: (cycles >= 2).then_some(prev),
             cycles,
@@ -334,6 +374,9 @@ pub struct PeriodicRun {
 pub struct PeriodicResult {
     /// The steady start's solve.
     pub steady: SolveStats,
+    /// The fraction of the starting flow at which the steady start converged: 1, or less where
+    /// the steady flow was not found ([`Simulation::start_steady_or_partial`]).
+    pub steady_reached: f64,
     /// The last cycle: `steps_per_cycle + 1` samples, the first the one ending the cycle
     /// before (the steady start when there is one cycle).
     pub last_cycle: Vec<TimeSample>,
@@ -479,6 +522,50 @@ mod tests {
         assert_eq!(run.last_cycle.len(), n as usize + 1);
         let per = run.periodicity(|s| s.dp).unwrap();
         assert!(per.max_change.is_finite() && per.mean > 0.0);
+    }
+
+    /// A steady start that stops short of the flow (here made to: one continuation step of a
+    /// quarter of it) starts the run from the steady flow it reached, and the run arrives at the
+    /// same periodic state as from the full steady start (a second start, the same answer): the
+    /// last of 4 cycles' ΔP within 1e-4 of its largest value at every step.
+    #[test]
+    fn a_partial_steady_start_reaches_the_same_periodic_state() {
+        let w = waveform();
+        let run = PeriodicRun {
+            t_start: 0.1,
+            cycles: 4,
+            steps_per_cycle: 16,
+            separation_step: None,
+            periodic_tol: None,
+            adaptive_predictor: true,
+        };
+        let s = spec();
+        let short = NewtonParams {
+            first_continuation_step: 0.25,
+            max_continuation: 1,
+            ..s.newton
+        };
+        let mut sim = Simulation::new(s.model(&s.mesh).unwrap(), 0.0, short, s.par()).unwrap();
+        let partial = sim.run_periodic(&w, &run).unwrap();
+        assert!((partial.steady_reached - 0.25).abs() < 1e-12);
+        let full = simulation(0.0).run_periodic(&w, &run).unwrap();
+        assert_eq!(full.steady_reached, 1.0);
+        let scale = full.steps().iter().fold(0.0f64, |m, x| m.max(x.dp.abs()));
+        for (a, b) in partial.steps().iter().zip(full.steps()) {
+            assert!(
+                (a.dp - b.dp).abs() < 1e-4 * scale,
+                "ΔP {} against {}",
+                a.dp,
+                b.dp
+            );
+        }
+        // with the steady start required, the same settings are an error
+        let mut sim = Simulation::new(s.model(&s.mesh).unwrap(), 0.0, short, s.par()).unwrap();
+        let (q0, p0) = w.at(0.1);
+        assert!(matches!(
+            sim.start_steady(q0, p0, 0.1),
+            Err(SolveError::ContinuationStalled { .. })
+        ));
     }
 
     /// Time steps on single-precision factors (the default) against double-precision ones

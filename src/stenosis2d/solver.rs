@@ -25,7 +25,7 @@ use super::model::{LesionModel, LesionState, Outputs};
 use faer::Par;
 
 mod steady;
-pub use steady::{CONTINUATION_EXACT_UPDATE, CONTINUATION_TOL, FIRST_STEP_REYNOLDS};
+pub use steady::{PartialSteady, CONTINUATION_EXACT_UPDATE, CONTINUATION_TOL, FIRST_STEP_REYNOLDS};
 
 /// Steady continuation steps: an attempt whose relative update is still above
 /// [`STALL_UPDATE`] after this many exact Newton iterations is abandoned and the step shortened

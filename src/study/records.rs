@@ -141,6 +141,11 @@ pub struct StateResult {
     /// Cycles the run took (at most `lesion2d.cycles`; 0 in records written before it was kept).
     #[serde(default)]
     pub cycles: u32,
+    /// The fraction of the starting flow at which the steady start converged: 1, or less
+    /// where no steady flow was found there and the run started from the steady flow at that
+    /// fraction (1 in records written before it was kept).
+    #[serde(default = "one")]
+    pub steady_start_fraction: f64,
 }
 
 /// Where a 2D run spent its time [s].
@@ -215,6 +220,10 @@ pub struct CaseRecord {
     pub probe_z_over_d: f64,
     /// Wall time [s] (both runs).
     pub wall_s: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// FNV-1a 64 of the inputs' JSON, as 16 hex digits: stable across runs and builds.

@@ -335,6 +335,7 @@ pub(super) fn run_state_steps(
         },
         steps_per_cycle,
         cycles: run.cycles,
+        steady_start_fraction: run.steady_reached,
     };
     Ok((cur, result, f.value))
 }

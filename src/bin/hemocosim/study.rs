@@ -140,6 +140,28 @@ pub fn run(args: Args) -> Result<()> {
             refined.join(", ")
         );
     }
+    let partial: Vec<String> = report
+        .records
+        .iter()
+        .flat_map(|r| {
+            [("rest", &r.rest), ("hyperaemia", &r.hyperaemia)]
+                .into_iter()
+                .filter(|(_, s)| s.steady_start_fraction < 1.0)
+                .map(move |(name, s)| {
+                    format!(
+                        "{} ({name}): {:.1} %",
+                        r.inputs.case.id(),
+                        100.0 * s.steady_start_fraction
+                    )
+                })
+        })
+        .collect();
+    if !partial.is_empty() {
+        println!(
+            "2D runs started from the steady flow at a fraction of the waveform's (no steady flow found at the full flow): {}",
+            partial.join(", ")
+        );
+    }
     println!(
         "time: total {:.1} s on {jobs} threads = 1D stage {:.1} s + 2D stage {:.1} s + outputs {:.1} s",
         t0.elapsed().as_secs_f64(),

@@ -23,6 +23,20 @@ pub const CONTINUATION_TOL: f64 = 1e-3;
 /// 20 factorisations, the same iterations, on the case there).
 pub const CONTINUATION_EXACT_UPDATE: f64 = 0.1;
 
+/// Where a steady continuation that stalled got to: the converged state at the largest flow
+/// fraction reached, and why the next step failed.
+#[derive(Debug)]
+pub struct PartialSteady {
+    /// The steady state at `reached × q`.
+    pub state: LesionState,
+    /// The solves so far.
+    pub stats: SolveStats,
+    /// The fraction of the requested flow that converged, in [0, 1).
+    pub reached: f64,
+    /// Why the continuation stopped ([`SolveError::ContinuationStalled`] or a linear failure).
+    pub error: SolveError,
+}
+
 impl LesionSolver {
     /// Steady solution at flow `q` [m³/s] and outlet pressure `p_out` [Pa], by Newton with
     /// continuation in the flow rate from Stokes flow (the step shrinks when Newton fails).
@@ -33,6 +47,20 @@ impl LesionSolver {
         p_out: f64,
         t: f64,
     ) -> Result<(LesionState, SolveStats), SolveError> {
+        self.solve_steady_or_partial(model, q, p_out, t)
+            .map_err(|p| p.error)
+    }
+
+    /// [`LesionSolver::solve_steady`], and when the continuation stalls, the steady state at the
+    /// largest flow it reached (the start of a pulsatile run where the steady flow at the
+    /// requested rate is not found: at a throat Reynolds number of ≈ 2 000 it may not exist).
+    pub fn solve_steady_or_partial(
+        &mut self,
+        model: &LesionModel,
+        q: f64,
+        p_out: f64,
+        t: f64,
+    ) -> Result<(LesionState, SolveStats), Box<PartialSteady>> {
         let mut state = model.zero_state(t);
         let mut total = SolveStats::default();
         let mut done = 0.0f64;
@@ -66,9 +94,19 @@ impl LesionSolver {
                 residual: f64::INFINITY,
             },
         };
+        let partial = |mut state: LesionState, total: SolveStats, done: f64, error| {
+            state.x_prev.copy_from_slice(&state.x);
+            Box::new(PartialSteady {
+                state,
+                stats: total,
+                reached: done,
+                error,
+            })
+        };
         while done < 1.0 {
             if total.continuation_steps >= self.newton.max_continuation {
-                return Err(stalled(done, &last_err));
+                let error = stalled(done, &last_err);
+                return Err(partial(state, total, done, error));
             }
             total.continuation_steps += 1;
             let target = (done + step).min(1.0);
@@ -123,7 +161,8 @@ impl LesionSolver {
                     state.x.copy_from_slice(&backup);
                     step *= 0.4;
                     if step < 1e-4 || linear {
-                        return Err(stalled(done, &last_err));
+                        let error = stalled(done, &last_err);
+                        return Err(partial(state, total, done, error));
                     }
                 }
             }
