@@ -13,7 +13,8 @@
 //! - [`record`]: MCAP recording of every channel of a run, and the reader replay builds on;
 //! - [`study`]: the seed's study (1D network → 2D lesion → indices; resumable job queue, one-way
 //!   and two-way) and its tables, figures and summary;
-//! - [`patient`]: patient-specific coronary trees: centerlines in, lesions graded (QCA-like);
+//! - [`patient`]: patient-specific coronary trees: centerlines in (vmtk `.vtp`, CSV), lesions
+//!   graded (QCA-like);
 //! - [`heart`]: lumped heart (time-varying elastance ventricle, valves) and its Windkessel load;
 //! - [`severity`]: what a stenosis severity number means (area or diameter reduction);
 //! - [`units`]: unit conversions at the edges (everything inside is SI);

@@ -40,7 +40,8 @@ impl Branch {
     }
 }
 
-/// A validated tree of branches (index 0 the root; parents before children).
+/// A validated tree of branches (index 0 the root; parents before children, siblings in label
+/// order).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Centerline {
     /// The branches.
@@ -230,18 +231,19 @@ impl Centerline {
         // breadth-first from the root: what is not reached hangs on a cycle
         let mut order: Vec<Branch> = Vec::with_capacity(branches.len());
         let mut rest = branches;
+        rest.sort_by_key(|b| b.id);
         let root = rest
             .iter()
             .position(|b| b.parent.is_none())
             .expect("one root");
-        order.push(rest.swap_remove(root));
+        order.push(rest.remove(root));
         let mut k = 0;
         while k < order.len() {
             let id = order[k].id;
             let mut i = 0;
             while i < rest.len() {
                 if rest[i].parent == Some(id) {
-                    order.push(rest.swap_remove(i));
+                    order.push(rest.remove(i));
                 } else {
                     i += 1;
                 }

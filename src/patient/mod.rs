@@ -1,5 +1,5 @@
-//! Patient-specific coronary trees: centerlines in ([`centerline`]: the CSV form), lesions
-//! graded the way QCA grades them ([`grading`]).
+//! Patient-specific coronary trees: centerlines in ([`centerline`]: the CSV form; [`vtp`]:
+//! vmtk's VTK XML PolyData), lesions graded the way QCA grades them ([`grading`]).
 //!
 //! Data flow: a centerline file → validated [`centerline::Centerline`] (branches with radius
 //! profiles, a tree) → [`grading::grade`] → the lesions with their %DS, %AS, MLD, reference
@@ -7,6 +7,7 @@
 
 pub mod centerline;
 pub mod grading;
+pub mod vtp;
 
 #[cfg(test)]
 mod tests;

@@ -1,0 +1,442 @@
+//! VMTK centerlines as VTK XML PolyData (`.vtp`), read into a [`Centerline`].
+//!
+//! Two stages. [`read_polydata`] reads the file as `vtkXMLPolyDataWriter` writes it — data
+//! arrays `ascii`, `binary` (inline base64) or `appended` (base64), uncompressed or
+//! `vtkZLibDataCompressor` blocks, `UInt32` or `UInt64` headers, little-endian — into points,
+//! polylines and named point and cell arrays. [`from_vmtk`] then builds the tree from the
+//! arrays `vmtkbranchextractor` adds: each cell is one tract of one centerline (`CenterlineIds`,
+//! `TractIds`), tracts of one `GroupIds` are one branch (the first centerline's tract stands for
+//! it), `Blanking` = 1 marks the bifurcation pieces between a branch and its children, and a
+//! branch's parent is the group two tracts before it on the same centerline. The radius is
+//! `MaximumInscribedSphereRadius`. Units: the file's, millimetres as vmtk writes them from a CT
+//! image in mm. The bifurcation pieces are not part of any branch.
+
+use std::collections::BTreeMap;
+use std::io::Read;
+
+use super::centerline::{Branch, Centerline, CenterlineError, Sample};
+use crate::units::MM_M;
+
+/// Why a `.vtp` file was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum VtpError {
+    /// Not XML, or not the PolyData layout.
+    #[error("{0}")]
+    Format(String),
+    /// A data array that cannot be read.
+    #[error("data array `{name}`: {reason}")]
+    Array {
+        /// The array's name.
+        name: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The tree the arrays describe is not one.
+    #[error(transparent)]
+    Tree(#[from] CenterlineError),
+}
+
+/// The content of a PolyData file.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PolyData {
+    /// Point coordinates.
+    pub points: Vec<[f64; 3]>,
+    /// Polylines, as point indices.
+    pub lines: Vec<Vec<usize>>,
+    /// Point data arrays by name (first component).
+    pub point_data: BTreeMap<String, Vec<f64>>,
+    /// Cell data arrays by name (first component), one value per line.
+    pub cell_data: BTreeMap<String, Vec<f64>>,
+}
+
+fn format_err(reason: impl Into<String>) -> VtpError {
+    VtpError::Format(reason.into())
+}
+
+/// Base64 decoded quantum by quantum, so that units encoded one after another (each with its
+/// padding, as VTK writes a compressed array's header and its blocks) read as one byte stream.
+struct Base64<'a> {
+    chars: std::str::Bytes<'a>,
+    pending: std::collections::VecDeque<u8>,
+}
+
+impl<'a> Base64<'a> {
+    fn new(text: &'a str) -> Self {
+        Base64 {
+            chars: text.bytes(),
+            pending: Default::default(),
+        }
+    }
+
+    fn value(c: u8) -> Option<u32> {
+        Some(match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'+' => 62,
+            b'/' => 63,
+            _ => return None,
+        } as u32)
+    }
+
+    fn take(&mut self, n: usize) -> Result<Vec<u8>, String> {
+        while self.pending.len() < n {
+            let mut quad = [0u8; 4];
+            for q in quad.iter_mut() {
+                *q = self
+                    .chars
+                    .find(|c| !c.is_ascii_whitespace())
+                    .ok_or("the base64 data end early")?;
+            }
+            let pad = quad.iter().rev().take_while(|c| **c == b'=').count();
+            let mut v = 0u32;
+            for &c in &quad[..4 - pad] {
+                v = (v << 6)
+                    | Self::value(c).ok_or_else(|| format!("`{}` is not base64", c as char))?;
+            }
+            v <<= 6 * pad as u32;
+            let bytes = [(v >> 16) as u8, (v >> 8) as u8, v as u8];
+            self.pending.extend(&bytes[..3 - pad]);
+        }
+        Ok(self.pending.drain(..n).collect())
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Layout {
+    header64: bool,
+    zlib: bool,
+}
+
+fn uint(bytes: &[u8], header64: bool) -> u64 {
+    if header64 {
+        u64::from_le_bytes(bytes.try_into().expect("8 bytes"))
+    } else {
+        u64::from(u32::from_le_bytes(bytes.try_into().expect("4 bytes")))
+    }
+}
+
+/// The raw bytes of one binary array from its base64 text.
+fn binary_bytes(text: &str, layout: Layout) -> Result<Vec<u8>, String> {
+    let mut b = Base64::new(text);
+    let hs = if layout.header64 { 8 } else { 4 };
+    if !layout.zlib {
+        let n = uint(&b.take(hs)?, layout.header64) as usize;
+        return b.take(n);
+    }
+    let head = b.take(3 * hs)?;
+    let blocks = uint(&head[..hs], layout.header64) as usize;
+    let block = uint(&head[hs..2 * hs], layout.header64) as usize;
+    let last = uint(&head[2 * hs..], layout.header64) as usize;
+    let sizes = b.take(blocks * hs)?;
+    let mut out = Vec::with_capacity(blocks * block);
+    for k in 0..blocks {
+        let size = uint(&sizes[k * hs..(k + 1) * hs], layout.header64) as usize;
+        let compressed = b.take(size)?;
+        let expect = if k + 1 == blocks && last > 0 {
+            last
+        } else {
+            block
+        };
+        let mut d = flate2::read::ZlibDecoder::new(&compressed[..]);
+        let start = out.len();
+        d.read_to_end(&mut out)
+            .map_err(|e| format!("zlib block {k}: {e}"))?;
+        if out.len() - start != expect {
+            return Err(format!(
+                "zlib block {k} holds {} bytes, its header says {expect}",
+                out.len() - start
+            ));
+        }
+    }
+    Ok(out)
+}
+
+fn decode_values(bytes: &[u8], ty: &str) -> Result<Vec<f64>, String> {
+    macro_rules! each {
+        ($t:ty) => {
+            bytes
+                .chunks_exact(std::mem::size_of::<$t>())
+                .map(|c| <$t>::from_le_bytes(c.try_into().expect("sized")) as f64)
+                .collect()
+        };
+    }
+    Ok(match ty {
+        "Float32" => each!(f32),
+        "Float64" => each!(f64),
+        "Int8" => each!(i8),
+        "UInt8" => each!(u8),
+        "Int16" => each!(i16),
+        "UInt16" => each!(u16),
+        "Int32" => each!(i32),
+        "UInt32" => each!(u32),
+        "Int64" => each!(i64),
+        "UInt64" => each!(u64),
+        other => return Err(format!("type `{other}` is not supported")),
+    })
+}
+
+/// Reads a `.vtp` file's text (see the module docs for the layouts read).
+pub fn read_polydata(text: &str) -> Result<PolyData, VtpError> {
+    let doc = roxmltree::Document::parse(text).map_err(|e| format_err(format!("not XML: {e}")))?;
+    let root = doc.root_element();
+    if root.tag_name().name() != "VTKFile" || root.attribute("type") != Some("PolyData") {
+        return Err(format_err(
+            "not a VTK PolyData file (<VTKFile type=\"PolyData\">)",
+        ));
+    }
+    if root.attribute("byte_order").unwrap_or("LittleEndian") != "LittleEndian" {
+        return Err(format_err("big-endian data are not supported"));
+    }
+    let layout = Layout {
+        header64: root.attribute("header_type") == Some("UInt64"),
+        zlib: match root.attribute("compressor") {
+            None => false,
+            Some("vtkZLibDataCompressor") => true,
+            Some(other) => {
+                return Err(format_err(format!(
+                    "compressor `{other}` is not supported (vtkZLibDataCompressor or none)"
+                )))
+            }
+        },
+    };
+    let appended = root
+        .children()
+        .find(|n| n.has_tag_name("AppendedData"))
+        .map(|n| -> Result<&str, VtpError> {
+            if n.attribute("encoding") != Some("base64") {
+                return Err(format_err(
+                    "raw appended data are not supported: write the file with base64 encoding (vtkXMLWriter's default)",
+                ));
+            }
+            let t = n.text().unwrap_or("");
+            let start = t.find('_').ok_or_else(|| format_err("appended data without the `_` marker"))?;
+            Ok(&t[start + 1..])
+        })
+        .transpose()?;
+    let piece = root
+        .descendants()
+        .find(|n| n.has_tag_name("Piece"))
+        .ok_or_else(|| format_err("no <Piece> in <PolyData>"))?;
+    if root
+        .descendants()
+        .filter(|n| n.has_tag_name("Piece"))
+        .count()
+        > 1
+    {
+        return Err(format_err("more than one <Piece>: merge the pieces first"));
+    }
+    let read = |node: roxmltree::Node| -> Result<(String, usize, Vec<f64>), VtpError> {
+        let name = node.attribute("Name").unwrap_or("").to_owned();
+        let err = |reason: String| VtpError::Array {
+            name: name.clone(),
+            reason,
+        };
+        let ty = node
+            .attribute("type")
+            .ok_or_else(|| err("no `type`".into()))?;
+        let comps: usize = node
+            .attribute("NumberOfComponents")
+            .unwrap_or("1")
+            .parse()
+            .map_err(|_| err("NumberOfComponents is not a number".into()))?;
+        let values = match node.attribute("format").unwrap_or("ascii") {
+            "ascii" => node
+                .text()
+                .unwrap_or("")
+                .split_whitespace()
+                .map(|v| {
+                    v.parse::<f64>()
+                        .map_err(|_| err(format!("`{v}` is not a number")))
+                })
+                .collect::<Result<Vec<_>, _>>()?,
+            "binary" => decode_values(
+                &binary_bytes(node.text().unwrap_or(""), layout).map_err(err)?,
+                ty,
+            )
+            .map_err(err)?,
+            "appended" => {
+                let data = appended
+                    .ok_or_else(|| err("format `appended` without <AppendedData>".into()))?;
+                let offset: usize = node
+                    .attribute("offset")
+                    .and_then(|o| o.trim().parse().ok())
+                    .ok_or_else(|| err("no `offset`".into()))?;
+                let tail = data
+                    .get(offset..)
+                    .ok_or_else(|| err(format!("offset {offset} is past the data")))?;
+                decode_values(&binary_bytes(tail, layout).map_err(err)?, ty).map_err(err)?
+            }
+            other => return Err(err(format!("format `{other}` is not supported"))),
+        };
+        Ok((name, comps, values))
+    };
+    let arrays = |tag: &str| -> Result<Vec<(String, usize, Vec<f64>)>, VtpError> {
+        match piece.children().find(|n| n.has_tag_name(tag)) {
+            None => Ok(Vec::new()),
+            Some(n) => n
+                .children()
+                .filter(|c| c.has_tag_name("DataArray"))
+                .map(read)
+                .collect(),
+        }
+    };
+    let count = |attr: &str| -> Result<usize, VtpError> {
+        piece
+            .attribute(attr)
+            .unwrap_or("0")
+            .trim()
+            .parse()
+            .map_err(|_| format_err(format!("<Piece> {attr} is not a number")))
+    };
+    let (n_points, n_lines) = (count("NumberOfPoints")?, count("NumberOfLines")?);
+    let mut out = PolyData::default();
+    let pts = arrays("Points")?;
+    let (_, comps, xyz) = pts.first().ok_or_else(|| format_err("no <Points> array"))?;
+    if *comps != 3 || xyz.len() != 3 * n_points {
+        return Err(format_err(format!(
+            "<Points> holds {} values in {comps} components, NumberOfPoints is {n_points}",
+            xyz.len()
+        )));
+    }
+    out.points = xyz.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    let lines = arrays("Lines")?;
+    let find = |name: &str| lines.iter().find(|a| a.0 == name).map(|a| &a.2);
+    let (Some(conn), Some(offsets)) = (find("connectivity"), find("offsets")) else {
+        return Err(format_err(
+            "<Lines> needs the `connectivity` and `offsets` arrays",
+        ));
+    };
+    if offsets.len() != n_lines {
+        return Err(format_err(format!(
+            "{} line offsets, NumberOfLines is {n_lines}",
+            offsets.len()
+        )));
+    }
+    let mut start = 0usize;
+    for &end in offsets {
+        let end = end as usize;
+        let ids = conn
+            .get(start..end)
+            .ok_or_else(|| format_err("a line's offsets run past its connectivity"))?;
+        if let Some(bad) = ids.iter().find(|&&i| i < 0.0 || i as usize >= n_points) {
+            return Err(format_err(format!(
+                "a line names point {bad}, the file has {n_points}"
+            )));
+        }
+        out.lines.push(ids.iter().map(|&i| i as usize).collect());
+        start = end;
+    }
+    for (tag, n, map) in [
+        ("PointData", n_points, &mut out.point_data),
+        ("CellData", n_lines, &mut out.cell_data),
+    ] {
+        for (name, comps, v) in arrays(tag)? {
+            if v.len() != comps * n {
+                return Err(VtpError::Array {
+                    name,
+                    reason: format!(
+                        "holds {} values for {n} {}",
+                        v.len(),
+                        if tag == "PointData" {
+                            "points"
+                        } else {
+                            "cells"
+                        }
+                    ),
+                });
+            }
+            map.insert(name, v.iter().step_by(comps).copied().collect());
+        }
+    }
+    Ok(out)
+}
+
+/// The tree of a `vmtkbranchextractor` output (see the module docs), lengths in millimetres.
+pub fn from_vmtk(p: &PolyData) -> Result<Centerline, VtpError> {
+    let radius = p
+        .point_data
+        .get("MaximumInscribedSphereRadius")
+        .ok_or_else(|| {
+            format_err(
+                "no point array `MaximumInscribedSphereRadius`: the centerline has no radius",
+            )
+        })?;
+    let cell = |name: &str| {
+        p.cell_data.get(name).ok_or_else(|| {
+            format_err(format!(
+                "no cell array `{name}`: split the centerlines with vmtkbranchextractor first"
+            ))
+        })
+    };
+    let (cl, tract, group) = (cell("CenterlineIds")?, cell("TractIds")?, cell("GroupIds")?);
+    let blank = p.cell_data.get("Blanking");
+    let is_blank = |k: usize| blank.is_some_and(|b| b[k] != 0.0);
+    // the cell standing for each group: the first centerline's
+    let mut rep: BTreeMap<i64, usize> = BTreeMap::new();
+    for k in 0..p.lines.len() {
+        if is_blank(k) {
+            continue;
+        }
+        let g = group[k] as i64;
+        let e = rep.entry(g).or_insert(k);
+        if cl[k] < cl[*e] {
+            *e = k;
+        }
+    }
+    let cell_at = |c: f64, t: f64| (0..p.lines.len()).find(|&k| cl[k] == c && tract[k] == t);
+    let mut branches = Vec::new();
+    for (&g, &k) in &rep {
+        let label =
+            u32::try_from(g).map_err(|_| format_err(format!("GroupIds {g} is negative")))?;
+        // the parent: the group two tracts back (past the bifurcation piece), or one back when
+        // the file has no bifurcation pieces
+        let parent = if tract[k] <= 0.0 {
+            None
+        } else {
+            let back = cell_at(cl[k], tract[k] - 1.0).ok_or_else(|| {
+                format_err(format!(
+                    "group {g}: centerline {} has no tract {}",
+                    cl[k],
+                    tract[k] - 1.0
+                ))
+            })?;
+            let up = if is_blank(back) {
+                cell_at(cl[k], tract[k] - 2.0).ok_or_else(|| {
+                    format_err(format!(
+                        "group {g}: no branch before the bifurcation on centerline {}",
+                        cl[k]
+                    ))
+                })?
+            } else {
+                back
+            };
+            Some(u32::try_from(group[up] as i64).map_err(|_| format_err("negative GroupIds"))?)
+        };
+        let ids = &p.lines[k];
+        let mut s = 0.0;
+        let mut samples = Vec::with_capacity(ids.len());
+        for (j, &i) in ids.iter().enumerate() {
+            if j > 0 {
+                let (a, b) = (p.points[ids[j - 1]], p.points[i]);
+                s += ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+            }
+            samples.push(Sample {
+                s: s * MM_M,
+                x: p.points[i].map(|c| c * MM_M),
+                r: radius[i] * MM_M,
+            });
+        }
+        branches.push(Branch {
+            id: label,
+            parent,
+            samples,
+        });
+    }
+    Ok(Centerline::new(branches)?)
+}
+
+/// Reads a vmtk centerline file (`read_polydata`, then `from_vmtk`).
+pub fn parse_vtp(text: &str) -> Result<Centerline, VtpError> {
+    from_vmtk(&read_polydata(text)?)
+}

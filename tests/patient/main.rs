@@ -1,0 +1,179 @@
+//! Patient-specific trees through real files: centerlines written by VTK itself
+//! (`tests/python/write_centerlines.py`, the `vtk` package's `vtkXMLPolyDataWriter`, laid out as
+//! vmtk's `vmtkbranchextractor` writes them) read back, their tree rebuilt and their lesion
+//! graded against the one built (the analytic answer: a cosine lesion of known %DS and length).
+//!
+//! `cargo test --test patient`; the files need `HEMOCOSIM_PYTHON` (set by `tools/test`), and the
+//! tests that write them are skipped without it.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use hemocosim::patient::grading::{grade, GradingOptions};
+use hemocosim::patient::vtp::{parse_vtp, read_polydata, VtpError};
+use hemocosim::units::MM_M;
+
+/// Writes the test tree to `out` with the writer script and `args`.
+fn write(python: &str, out: &Path, args: &[&str]) {
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/python/write_centerlines.py"
+    );
+    let o = Command::new(python)
+        .arg(script)
+        .arg(out)
+        .args(args)
+        .output()
+        .expect("run the centerline writer");
+    assert!(
+        o.status.success(),
+        "writer failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// vmtk's layout (appended base64, zlib blocks, UInt32 headers), inline binary with UInt64
+/// headers and no compression, and ASCII: the same tree each time — three branches (the root,
+/// the LAD and the diagonal; the bifurcation pieces left out), lengths 20, 50 and 30 mm — and
+/// one lesion on the LAD found as built, 50 % DS and 10 mm: within 2 % DS and 1 mm, 20 mm into
+/// the branch.
+#[test]
+fn vtk_centerlines_round_trip_to_the_lesion_built() {
+    let Some(python) = common::python("the VTK centerline round trip") else {
+        return;
+    };
+    let dir = common::tmp_dir("round_trip");
+    let layouts: [(&str, &[&str]); 3] = [
+        ("vmtk", &[]),
+        (
+            "binary",
+            &["--mode", "binary", "--header", "UInt64", "--no-compression"],
+        ),
+        ("ascii", &["--mode", "ascii"]),
+    ];
+    let mut first = None;
+    for (name, args) in layouts {
+        let path = dir.join(format!("{name}.vtp"));
+        write(&python, &path, args);
+        let text = std::fs::read_to_string(&path).unwrap();
+        if name == "vmtk" {
+            assert!(text.contains("vtkZLibDataCompressor") && text.contains("encoding=\"base64\""));
+        }
+        let c = parse_vtp(&text).unwrap();
+        let ids: Vec<(u32, Option<u32>)> = c.branches.iter().map(|b| (b.id, b.parent)).collect();
+        assert_eq!(ids, vec![(0, None), (2, Some(0)), (3, Some(0))], "{name}");
+        let lengths: Vec<f64> = c.branches.iter().map(|b| b.length() / MM_M).collect();
+        for (l, want) in lengths.iter().zip([20.0, 50.0, 30.0]) {
+            assert!((l - want).abs() < 1e-6, "{name}: {lengths:?}");
+        }
+        let lesions = grade(&c, &GradingOptions::default());
+        assert_eq!(lesions.len(), 1, "{name}: {lesions:?}");
+        let l = lesions[0];
+        eprintln!(
+            "{name}: lesion on branch {} at {:.2} mm: {:.2} % DS, {:.2} % AS, {:.2} mm long, MLD {:.3} mm, RD {:.3} mm",
+            l.branch,
+            l.s_mld / MM_M,
+            100.0 * l.ds,
+            100.0 * l.area_stenosis,
+            l.length() / MM_M,
+            l.mld / MM_M,
+            l.reference_diameter / MM_M
+        );
+        assert_eq!(l.branch, 2);
+        assert!((l.ds - 0.5).abs() < 0.02, "{name}: {}", l.ds);
+        assert!(
+            (l.length() / MM_M - 10.0).abs() < 1.0,
+            "{name}: {}",
+            l.length() / MM_M
+        );
+        assert!(
+            (l.s_mld / MM_M - 20.0).abs() < 0.25,
+            "{name}: {}",
+            l.s_mld / MM_M
+        );
+        // every layout gives the same tree to the file's precision
+        match &first {
+            None => first = Some(c),
+            Some(f) => assert_eq!(f, &c, "{name}"),
+        }
+    }
+}
+
+/// A 70 % DS, 15 mm lesion written the vmtk way is graded as built too.
+#[test]
+fn a_severe_lesion_is_graded_as_built() {
+    let Some(python) = common::python("the VTK centerline round trip") else {
+        return;
+    };
+    let path = common::tmp_dir("severe").join("tree.vtp");
+    write(&python, &path, &["--ds", "0.7", "--length", "15"]);
+    let c = parse_vtp(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let l = grade(&c, &GradingOptions::default());
+    assert_eq!(l.len(), 1, "{l:?}");
+    eprintln!(
+        "severe: {:.2} % DS, {:.2} mm",
+        100.0 * l[0].ds,
+        l[0].length() / MM_M
+    );
+    assert!((l[0].ds - 0.7).abs() < 0.02 && (l[0].length() / MM_M - 15.0).abs() < 1.0);
+}
+
+/// Bad files: each one error naming what is missing or broken.
+#[test]
+fn bad_vtp_files_are_refused() {
+    let poly = |body: &str| {
+        format!(
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" byte_order=\"LittleEndian\"><PolyData><Piece NumberOfPoints=\"2\" NumberOfLines=\"1\">{body}</Piece></PolyData></VTKFile>"
+        )
+    };
+    let points = "<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">0 0 0 0 0 1</DataArray></Points>";
+    let lines = "<Lines><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">0 1</DataArray><DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">2</DataArray></Lines>";
+    let cells = "<CellData><DataArray type=\"Int32\" Name=\"CenterlineIds\" format=\"ascii\">0</DataArray><DataArray type=\"Int32\" Name=\"TractIds\" format=\"ascii\">0</DataArray><DataArray type=\"Int32\" Name=\"GroupIds\" format=\"ascii\">0</DataArray></CellData>";
+    let radius = |r: &str| {
+        format!("<PointData><DataArray type=\"Float64\" Name=\"MaximumInscribedSphereRadius\" format=\"ascii\">{r}</DataArray></PointData>")
+    };
+    // a good one, to know the failures below are each due to their one change
+    let good = poly(&format!("{}{cells}{points}{lines}", radius("1.0 0.9")));
+    let c = parse_vtp(&good).unwrap();
+    assert_eq!(c.branches.len(), 1);
+    let msg = |t: &str| parse_vtp(t).unwrap_err().to_string();
+    // a branch without radius
+    let m = msg(&poly(&format!("{cells}{points}{lines}")));
+    assert!(m.contains("MaximumInscribedSphereRadius"), "{m}");
+    // a negative radius
+    let m = msg(&poly(&format!(
+        "{}{cells}{points}{lines}",
+        radius("1.0 -0.9")
+    )));
+    assert!(m.contains("radius must be > 0"), "{m}");
+    // a radius array of the wrong length
+    let m = msg(&poly(&format!("{}{cells}{points}{lines}", radius("1.0"))));
+    assert!(m.contains("holds 1 values for 2 points"), "{m}");
+    // centerlines not split into branches
+    let m = msg(&poly(&format!("{}{points}{lines}", radius("1.0 0.9"))));
+    assert!(m.contains("vmtkbranchextractor"), "{m}");
+    // a line naming a point that is not there
+    let m = msg(&poly(&format!(
+        "{}{cells}{points}{}",
+        radius("1.0 0.9"),
+        lines.replace(">0 1<", ">0 5<")
+    )));
+    assert!(m.contains("names point 5"), "{m}");
+    // not PolyData, not XML
+    assert!(
+        msg(&good.replace("PolyData\" byte", "UnstructuredGrid\" byte"))
+            .contains("not a VTK PolyData file")
+    );
+    assert!(matches!(
+        read_polydata("<VTKFile"),
+        Err(VtpError::Format(_))
+    ));
+    // truncated binary data
+    let m = msg(&poly(&format!(
+        "<PointData><DataArray type=\"Float64\" Name=\"MaximumInscribedSphereRadius\" format=\"binary\">EAAAAAAAAAAAAPA/</DataArray></PointData>{cells}{points}{lines}"
+    )));
+    assert!(m.contains("end early"), "{m}");
+}

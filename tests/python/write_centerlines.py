@@ -1,0 +1,117 @@
+"""Writes a coronary-like centerline tree as vmtk writes one after vmtkbranchextractor: a VTK XML
+PolyData file (vtkXMLPolyDataWriter) with one polyline per (centerline, tract), the point array
+MaximumInscribedSphereRadius and the cell arrays CenterlineIds, TractIds, GroupIds and Blanking
+(1 on the bifurcation pieces).
+
+The tree (millimetres): a root branch along z, 20 mm, radius 2.0 -> 1.8; a 3 mm bifurcation
+piece; the LAD, 50 mm, radius 1.6 -> 1.2, with a cosine lesion of DS (default 0.5) and LENGTH
+(default 10 mm) centred 20 mm into it; a diagonal, 30 mm, radius 1.1 -> 0.9. Samples every
+0.2 mm.
+
+usage: write_centerlines.py OUT.vtp [--mode appended|binary|ascii] [--header UInt32|UInt64]
+       [--no-compression] [--ds 0.5] [--length 10]
+"""
+
+import argparse
+import math
+
+from vtkmodules.vtkCommonCore import vtkDoubleArray, vtkIntArray, vtkPoints
+from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkPolyData, vtkPolyLine
+from vtkmodules.vtkIOXML import vtkXMLPolyDataWriter
+
+
+def polyline(start, direction, length, r0, r1, lesion=None, step=0.2):
+    """Samples (x, y, z, r) from `start` along the unit `direction`."""
+    n = max(2, round(length / step))
+    out = []
+    for k in range(n + 1):
+        s = length * k / n
+        r = r0 + (r1 - r0) * s / length
+        if lesion is not None:
+            c, l, ds = lesion
+            if abs(s - c) <= l / 2:
+                r *= 1 - ds * 0.5 * (1 + math.cos(2 * math.pi * (s - c) / l))
+        out.append(tuple(start[i] + s * direction[i] for i in range(3)) + (r,))
+    return out
+
+
+def unit(v):
+    n = math.sqrt(sum(c * c for c in v))
+    return tuple(c / n for c in v)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("out")
+    ap.add_argument("--mode", default="appended", choices=["appended", "binary", "ascii"])
+    ap.add_argument("--header", default="UInt32", choices=["UInt32", "UInt64"])
+    ap.add_argument("--no-compression", action="store_true")
+    ap.add_argument("--ds", type=float, default=0.5)
+    ap.add_argument("--length", type=float, default=10.0)
+    a = ap.parse_args()
+
+    root = polyline((0, 0, 0), (0, 0, 1), 20.0, 2.0, 1.8)
+    bif_end_lad = (0.0, 1.0, 23.0)
+    bif_end_diag = (0.0, -1.0, 23.0)
+    bif_lad = polyline(root[-1][:3], unit(bif_end_lad), 3.0 * 1.0541, 1.8, 1.6)
+    bif_diag = polyline(root[-1][:3], unit((0.0, -1.0, 3.0)), 3.0 * 1.0541, 1.8, 1.1)
+    lad_dir = unit((0.0, 0.3, 1.0))
+    diag_dir = unit((0.0, -1.0, 1.0))
+    lad = polyline(bif_lad[-1][:3], lad_dir, 50.0, 1.6, 1.2, lesion=(20.0, a.length, a.ds))
+    diag = polyline(bif_diag[-1][:3], diag_dir, 30.0, 1.1, 0.9)
+    del bif_end_lad, bif_end_diag
+
+    # (centerline, tract, group, blanking, samples)
+    cells = [
+        (0, 0, 0, 0, root),
+        (0, 1, 1, 1, bif_lad),
+        (0, 2, 2, 0, lad),
+        (1, 0, 0, 0, root),
+        (1, 1, 1, 1, bif_diag),
+        (1, 2, 3, 0, diag),
+    ]
+    points = vtkPoints()
+    points.SetDataTypeToDouble()
+    radius = vtkDoubleArray()
+    radius.SetName("MaximumInscribedSphereRadius")
+    lines = vtkCellArray()
+    arrays = {name: vtkIntArray() for name in ["CenterlineIds", "TractIds", "GroupIds", "Blanking"]}
+    for name, arr in arrays.items():
+        arr.SetName(name)
+    for cl, tract, group, blank, samples in cells:
+        line = vtkPolyLine()
+        ids = line.GetPointIds()
+        ids.SetNumberOfIds(len(samples))
+        for k, (x, y, z, r) in enumerate(samples):
+            ids.SetId(k, points.InsertNextPoint(x, y, z))
+            radius.InsertNextValue(r)
+        lines.InsertNextCell(line)
+        for name, v in zip(["CenterlineIds", "TractIds", "GroupIds", "Blanking"], [cl, tract, group, blank]):
+            arrays[name].InsertNextValue(v)
+    poly = vtkPolyData()
+    poly.SetPoints(points)
+    poly.SetLines(lines)
+    poly.GetPointData().AddArray(radius)
+    for arr in arrays.values():
+        poly.GetCellData().AddArray(arr)
+
+    w = vtkXMLPolyDataWriter()
+    w.SetFileName(a.out)
+    w.SetInputData(poly)
+    {"appended": w.SetDataModeToAppended, "binary": w.SetDataModeToBinary, "ascii": w.SetDataModeToAscii}[a.mode]()
+    if a.mode == "appended":
+        w.EncodeAppendedDataOn()
+    if a.header == "UInt64":
+        w.SetHeaderTypeToUInt64()
+    else:
+        w.SetHeaderTypeToUInt32()
+    if a.no_compression:
+        w.SetCompressorTypeToNone()
+    else:
+        w.SetCompressorTypeToZLib()
+    if w.Write() != 1:
+        raise SystemExit("vtkXMLPolyDataWriter failed")
+
+
+if __name__ == "__main__":
+    main()
