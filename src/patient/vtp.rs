@@ -7,7 +7,9 @@
 //! arrays `vmtkbranchextractor` adds: each cell is one tract of one centerline (`CenterlineIds`,
 //! `TractIds`), tracts of one `GroupIds` are one branch (the first centerline's tract stands for
 //! it), `Blanking` = 1 marks the bifurcation pieces between a branch and its children, and a
-//! branch's parent is the group two tracts before it on the same centerline. The radius is
+//! branch's parent is the group two tracts before it on the same centerline; without
+//! `GroupIds`, the paths `vmtkcenterlines` writes are split where they part
+//! ([`split_paths`]). The radius is
 //! `MaximumInscribedSphereRadius`. Units: the file's, millimetres as vmtk writes them from a CT
 //! image in mm. The bifurcation pieces are not part of any branch.
 
@@ -362,12 +364,13 @@ pub fn from_vmtk(p: &PolyData) -> Result<Centerline, VtpError> {
                 "no point array `MaximumInscribedSphereRadius`: the centerline has no radius",
             )
         })?;
+    if !p.cell_data.contains_key("GroupIds") {
+        return split_paths(p, radius);
+    }
     let cell = |name: &str| {
-        p.cell_data.get(name).ok_or_else(|| {
-            format_err(format!(
-                "no cell array `{name}`: split the centerlines with vmtkbranchextractor first"
-            ))
-        })
+        p.cell_data
+            .get(name)
+            .ok_or_else(|| format_err(format!("no cell array `{name}` beside `GroupIds`")))
     };
     let (cl, tract, group) = (cell("CenterlineIds")?, cell("TractIds")?, cell("GroupIds")?);
     let blank = p.cell_data.get("Blanking");
@@ -432,6 +435,136 @@ pub fn from_vmtk(p: &PolyData) -> Result<Centerline, VtpError> {
             parent,
             samples,
         });
+    }
+    Ok(Centerline::new(branches)?)
+}
+
+fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// Distance from `x` to the polyline through `pts`.
+fn to_polyline(x: [f64; 3], pts: &[[f64; 3]]) -> f64 {
+    pts.windows(2).fold(f64::INFINITY, |m, w| {
+        let d: Vec<f64> = (0..3).map(|i| w[1][i] - w[0][i]).collect();
+        let len2 = d.iter().map(|c| c * c).sum::<f64>();
+        let t = if len2 > 0.0 {
+            ((0..3).map(|i| (x[i] - w[0][i]) * d[i]).sum::<f64>() / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let q = [w[0][0] + t * d[0], w[0][1] + t * d[1], w[0][2] + t * d[2]];
+        m.min(distance(x, q))
+    })
+}
+
+/// Centerlines `vmtkcenterlines` wrote, not split into branches: each cell a whole path from
+/// the common inlet to one outlet. Two paths share their way while each point of one lies
+/// within half the local radius of the other; the shared stretch of a set of paths is a branch,
+/// and the paths that go on together past it form each child ([`from_vmtk`]'s branch labels are
+/// then 0, 1, … depth first). Where a path leaves the others inside a bifurcation depends on
+/// that half-radius rule: the parent takes the first part of each bifurcation.
+fn split_paths(p: &PolyData, radius: &[f64]) -> Result<Centerline, VtpError> {
+    let paths: Vec<Vec<[f64; 4]>> = p
+        .lines
+        .iter()
+        .map(|ids| {
+            let mut s = 0.0;
+            ids.iter()
+                .enumerate()
+                .map(|(j, &i)| {
+                    if j > 0 {
+                        s += distance(p.points[ids[j - 1]], p.points[i]);
+                    }
+                    let x = p.points[i];
+                    [x[0], x[1], x[2], s]
+                })
+                .collect()
+        })
+        .collect();
+    let radii: Vec<Vec<f64>> = p
+        .lines
+        .iter()
+        .map(|ids| ids.iter().map(|&i| radius[i]).collect())
+        .collect();
+    if paths.iter().any(|q| q.len() < 2) {
+        return Err(format_err("a centerline has fewer than two points"));
+    }
+    let xyz = |q: &[[f64; 4]]| q.iter().map(|v| [v[0], v[1], v[2]]).collect::<Vec<_>>();
+    let shapes: Vec<Vec<[f64; 3]>> = paths.iter().map(|q| xyz(q)).collect();
+    for (k, q) in shapes.iter().enumerate().skip(1) {
+        if distance(q[0], shapes[0][0]) > 0.5 * radii[0][0] {
+            return Err(format_err(format!(
+                "centerline {k} does not start at centerline 0's inlet: the paths must share one inlet"
+            )));
+        }
+    }
+    // shared[a][b]: the arc length along a at which a leaves b
+    let n = paths.len();
+    let mut shared = vec![vec![f64::INFINITY; n]; n];
+    for a in 0..n {
+        for b in 0..n {
+            if a != b {
+                let leave = (0..paths[a].len())
+                    .find(|&i| to_polyline(shapes[a][i], &shapes[b]) > 0.5 * radii[a][i]);
+                shared[a][b] = leave.map_or(f64::INFINITY, |i| paths[a][i][3]);
+            }
+        }
+    }
+    let mut branches = Vec::new();
+    // (the paths, the arc length along the first where the branch starts, its parent)
+    let mut todo: Vec<(Vec<usize>, f64, Option<u32>)> = vec![((0..n).collect(), 0.0, None)];
+    while let Some((set, from, parent)) = todo.pop() {
+        let a = set[0];
+        let end = set[1..]
+            .iter()
+            .map(|&b| shared[a][b])
+            .fold(f64::INFINITY, f64::min);
+        let id = branches.len() as u32;
+        let samples: Vec<Sample> = paths[a]
+            .iter()
+            .zip(&radii[a])
+            .filter(|(q, _)| q[3] >= from && q[3] <= end)
+            .map(|(q, &r)| Sample {
+                s: (q[3] - from) * MM_M,
+                x: [q[0] * MM_M, q[1] * MM_M, q[2] * MM_M],
+                r: r * MM_M,
+            })
+            .collect();
+        branches.push(Branch {
+            id,
+            parent,
+            samples,
+        });
+        if set.len() == 1 {
+            continue;
+        }
+        // the children: the paths that still go together past `end`
+        let mut left = set.clone();
+        let mut groups = Vec::new();
+        while let Some(first) = left.first().copied() {
+            let (group, rest): (Vec<usize>, Vec<usize>) = left
+                .iter()
+                .partition(|&&b| b == first || shared[first][b] > end + 1e-9);
+            groups.push(group);
+            left = rest;
+        }
+        for g in groups.into_iter().rev() {
+            // where this child starts along its own first path: its point nearest the split
+            let split = paths[a]
+                .iter()
+                .find(|q| q[3] >= end)
+                .map_or(shapes[a][shapes[a].len() - 1], |q| [q[0], q[1], q[2]]);
+            let b = g[0];
+            let start = paths[b]
+                .iter()
+                .min_by(|x, y| {
+                    distance([x[0], x[1], x[2]], split)
+                        .total_cmp(&distance([y[0], y[1], y[2]], split))
+                })
+                .map_or(0.0, |q| q[3]);
+            todo.push((g, start, Some(id)));
+        }
     }
     Ok(Centerline::new(branches)?)
 }

@@ -121,6 +121,43 @@ fn a_severe_lesion_is_graded_as_built() {
     assert!((l[0].ds - 0.7).abs() < 0.02 && (l[0].length() / MM_M - 15.0).abs() < 1.0);
 }
 
+/// The same tree as `vmtkcenterlines` writes it, whole paths not yet split into branches: the
+/// importer splits them where they part (half a radius apart), giving the root and two
+/// children; the lesion is found as built (within 2 % DS and 1 mm), on the LAD, 20 mm past the
+/// bifurcation plus the part of the bifurcation the split leaves to the child.
+#[test]
+fn unsplit_centerlines_are_split_where_they_part() {
+    let Some(python) = common::python("the VTK centerline round trip") else {
+        return;
+    };
+    let path = common::tmp_dir("raw").join("tree.vtp");
+    write(&python, &path, &["--raw"]);
+    let c = parse_vtp(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let ids: Vec<(u32, Option<u32>)> = c.branches.iter().map(|b| (b.id, b.parent)).collect();
+    assert_eq!(ids, vec![(0, None), (1, Some(0)), (2, Some(0))]);
+    let lengths: Vec<f64> = c.branches.iter().map(|b| b.length() / MM_M).collect();
+    eprintln!("raw: branch lengths {lengths:.2?} mm (built 20 + 3.2 bifurcation, 50, 30)");
+    // the root: 20 mm and the first part of the bifurcation
+    assert!(lengths[0] > 20.0 && lengths[0] < 23.2, "{lengths:?}");
+    let l = grade(&c, &GradingOptions::default());
+    assert_eq!(l.len(), 1, "{l:?}");
+    let lad = c.branch(l[0].branch).unwrap();
+    eprintln!(
+        "raw: {:.2} % DS, {:.2} mm, at {:.2} mm on branch {} ({:.2} mm long)",
+        100.0 * l[0].ds,
+        l[0].length() / MM_M,
+        l[0].s_mld / MM_M,
+        l[0].branch,
+        lad.length() / MM_M
+    );
+    assert_eq!(lad.parent, Some(0));
+    assert!(lad.length() / MM_M > 50.0 && lad.length() / MM_M < 53.2);
+    assert!((l[0].ds - 0.5).abs() < 0.02 && (l[0].length() / MM_M - 10.0).abs() < 1.0);
+    // 20 mm into the LAD, which starts up to the 3.2 mm bifurcation piece earlier here
+    let past = l[0].s_mld / MM_M - (lad.length() / MM_M - 50.0);
+    assert!((past - 20.0).abs() < 0.25, "{past}");
+}
+
 /// Bad files: each one error naming what is missing or broken.
 #[test]
 fn bad_vtp_files_are_refused() {
@@ -152,9 +189,13 @@ fn bad_vtp_files_are_refused() {
     // a radius array of the wrong length
     let m = msg(&poly(&format!("{}{cells}{points}{lines}", radius("1.0"))));
     assert!(m.contains("holds 1 values for 2 points"), "{m}");
-    // centerlines not split into branches
-    let m = msg(&poly(&format!("{}{points}{lines}", radius("1.0 0.9"))));
-    assert!(m.contains("vmtkbranchextractor"), "{m}");
+    // group ids without the tract ids
+    let m = msg(&poly(&format!(
+        "{}{}{points}{lines}",
+        radius("1.0 0.9"),
+        cells.replace("Name=\"TractIds\"", "Name=\"Other\"")
+    )));
+    assert!(m.contains("no cell array `TractIds`"), "{m}");
     // a line naming a point that is not there
     let m = msg(&poly(&format!(
         "{}{cells}{points}{}",

@@ -8,8 +8,11 @@ piece; the LAD, 50 mm, radius 1.6 -> 1.2, with a cosine lesion of DS (default 0.
 (default 10 mm) centred 20 mm into it; a diagonal, 30 mm, radius 1.1 -> 0.9. Samples every
 0.2 mm.
 
+With --raw, the layout vmtkcenterlines writes before vmtkbranchextractor: one polyline per
+centerline, each the whole path from the inlet to its outlet, and no cell arrays.
+
 usage: write_centerlines.py OUT.vtp [--mode appended|binary|ascii] [--header UInt32|UInt64]
-       [--no-compression] [--ds 0.5] [--length 10]
+       [--no-compression] [--ds 0.5] [--length 10] [--raw]
 """
 
 import argparse
@@ -48,6 +51,7 @@ def main():
     ap.add_argument("--no-compression", action="store_true")
     ap.add_argument("--ds", type=float, default=0.5)
     ap.add_argument("--length", type=float, default=10.0)
+    ap.add_argument("--raw", action="store_true")
     a = ap.parse_args()
 
     root = polyline((0, 0, 0), (0, 0, 1), 20.0, 2.0, 1.8)
@@ -70,6 +74,13 @@ def main():
         (1, 1, 1, 1, bif_diag),
         (1, 2, 3, 0, diag),
     ]
+    if a.raw:
+        # whole paths: the tracts of each centerline joined (their shared end points once)
+        paths = {}
+        for cl, _, _, _, samples in cells:
+            paths.setdefault(cl, [])
+            paths[cl].extend(samples[1:] if paths[cl] else samples)
+        cells = [(cl, None, None, None, samples) for cl, samples in sorted(paths.items())]
     points = vtkPoints()
     points.SetDataTypeToDouble()
     radius = vtkDoubleArray()
@@ -86,14 +97,16 @@ def main():
             ids.SetId(k, points.InsertNextPoint(x, y, z))
             radius.InsertNextValue(r)
         lines.InsertNextCell(line)
-        for name, v in zip(["CenterlineIds", "TractIds", "GroupIds", "Blanking"], [cl, tract, group, blank]):
-            arrays[name].InsertNextValue(v)
+        if not a.raw:
+            for name, v in zip(["CenterlineIds", "TractIds", "GroupIds", "Blanking"], [cl, tract, group, blank]):
+                arrays[name].InsertNextValue(v)
     poly = vtkPolyData()
     poly.SetPoints(points)
     poly.SetLines(lines)
     poly.GetPointData().AddArray(radius)
-    for arr in arrays.values():
-        poly.GetCellData().AddArray(arr)
+    if not a.raw:
+        for arr in arrays.values():
+            poly.GetCellData().AddArray(arr)
 
     w = vtkXMLPolyDataWriter()
     w.SetFileName(a.out)
