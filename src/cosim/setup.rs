@@ -57,6 +57,15 @@ pub fn coupled_network(s: &Scenario) -> Result<(Network, LesionSite), CosimError
             v.name
         ),
     })?;
+    if v.radius_table.is_some() {
+        return Err(CosimError::Setup {
+            field: "network.vessel",
+            detail: format!(
+                "{:?} has a radius table: the co-simulation replaces the cosine stenosis of a tapered vessel only",
+                v.name
+            ),
+        });
+    }
     let (za, zb) = (st.centre - 0.5 * st.length, st.centre + 0.5 * st.length);
     if za <= 0.0 || zb >= v.length {
         return Err(CosimError::Setup {

@@ -31,7 +31,8 @@ use crate::units::MMHG_PA;
 
 mod coronary;
 pub use coronary::{
-    arterial69, bed_resistances, Segment, CORONARY_TREE, LAD_TERRITORY, REST_LEFT_FLOW,
+    arterial69, bed_resistances, with_left_tree, Segment, CORONARY_TREE, E_CORONARY, LAD_TERRITORY,
+    REST_LEFT_FLOW,
 };
 
 /// Names of the built-in networks.
@@ -235,6 +236,7 @@ fn systemic55() -> Vec<VesselSpec> {
             length: num(2) * 1e-2,
             radius_in: num(3) * 1e-2,
             radius_out: Some(num(4) * 1e-2),
+            radius_table: None,
             wall_thickness: Some(num(5) * 1e-2),
             young_modulus: num(6) * 1e6,
             stiffness: None,
@@ -272,6 +274,7 @@ fn coronary_segment(
         length: l_mm * 1e-3,
         radius_in: 0.5 * d_in_mm * 1e-3,
         radius_out: Some(0.5 * d_out_mm * 1e-3),
+        radius_table: None,
         wall_thickness: Some(0.05 * (d_in_mm + d_out_mm) * 1e-3),
         young_modulus: e,
         stiffness: None,
@@ -345,6 +348,16 @@ pub fn arterial61(severity: f64, kind: SeverityKind, coronary: CoronaryOutlets) 
 /// A network of the Sherwin family: blood ρ = 1060 kg/m³, μ = 3.5 mPa·s, the sigmoid aortic
 /// inlet, starting at rest at its diastolic pressure.
 fn sherwin_network(name: &str, inlet: SigmoidPressure, vessels: Vec<VesselSpec>) -> Network {
+    try_sherwin_network(name, inlet, vessels)
+        .unwrap_or_else(|e| panic!("built-in {name} is valid: {e}"))
+}
+
+/// [`sherwin_network`] for vessels from outside: their errors are the caller's.
+fn try_sherwin_network(
+    name: &str,
+    inlet: SigmoidPressure,
+    vessels: Vec<VesselSpec>,
+) -> Result<Network, super::network::NetworkError> {
     Network::new(NetworkSpec {
         name: name.into(),
         blood: Blood {
@@ -356,7 +369,6 @@ fn sherwin_network(name: &str, inlet: SigmoidPressure, vessels: Vec<VesselSpec>)
         vessels,
         links: Vec::new(),
     })
-    .unwrap_or_else(|e| panic!("built-in {name} is valid: {e}"))
 }
 
 /// A built-in network by name.

@@ -16,7 +16,8 @@
 //! from = 1                  # node labels; the inlet node is the one no vessel ends at
 //! to = 2
 //! length = 0.086            # m
-//! radius_in = 7.581e-3      # m (radius_out for a taper)
+//! radius_in = 7.581e-3      # m (radius_out for a taper; or a profile:
+//!                           # radius_table = { x = [...], r = [...] }, ends = radius_in/out)
 //! wall_thickness = 0.9e-3   # m (absent: openBF's empirical h(r0))
 //! young_modulus = 5.0e5     # Pa; β = (4/3)√π E h / A0 (Sherwin's convention)
 //!                           # or, instead of E and h: stiffness = { k1, k2, k3 },
@@ -251,6 +252,7 @@ pub fn parse_openbf_yaml(
             length: v.L,
             radius_in: rp,
             radius_out: (rd != rp).then_some(rd),
+            radius_table: None,
             wall_thickness: v.h0,
             young_modulus: v.E,
             stiffness: None,

@@ -250,6 +250,46 @@ fn validate_vessel(v: &VesselSpec) -> Result<(), NetworkError> {
     if let Some(r) = v.radius_out {
         positive(v, "radius_out", r)?;
     }
+    if let Some(t) = &v.radius_table {
+        let bad = |reason: String| NetworkError::InvalidField {
+            vessel: v.name.clone(),
+            field: "radius_table",
+            reason,
+        };
+        if t.x.len() != t.r.len() || t.x.len() < 2 {
+            return Err(bad(format!(
+                "needs as many radii as positions, at least two ({} and {})",
+                t.x.len(),
+                t.r.len()
+            )));
+        }
+        if t.x[0] != 0.0 || (t.x[t.x.len() - 1] / v.length - 1.0).abs() > 1e-9 {
+            return Err(bad(format!(
+                "must run from x = 0 to the length {} m (runs {} to {})",
+                v.length,
+                t.x[0],
+                t.x[t.x.len() - 1]
+            )));
+        }
+        if t.x
+            .windows(2)
+            .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+        {
+            return Err(bad("positions must increase".into()));
+        }
+        if let Some(r) = t.r.iter().find(|r| !(r.is_finite() && **r > 0.0)) {
+            return Err(bad(format!("radii must be > 0, one is {r}")));
+        }
+        let last = v.radius_out.unwrap_or(v.radius_in);
+        if t.r[0] != v.radius_in || t.r[t.r.len() - 1] != last {
+            return Err(bad(format!(
+                "its end radii {} and {} must be radius_in and radius_out ({} and {last})",
+                t.r[0],
+                t.r[t.r.len() - 1],
+                v.radius_in
+            )));
+        }
+    }
     if let Some(h) = v.wall_thickness {
         positive(v, "wall_thickness", h)?;
     }

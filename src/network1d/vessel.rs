@@ -65,6 +65,11 @@ pub struct VesselSpec {
     /// Reference lumen radius at the outlet [m], > 0; defaults to `radius_in` (no taper).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub radius_out: Option<f64>,
+    /// The reference radius along the vessel as a table, linearly interpolated (a centerline's
+    /// radius profile) instead of the linear taper; its first radius must be `radius_in` and
+    /// its last `radius_out` (or `radius_in` when that is absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius_table: Option<RadiusTable>,
     /// Wall thickness h [m], > 0. When absent, openBF's empirical law
     /// `h = r0 (0.2802 e^(−505.3 r0) + 0.1324 e^(−11.14 r0))` is used along the vessel.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -91,6 +96,32 @@ pub struct VesselSpec {
     /// Outlet condition; required exactly when the outlet node has no other vessel.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub outlet: Option<Outlet>,
+}
+
+/// A radius profile along a vessel: (x [m] from the inlet, r [m]) samples, x from 0 to the
+/// vessel's length, strictly increasing; r > 0.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RadiusTable {
+    /// Positions [m].
+    pub x: Vec<f64>,
+    /// Radii [m].
+    pub r: Vec<f64>,
+}
+
+impl RadiusTable {
+    /// The radius at `x` [m], linearly interpolated (held at the ends).
+    pub fn at(&self, x: f64) -> f64 {
+        let k = self.x.partition_point(|&p| p <= x);
+        if k == 0 {
+            return self.r[0];
+        }
+        if k >= self.x.len() {
+            return self.r[self.r.len() - 1];
+        }
+        let (x0, x1) = (self.x[k - 1], self.x[k]);
+        self.r[k - 1] + (self.r[k] - self.r[k - 1]) * (x - x0) / (x1 - x0)
+    }
 }
 
 /// The wall stiffness as a function of the reference radius, `E h / r0 = k1 e^(k2 r0) + k3`
@@ -127,15 +158,18 @@ pub fn empirical_wall_thickness(r0: f64) -> f64 {
 }
 
 impl VesselSpec {
-    /// Reference radius r0(x) [m] at `x` [m] from the inlet: linear taper times the stenosis factor.
+    /// Reference radius r0(x) [m] at `x` [m] from the inlet: linear taper (or the radius
+    /// table) times the stenosis factor.
     pub fn reference_radius(&self, x: f64) -> f64 {
-        let r_out = self.radius_out.unwrap_or(self.radius_in);
-        let r = self.radius_in + (r_out - self.radius_in) * (x / self.length);
-        r * self.stenosis.map_or(1.0, |s| s.radius_factor(x))
+        self.tapered_radius(x) * self.stenosis.map_or(1.0, |s| s.radius_factor(x))
     }
 
-    /// Tapered radius without the stenosis (the stenosis' reference diameter) [m].
+    /// Tapered radius (or the radius table's) without the stenosis (the stenosis' reference
+    /// diameter) [m].
     pub fn tapered_radius(&self, x: f64) -> f64 {
+        if let Some(t) = &self.radius_table {
+            return t.at(x);
+        }
         let r_out = self.radius_out.unwrap_or(self.radius_in);
         self.radius_in + (r_out - self.radius_in) * (x / self.length)
     }

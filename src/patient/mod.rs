@@ -3,10 +3,12 @@
 //!
 //! Data flow: a centerline file → validated [`centerline::Centerline`] (branches with radius
 //! profiles, a tree) → [`grading::grade`] → the lesions with their %DS, %AS, MLD, reference
-//! diameter, length and position.
+//! diameter, length and position; and → [`network::network`], the 1D network with the tree as
+//! its left coronary tree.
 
 pub mod centerline;
 pub mod grading;
+pub mod network;
 pub mod vtp;
 
 #[cfg(test)]

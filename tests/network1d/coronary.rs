@@ -42,6 +42,7 @@ fn coronary_outlet_reaches_analytic_steady_state() {
             length: 0.03,
             radius_in: 1.5e-3,
             radius_out: None,
+            radius_table: None,
             wall_thickness: Some(2e-4),
             young_modulus: 8e5,
             stiffness: None,

@@ -92,6 +92,52 @@ fn stiffness_fit_replaces_young_modulus() {
     assert!(m.contains("`d1`") && m.contains("must be > 0"), "{m}");
 }
 
+/// A radius profile instead of the taper: it loads and is interpolated, and is refused where it
+/// does not span the vessel, does not increase, or its ends are not radius_in and radius_out.
+#[test]
+fn radius_table_replaces_the_taper() {
+    let plain = "radius_in = 3e-3\nwall_thickness = 3e-4\nyoung_modulus = 4e5\noutlet = { kind = \"resistance\"";
+    let with = |t: &str| {
+        GOOD.replacen(
+            plain,
+            &format!("radius_in = 3e-3\nradius_out = 2e-3\nradius_table = {t}\nwall_thickness = 3e-4\nyoung_modulus = 4e5\noutlet = {{ kind = \"resistance\""),
+            1,
+        )
+    };
+    let net = load(&with("{ x = [0.0, 0.05, 0.1], r = [3e-3, 1e-3, 2e-3] }")).unwrap();
+    let d1 = &net.vessels[1];
+    assert!((d1.reference_radius(0.025) - 2e-3).abs() < 1e-15);
+    assert!((d1.reference_radius(0.075) - 1.5e-3).abs() < 1e-15);
+    for (t, what) in [
+        (
+            "{ x = [0.01, 0.1], r = [3e-3, 2e-3] }",
+            "must run from x = 0",
+        ),
+        (
+            "{ x = [0.0, 0.05], r = [3e-3, 2e-3] }",
+            "must run from x = 0",
+        ),
+        (
+            "{ x = [0.0, 0.06, 0.05, 0.1], r = [3e-3, 1e-3, 1e-3, 2e-3] }",
+            "positions must increase",
+        ),
+        (
+            "{ x = [0.0, 0.1], r = [3e-3, 2.5e-3] }",
+            "must be radius_in and radius_out",
+        ),
+        (
+            "{ x = [0.0, 0.05, 0.1], r = [3e-3, -1e-3, 2e-3] }",
+            "radii must be > 0",
+        ),
+    ] {
+        let m = err(&with(t));
+        assert!(
+            m.contains("`d1`") && m.contains("radius_table") && m.contains(what),
+            "{m}"
+        );
+    }
+}
+
 /// A terminal vessel without an outlet condition.
 #[test]
 fn missing_outlet_is_an_error() {

@@ -59,6 +59,7 @@ fn stenosis_tube(with_link: bool) -> Network {
         length: 0.10,
         radius_in: r0,
         radius_out: None,
+        radius_table: None,
         wall_thickness: Some(2e-3),
         young_modulus: 5e7,
         stiffness: None,

@@ -68,6 +68,7 @@ fn one_vessel(outlet: Outlet) -> Network {
             length: 0.1,
             radius_in: 3e-3,
             radius_out: None,
+            radius_table: None,
             wall_thickness: Some(3e-4),
             young_modulus: 7e5,
             stiffness: None,

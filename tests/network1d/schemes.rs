@@ -88,6 +88,7 @@ fn smooth_network_with(length: f64, outlet: Outlet) -> Network {
             length,
             radius_in: 4e-3,
             radius_out: Some(3e-3),
+            radius_table: None,
             wall_thickness: Some(4e-4),
             young_modulus: 4e5,
             stiffness: None,

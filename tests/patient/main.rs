@@ -1,4 +1,5 @@
-//! Patient-specific trees through real files: centerlines written by VTK itself
+//! Patient-specific trees: a centerline tree as the 1D network's left coronary tree (Murray's
+//! flow split, the lesion's Poiseuille drop), and through real files: centerlines written by VTK itself
 //! (`tests/python/write_centerlines.py`, the `vtk` package's `vtkXMLPolyDataWriter`, laid out as
 //! vmtk's `vmtkbranchextractor` writes them) read back, their tree rebuilt and their lesion
 //! graded against the one built (the analytic answer: a cosine lesion of known %DS and length).
@@ -12,9 +13,12 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
+use hemocosim::network1d::{Network, Probe, SchemeKind, Simulation, SolverOptions, StepStats};
+use hemocosim::patient::centerline::{Branch, Centerline, Sample};
 use hemocosim::patient::grading::{grade, GradingOptions};
+use hemocosim::patient::network::{network, vessel_name, IMAGE_PRESSURE};
 use hemocosim::patient::vtp::{parse_vtp, read_polydata, VtpError};
-use hemocosim::units::MM_M;
+use hemocosim::units::{ML_M3, MMHG_PA, MM_M};
 
 /// Writes the test tree to `out` with the writer script and `args`.
 fn write(python: &str, out: &Path, args: &[&str]) {
@@ -217,4 +221,145 @@ fn bad_vtp_files_are_refused() {
         "<PointData><DataArray type=\"Float64\" Name=\"MaximumInscribedSphereRadius\" format=\"binary\">EAAAAAAAAAAAAPA/</DataArray></PointData>{cells}{points}{lines}"
     )));
     assert!(m.contains("end early"), "{m}");
+}
+
+/// A straight branch along z of `len` mm, radius `r0` → `r1` mm, with an optional cosine
+/// lesion (centre, length [mm], DS), samples every 0.5 mm.
+fn branch(
+    id: u32,
+    parent: Option<u32>,
+    len: f64,
+    (r0, r1): (f64, f64),
+    lesion: Option<(f64, f64, f64)>,
+) -> Branch {
+    let n = (len / 0.5).round() as usize;
+    let samples = (0..=n)
+        .map(|k| {
+            let s = len * k as f64 / n as f64;
+            let mut r = r0 + (r1 - r0) * s / len;
+            if let Some((c, l, d)) = lesion {
+                if (s - c).abs() <= 0.5 * l {
+                    r *= 1.0 - d * 0.5 * (1.0 + (2.0 * std::f64::consts::PI * (s - c) / l).cos());
+                }
+            }
+            Sample {
+                s: s * MM_M,
+                x: [0.0, 0.0, s * MM_M],
+                r: r * MM_M,
+            }
+        })
+        .collect();
+    Branch {
+        id,
+        parent,
+        samples,
+    }
+}
+
+/// Mean flow at the middle and mean pressures at the inlet and outlet [m³/s, Pa] of each vessel
+/// in `names` over the eighth cycle (box scheme, Δt = 2 ms; the Kim beds' slowest time
+/// constant has decayed by then, as in `network1d::coronary_tree`).
+fn means(net: Network, names: &[String]) -> Vec<(f64, f64, f64)> {
+    let mut sim = Simulation::new(
+        net,
+        &SolverOptions {
+            scheme: SchemeKind::Box,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let period = sim.period();
+    let mut acc = StepStats::default();
+    sim.advance_to(7.0 * period, &mut acc).unwrap();
+    let probes: Vec<[Probe; 3]> = names
+        .iter()
+        .map(|n| {
+            ["mid.q", "inlet.p", "outlet.p"]
+                .map(|q| Probe::parse(&format!("{n}.{q}"), &sim.network).unwrap())
+        })
+        .collect();
+    let mut sums = vec![(0.0, 0.0, 0.0); names.len()];
+    let (t0, samples) = (sim.state.t, 200);
+    for k in 1..=samples {
+        sim.advance_to(t0 + period * k as f64 / samples as f64, &mut acc)
+            .unwrap();
+        for (s, p) in sums.iter_mut().zip(&probes) {
+            let v = p
+                .each_ref()
+                .map(|p| sim.solver.probe(&sim.network, &sim.state, p));
+            s.0 += v[0] / samples as f64;
+            s.1 += v[1] / samples as f64;
+            s.2 += v[2] / samples as f64;
+        }
+    }
+    sums
+}
+
+/// A centerline tree as the left coronary tree of the 1D network: a root (20 mm, Ø 4 → 3.6 mm),
+/// an LAD (60 mm, Ø 3.2 → 2.4 mm) and a diagonal (40 mm, Ø 2.2 → 1.8 mm). Without a lesion the
+/// beds share the flow by Murray's law: the LAD's and the diagonal's mean flows in the ratio of
+/// their inlet diameters cubed within 5 %, the left flow in 0.6–2 mL/s. With a 50 % DS, 10 mm
+/// cosine lesion on the LAD, the LAD's mean inlet-to-outlet pressure drop grows by the
+/// Poiseuille integral of the narrowing at its mean flow, 8μQ/π ∫ (r⁻⁴ − r_ref⁻⁴) dx (the
+/// analytic answer for the 1D model's viscous term; the convective terms give back over the
+/// lesion's far side what they take on its near side), with the radii those of the wall at the
+/// lesion's mean pressure (r = r_img (1 + (p̄ − p_img) / G), G = (4/3) E h / r_img, the tube
+/// law), within 5 %.
+#[test]
+fn a_centerline_tree_becomes_the_left_coronary_tree() {
+    let tree = |lesion| {
+        Centerline::new(vec![
+            branch(0, None, 20.0, (2.0, 1.8), None),
+            branch(1, Some(0), 60.0, (1.6, 1.2), lesion),
+            branch(2, Some(0), 40.0, (1.1, 0.9), None),
+        ])
+        .unwrap()
+    };
+    let names: Vec<String> = [0, 1, 2].map(vessel_name).to_vec();
+    let healthy = means(network("tree", &tree(None)).unwrap(), &names);
+    let (q_lad, q_diag) = (healthy[1].0, healthy[2].0);
+    let murray = (3.2f64 / 2.2).powi(3);
+    eprintln!(
+        "healthy: left flow {:.3} mL/s, LAD {:.3}, diagonal {:.3} mL/s (ratio {:.3}, Murray {murray:.3}); LAD drop {:.3} mmHg",
+        healthy[0].0 / ML_M3,
+        q_lad / ML_M3,
+        q_diag / ML_M3,
+        q_lad / q_diag,
+        (healthy[1].1 - healthy[1].2) / MMHG_PA
+    );
+    assert!((q_lad / q_diag / murray - 1.0).abs() < 0.05);
+    assert!(healthy[0].0 / ML_M3 > 0.6 && healthy[0].0 / ML_M3 < 2.0);
+    let lesion = (20.0, 10.0, 0.5);
+    let net = network("tree", &tree(Some(lesion))).unwrap();
+    let mu = net.blood.viscosity;
+    let lad = net.vessels[net.vessel_id(&vessel_name(1)).unwrap().index()].clone();
+    let stenosed = means(net, &names);
+    let q = stenosed[1].0;
+    let p_mean = 0.5 * (stenosed[1].1 + stenosed[1].2) - IMAGE_PRESSURE;
+    let g = 4.0 / 3.0 * lad.young_modulus * lad.wall_thickness.unwrap();
+    let distended = |r: f64| r * (1.0 + p_mean * r / g);
+    // ∫ (r⁻⁴ − r_ref⁻⁴) dx over the lesion, midpoint rule on 2 000 pieces [m⁻³]
+    let (c, l, d) = lesion;
+    let integral: f64 = (0..2000)
+        .map(|k| {
+            let s = c - 0.5 * l + l * (k as f64 + 0.5) / 2000.0;
+            let r_ref = (1.6 + (1.2 - 1.6) * s / 60.0) * MM_M;
+            let r =
+                r_ref * (1.0 - d * 0.5 * (1.0 + (2.0 * std::f64::consts::PI * (s - c) / l).cos()));
+            (distended(r).powi(-4) - distended(r_ref).powi(-4)) * l * MM_M / 2000.0
+        })
+        .sum();
+    let expected = 8.0 * mu * q / std::f64::consts::PI * integral;
+    let extra = (stenosed[1].1 - stenosed[1].2) - (healthy[1].1 - healthy[1].2);
+    eprintln!(
+        "50 % DS: LAD flow {:.3} mL/s, extra drop {:.3} mmHg against Poiseuille {:.3} mmHg",
+        q / ML_M3,
+        extra / MMHG_PA,
+        expected / MMHG_PA
+    );
+    assert!(
+        (extra / expected - 1.0).abs() < 0.1,
+        "{extra} against {expected}"
+    );
+    assert!(q < q_lad);
 }

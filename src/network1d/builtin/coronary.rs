@@ -24,10 +24,10 @@
 //! - **Stenosis**: the proximal LAD (20 mm) holds a cosine stenosis centred at 10 mm over
 //!   10 mm, 50 % by diameter unless told otherwise.
 
-use super::{coronary_segment, kim_coronary, sherwin_network, systemic55};
+use super::{coronary_segment, kim_coronary, sherwin_network, systemic55, try_sherwin_network};
 use crate::network1d::boundary::{Outlet, SigmoidPressure};
-use crate::network1d::network::Network;
-use crate::network1d::vessel::{CosineStenosis, SeverityKind};
+use crate::network1d::network::{Network, NetworkError};
+use crate::network1d::vessel::{CosineStenosis, SeverityKind, VesselSpec};
 use crate::units::{ML_M3, MMHG_PA};
 
 /// The left coronary artery's resting flow [m³/s] that the beds are sized for: 2 mL/s
@@ -101,7 +101,8 @@ pub const LAD_TERRITORY: [&str; 4] = ["septal_1", "diagonal_1", "diagonal_2", "l
 
 /// Young's modulus of the left main [Pa] (Reymond 2009) and of the other coronaries.
 const E_LEFT_MAIN: f64 = 7.73e5;
-const E_CORONARY: f64 = 8.6e5;
+/// Young's modulus of the coronaries but the left main [Pa] (Reymond 2009).
+pub const E_CORONARY: f64 = 8.6e5;
 
 /// Peak right-ventricular pressure [Pa]: the right bed's P_im (a normal RV systolic pressure).
 const RV_SYSTOLIC: f64 = 25.0 * MMHG_PA;
@@ -175,6 +176,51 @@ pub fn arterial69(severity: f64, kind: SeverityKind) -> Network {
         vessels.push(v);
     }
     sherwin_network("arterial69", inlet, vessels)
+}
+
+/// `arterial69`'s systemic arteries and RCA with `left` as the left coronary tree (its root
+/// leaves node 1, the aortic root; its own node labels above 1 000). Each terminal vessel of
+/// `left` without an outlet gets a Kim bed by `arterial69`'s rule: a resting flow in proportion
+/// to the cube of its inlet diameter (Murray's law) at the inlet's mean pressure, the left beds
+/// taking [`REST_LEFT_FLOW`], P_im the LV pressure; the RCA's bed by the same rule with the RV
+/// pressure. The wall: E 0.86 MPa and h = Ø/10 where `left` gives no wall.
+pub fn with_left_tree(name: &str, mut left: Vec<VesselSpec>) -> Result<Network, NetworkError> {
+    let inlet = SigmoidPressure::default();
+    let p = mean_pressure(&inlet);
+    let terminal = |v: &VesselSpec, all: &[VesselSpec]| !all.iter().any(|o| o.from == v.to);
+    let d3 = |v: &VesselSpec| (2.0 * v.tapered_radius(0.0)).powi(3);
+    let snapshot = left.clone();
+    let left_sum: f64 = snapshot
+        .iter()
+        .filter(|v| terminal(v, &snapshot) && v.outlet.is_none())
+        .map(d3)
+        .sum();
+    let k = REST_LEFT_FLOW / left_sum.max(f64::MIN_POSITIVE);
+    for v in left.iter_mut() {
+        if terminal(v, &snapshot) && v.outlet.is_none() {
+            let r = p / (k * d3(v));
+            v.outlet = Some(Outlet::Coronary(kim_coronary(r, inlet.systolic, &inlet)));
+        }
+    }
+    let mut vessels = systemic55();
+    vessels.extend(left);
+    for s in CORONARY_TREE.iter().filter(|s| !s.left) {
+        let outlet = s.terminal.then(|| {
+            let r = p / (k * (s.d_in_mm * 1e-3).powi(3));
+            Outlet::Coronary(kim_coronary(r, RV_SYSTOLIC, &inlet))
+        });
+        vessels.push(coronary_segment(
+            s.name,
+            s.from,
+            s.to,
+            s.length_mm,
+            s.d_in_mm,
+            s.d_out_mm,
+            E_CORONARY,
+            outlet,
+        ));
+    }
+    try_sherwin_network(name, inlet, vessels)
 }
 
 #[cfg(test)]

@@ -291,6 +291,7 @@ fn vessel(
         length: s.length * CM_M,
         radius_in: r_in,
         radius_out: (r_out != r_in).then_some(r_out),
+        radius_table: None,
         wall_thickness: None,
         young_modulus: 0.0,
         stiffness: Some(StiffnessFit {
