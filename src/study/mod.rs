@@ -43,6 +43,7 @@
 //! detected wave-free windows are in `cases/<id>.json`.
 
 pub mod coupled;
+pub mod ensemble;
 pub mod output;
 mod queue;
 mod records;

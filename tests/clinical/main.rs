@@ -7,6 +7,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod ensemble;
 mod indices;
 mod study;
 mod study_output;
