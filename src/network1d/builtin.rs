@@ -31,8 +31,7 @@ use crate::units::MMHG_PA;
 
 mod coronary;
 pub use coronary::{
-    arterial69, bed_resistances, with_left_tree, Segment, CORONARY_TREE, E_CORONARY, LAD_TERRITORY,
-    REST_LEFT_FLOW,
+    arterial69, with_left_tree, Segment, CORONARY_TREE, E_CORONARY, LAD_TERRITORY, REST_LEFT_FLOW,
 };
 
 /// Names of the built-in networks.

@@ -24,7 +24,7 @@
 //! - **Stenosis**: the proximal LAD (20 mm) holds a cosine stenosis centred at 10 mm over
 //!   10 mm, 50 % by diameter unless told otherwise.
 
-use super::{coronary_segment, kim_coronary, sherwin_network, systemic55, try_sherwin_network};
+use super::{coronary_segment, kim_coronary, systemic55, try_sherwin_network};
 use crate::network1d::boundary::{Outlet, SigmoidPressure};
 use crate::network1d::network::{Network, NetworkError};
 use crate::network1d::vessel::{CosineStenosis, SeverityKind, VesselSpec};
@@ -117,65 +117,40 @@ fn mean_pressure(inlet: &SigmoidPressure) -> f64 {
     sum / n as f64
 }
 
-/// Total bed resistance [Pa·s/m³] of each terminal of [`CORONARY_TREE`], in its order: the
-/// inlet's mean pressure over the bed's resting flow, Q = k·d_in³ (Murray's law, d_in the
-/// terminal branch's inlet diameter) with k such that the left beds take [`REST_LEFT_FLOW`].
-pub fn bed_resistances(inlet: &SigmoidPressure) -> Vec<(&'static str, f64)> {
-    let cube = |s: &Segment| s.d_in_mm.powi(3);
-    let left: f64 = CORONARY_TREE
-        .iter()
-        .filter(|s| s.terminal && s.left)
-        .map(cube)
-        .sum();
-    let p = mean_pressure(inlet);
-    CORONARY_TREE
-        .iter()
-        .filter(|s| s.terminal)
-        .map(|s| (s.name, p / (REST_LEFT_FLOW * cube(s) / left)))
-        .collect()
-}
-
 /// Builds `arterial69` with a proximal-LAD stenosis of `severity` (fraction) of kind `kind`.
 pub fn arterial69(severity: f64, kind: SeverityKind) -> Network {
-    let inlet = SigmoidPressure::default();
-    let mut vessels = systemic55();
-    let beds = bed_resistances(&inlet);
-    for s in &CORONARY_TREE {
-        let e = if s.name == "left_main" {
-            E_LEFT_MAIN
-        } else {
-            E_CORONARY
-        };
-        let outlet = s.terminal.then(|| {
-            let r = beds
-                .iter()
-                .find(|b| b.0 == s.name)
-                .expect("a bed per terminal")
-                .1;
-            let p_im = if s.left { inlet.systolic } else { RV_SYSTOLIC };
-            Outlet::Coronary(kim_coronary(r, p_im, &inlet))
-        });
-        let mut v = coronary_segment(
-            s.name,
-            s.from,
-            s.to,
-            s.length_mm,
-            s.d_in_mm,
-            s.d_out_mm,
-            e,
-            outlet,
-        );
-        if s.name == "lad_proximal" {
-            v.stenosis = Some(CosineStenosis {
-                centre: 10e-3,
-                length: 10e-3,
-                severity,
-                kind,
-            });
-        }
-        vessels.push(v);
-    }
-    sherwin_network("arterial69", inlet, vessels)
+    let left = CORONARY_TREE
+        .iter()
+        .filter(|s| s.left)
+        .map(|s| {
+            let e = if s.name == "left_main" {
+                E_LEFT_MAIN
+            } else {
+                E_CORONARY
+            };
+            let mut v = coronary_segment(
+                s.name,
+                s.from,
+                s.to,
+                s.length_mm,
+                s.d_in_mm,
+                s.d_out_mm,
+                e,
+                None,
+            );
+            if s.name == "lad_proximal" {
+                v.stenosis = Some(CosineStenosis {
+                    centre: 10e-3,
+                    length: 10e-3,
+                    severity,
+                    kind,
+                });
+            }
+            v
+        })
+        .collect();
+    with_left_tree("arterial69", left)
+        .unwrap_or_else(|e| panic!("built-in arterial69 is valid: {e}"))
 }
 
 /// `arterial69`'s systemic arteries and RCA with `left` as the left coronary tree (its root
@@ -183,22 +158,35 @@ pub fn arterial69(severity: f64, kind: SeverityKind) -> Network {
 /// `left` without an outlet gets a Kim bed by `arterial69`'s rule: a resting flow in proportion
 /// to the cube of its inlet diameter (Murray's law) at the inlet's mean pressure, the left beds
 /// taking [`REST_LEFT_FLOW`], P_im the LV pressure; the RCA's bed by the same rule with the RV
-/// pressure. The wall: E 0.86 MPa and h = Ø/10 where `left` gives no wall.
+/// pressure (its wall E 0.86 MPa, h = Ø/10). A tree whose every terminal has an outlet
+/// leaves nothing to size the beds by and is refused.
 pub fn with_left_tree(name: &str, mut left: Vec<VesselSpec>) -> Result<Network, NetworkError> {
     let inlet = SigmoidPressure::default();
     let p = mean_pressure(&inlet);
-    let terminal = |v: &VesselSpec, all: &[VesselSpec]| !all.iter().any(|o| o.from == v.to);
-    let d3 = |v: &VesselSpec| (2.0 * v.tapered_radius(0.0)).powi(3);
-    let snapshot = left.clone();
-    let left_sum: f64 = snapshot
+    let sized: Vec<bool> = left
         .iter()
-        .filter(|v| terminal(v, &snapshot) && v.outlet.is_none())
-        .map(d3)
+        .map(|v| v.outlet.is_none() && !left.iter().any(|o| o.from == v.to))
+        .collect();
+    // inlet diameters in mm (only their ratios count)
+    let d3 = |v: &VesselSpec| (2e3 * v.tapered_radius(0.0)).powi(3);
+    let left_sum: f64 = left
+        .iter()
+        .zip(&sized)
+        .filter(|(_, s)| **s)
+        .map(|(v, _)| d3(v))
         .sum();
-    let k = REST_LEFT_FLOW / left_sum.max(f64::MIN_POSITIVE);
-    for v in left.iter_mut() {
-        if terminal(v, &snapshot) && v.outlet.is_none() {
-            let r = p / (k * d3(v));
+    if left_sum == 0.0 {
+        return Err(NetworkError::InvalidParameter {
+            field: "left coronary tree",
+            reason: "has no terminal vessel without an outlet to size the beds by".into(),
+        });
+    }
+    // the bed of a terminal of inlet diameter cubed `c`: the mean pressure over its share of
+    // the resting left flow
+    let bed = |c: f64| p / (REST_LEFT_FLOW * c / left_sum);
+    for (v, s) in left.iter_mut().zip(&sized) {
+        if *s {
+            let r = bed(d3(v));
             v.outlet = Some(Outlet::Coronary(kim_coronary(r, inlet.systolic, &inlet)));
         }
     }
@@ -206,7 +194,7 @@ pub fn with_left_tree(name: &str, mut left: Vec<VesselSpec>) -> Result<Network, 
     vessels.extend(left);
     for s in CORONARY_TREE.iter().filter(|s| !s.left) {
         let outlet = s.terminal.then(|| {
-            let r = p / (k * (s.d_in_mm * 1e-3).powi(3));
+            let r = bed(s.d_in_mm.powi(3));
             Outlet::Coronary(kim_coronary(r, RV_SYSTOLIC, &inlet))
         });
         vessels.push(coronary_segment(
@@ -253,16 +241,30 @@ mod tests {
         assert_eq!(checked, 5);
     }
 
-    /// The beds' conductances at the mean inlet pressure add up to the resting left flow, and
-    /// the network has the 14 coronary segments and eight coronary beds.
+    /// The left beds' conductances at the mean inlet pressure add up to the resting left flow,
+    /// in proportion to their terminals' inlet diameters cubed, and the network has the 14
+    /// coronary segments and eight coronary beds.
     #[test]
     fn beds_share_the_resting_left_flow() {
-        let inlet = SigmoidPressure::default();
-        let p = mean_pressure(&inlet);
-        let beds = bed_resistances(&inlet);
-        let left = beds.iter().filter(|b| !b.0.starts_with("rca"));
-        let q: f64 = left.map(|b| p / b.1).sum();
+        let p = mean_pressure(&SigmoidPressure::default());
+        let net = arterial69(0.5, SeverityKind::Diameter);
+        let left: Vec<(f64, f64)> = CORONARY_TREE
+            .iter()
+            .filter(|s| s.terminal && s.left)
+            .map(|s| {
+                let v = &net.vessels[net.vessel_id(s.name).unwrap().index()];
+                let Some(Outlet::Coronary(c)) = &v.outlet else {
+                    panic!("{} has no Kim bed", s.name)
+                };
+                (p / (c.ra + c.ram + c.rv), s.d_in_mm.powi(3))
+            })
+            .collect();
+        let q: f64 = left.iter().map(|b| b.0).sum();
         assert!((q / REST_LEFT_FLOW - 1.0).abs() < 1e-12);
+        let d3: f64 = left.iter().map(|b| b.1).sum();
+        for (qi, ci) in &left {
+            assert!((qi / q / (ci / d3) - 1.0).abs() < 1e-12);
+        }
         let net = arterial69(0.5, SeverityKind::Diameter);
         assert_eq!(net.vessels.len(), 69);
         let beds = net
