@@ -417,19 +417,9 @@ pub fn from_vmtk(p: &PolyData) -> Result<Centerline, VtpError> {
             Some(u32::try_from(group[up] as i64).map_err(|_| format_err("negative GroupIds"))?)
         };
         let ids = &p.lines[k];
-        let mut s = 0.0;
-        let mut samples = Vec::with_capacity(ids.len());
-        for (j, &i) in ids.iter().enumerate() {
-            if j > 0 {
-                let (a, b) = (p.points[ids[j - 1]], p.points[i]);
-                s += ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
-            }
-            samples.push(Sample {
-                s: s * MM_M,
-                x: p.points[i].map(|c| c * MM_M),
-                r: radius[i] * MM_M,
-            });
-        }
+        let (pts, arcs) = polyline(p, ids);
+        let radii: Vec<f64> = ids.iter().map(|&i| radius[i]).collect();
+        let samples = samples(&pts, &arcs, &radii, 0.0, f64::INFINITY);
         branches.push(Branch {
             id: label,
             parent,
@@ -443,18 +433,50 @@ fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
+/// The points of the polyline `ids` and their arc lengths from its first (the file's units).
+fn polyline(p: &PolyData, ids: &[usize]) -> (Vec<[f64; 3]>, Vec<f64>) {
+    let pts: Vec<[f64; 3]> = ids.iter().map(|&i| p.points[i]).collect();
+    let mut s = 0.0;
+    let arcs = (0..pts.len())
+        .map(|j| {
+            if j > 0 {
+                s += distance(pts[j - 1], pts[j]);
+            }
+            s
+        })
+        .collect();
+    (pts, arcs)
+}
+
+/// The samples of a polyline with arc lengths in [`from`, `to`], arc length counted from
+/// `from`, millimetres to metres.
+fn samples(pts: &[[f64; 3]], arcs: &[f64], radii: &[f64], from: f64, to: f64) -> Vec<Sample> {
+    pts.iter()
+        .zip(arcs)
+        .zip(radii)
+        .filter(|((_, s), _)| **s >= from && **s <= to)
+        .map(|((x, s), r)| Sample {
+            s: (s - from) * MM_M,
+            x: x.map(|c| c * MM_M),
+            r: r * MM_M,
+        })
+        .collect()
+}
+
 /// Distance from `x` to the polyline through `pts`.
 fn to_polyline(x: [f64; 3], pts: &[[f64; 3]]) -> f64 {
     pts.windows(2).fold(f64::INFINITY, |m, w| {
-        let d: Vec<f64> = (0..3).map(|i| w[1][i] - w[0][i]).collect();
-        let len2 = d.iter().map(|c| c * c).sum::<f64>();
+        let d = [w[1][0] - w[0][0], w[1][1] - w[0][1], w[1][2] - w[0][2]];
+        let len2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
         let t = if len2 > 0.0 {
             ((0..3).map(|i| (x[i] - w[0][i]) * d[i]).sum::<f64>() / len2).clamp(0.0, 1.0)
         } else {
             0.0
         };
-        let q = [w[0][0] + t * d[0], w[0][1] + t * d[1], w[0][2] + t * d[2]];
-        m.min(distance(x, q))
+        m.min(distance(
+            x,
+            [w[0][0] + t * d[0], w[0][1] + t * d[1], w[0][2] + t * d[2]],
+        ))
     })
 }
 
@@ -465,33 +487,16 @@ fn to_polyline(x: [f64; 3], pts: &[[f64; 3]]) -> f64 {
 /// then 0, 1, … depth first). Where a path leaves the others inside a bifurcation depends on
 /// that half-radius rule: the parent takes the first part of each bifurcation.
 fn split_paths(p: &PolyData, radius: &[f64]) -> Result<Centerline, VtpError> {
-    let paths: Vec<Vec<[f64; 4]>> = p
-        .lines
-        .iter()
-        .map(|ids| {
-            let mut s = 0.0;
-            ids.iter()
-                .enumerate()
-                .map(|(j, &i)| {
-                    if j > 0 {
-                        s += distance(p.points[ids[j - 1]], p.points[i]);
-                    }
-                    let x = p.points[i];
-                    [x[0], x[1], x[2], s]
-                })
-                .collect()
-        })
-        .collect();
+    let (shapes, arcs): (Vec<Vec<[f64; 3]>>, Vec<Vec<f64>>) =
+        p.lines.iter().map(|ids| polyline(p, ids)).unzip();
     let radii: Vec<Vec<f64>> = p
         .lines
         .iter()
         .map(|ids| ids.iter().map(|&i| radius[i]).collect())
         .collect();
-    if paths.iter().any(|q| q.len() < 2) {
+    if shapes.iter().any(|q| q.len() < 2) {
         return Err(format_err("a centerline has fewer than two points"));
     }
-    let xyz = |q: &[[f64; 4]]| q.iter().map(|v| [v[0], v[1], v[2]]).collect::<Vec<_>>();
-    let shapes: Vec<Vec<[f64; 3]>> = paths.iter().map(|q| xyz(q)).collect();
     for (k, q) in shapes.iter().enumerate().skip(1) {
         if distance(q[0], shapes[0][0]) > 0.5 * radii[0][0] {
             return Err(format_err(format!(
@@ -500,14 +505,14 @@ fn split_paths(p: &PolyData, radius: &[f64]) -> Result<Centerline, VtpError> {
         }
     }
     // shared[a][b]: the arc length along a at which a leaves b
-    let n = paths.len();
+    let n = shapes.len();
     let mut shared = vec![vec![f64::INFINITY; n]; n];
     for a in 0..n {
         for b in 0..n {
             if a != b {
-                let leave = (0..paths[a].len())
+                let leave = (0..shapes[a].len())
                     .find(|&i| to_polyline(shapes[a][i], &shapes[b]) > 0.5 * radii[a][i]);
-                shared[a][b] = leave.map_or(f64::INFINITY, |i| paths[a][i][3]);
+                shared[a][b] = leave.map_or(f64::INFINITY, |i| arcs[a][i]);
             }
         }
     }
@@ -521,26 +526,16 @@ fn split_paths(p: &PolyData, radius: &[f64]) -> Result<Centerline, VtpError> {
             .map(|&b| shared[a][b])
             .fold(f64::INFINITY, f64::min);
         let id = branches.len() as u32;
-        let samples: Vec<Sample> = paths[a]
-            .iter()
-            .zip(&radii[a])
-            .filter(|(q, _)| q[3] >= from && q[3] <= end)
-            .map(|(q, &r)| Sample {
-                s: (q[3] - from) * MM_M,
-                x: [q[0] * MM_M, q[1] * MM_M, q[2] * MM_M],
-                r: r * MM_M,
-            })
-            .collect();
         branches.push(Branch {
             id,
             parent,
-            samples,
+            samples: samples(&shapes[a], &arcs[a], &radii[a], from, end),
         });
         if set.len() == 1 {
             continue;
         }
         // the children: the paths that still go together past `end`
-        let mut left = set.clone();
+        let mut left = set;
         let mut groups = Vec::new();
         while let Some(first) = left.first().copied() {
             let (group, rest): (Vec<usize>, Vec<usize>) = left
@@ -549,21 +544,19 @@ fn split_paths(p: &PolyData, radius: &[f64]) -> Result<Centerline, VtpError> {
             groups.push(group);
             left = rest;
         }
+        // where the children start: each at its first path's point nearest the split
+        let split = arcs[a]
+            .iter()
+            .position(|&s| s >= end)
+            .map_or(shapes[a][shapes[a].len() - 1], |i| shapes[a][i]);
         for g in groups.into_iter().rev() {
-            // where this child starts along its own first path: its point nearest the split
-            let split = paths[a]
-                .iter()
-                .find(|q| q[3] >= end)
-                .map_or(shapes[a][shapes[a].len() - 1], |q| [q[0], q[1], q[2]]);
             let b = g[0];
-            let start = paths[b]
-                .iter()
-                .min_by(|x, y| {
-                    distance([x[0], x[1], x[2]], split)
-                        .total_cmp(&distance([y[0], y[1], y[2]], split))
+            let nearest = (0..shapes[b].len())
+                .min_by(|&x, &y| {
+                    distance(shapes[b][x], split).total_cmp(&distance(shapes[b][y], split))
                 })
-                .map_or(0.0, |q| q[3]);
-            todo.push((g, start, Some(id)));
+                .expect("two points at least");
+            todo.push((g, arcs[b][nearest], Some(id)));
         }
     }
     Ok(Centerline::new(branches)?)
