@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::boundary::{Inlet, Waveform, WaveformError};
 use super::lumped::YoungTsai;
 use super::tube::Blood;
-use super::vessel::VesselSpec;
+use super::vessel::{RadiusTable, StiffnessFit, VesselSpec};
 
 /// Index of a vessel in [`Network::vessels`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -220,15 +220,23 @@ pub struct Network {
     pub ends: Vec<(NodeId, NodeId)>,
 }
 
+fn invalid(v: &VesselSpec, field: &'static str, reason: String) -> NetworkError {
+    NetworkError::InvalidField {
+        vessel: v.name.clone(),
+        field,
+        reason,
+    }
+}
+
 fn positive(v: &VesselSpec, field: &'static str, x: f64) -> Result<(), NetworkError> {
     if x.is_finite() && x > 0.0 {
         Ok(())
     } else {
-        Err(NetworkError::InvalidField {
-            vessel: v.name.clone(),
+        Err(invalid(
+            v,
             field,
-            reason: format!("must be a finite number > 0, is {x}"),
-        })
+            format!("must be a finite number > 0, is {x}"),
+        ))
     }
 }
 
@@ -236,12 +244,78 @@ fn finite(v: &VesselSpec, field: &'static str, x: f64) -> Result<(), NetworkErro
     if x.is_finite() {
         Ok(())
     } else {
-        Err(NetworkError::InvalidField {
-            vessel: v.name.clone(),
-            field,
-            reason: format!("must be finite, is {x}"),
-        })
+        Err(invalid(v, field, format!("must be finite, is {x}")))
     }
+}
+
+fn validate_radius_table(v: &VesselSpec, t: &RadiusTable) -> Result<(), NetworkError> {
+    let bad = |reason: String| Err(invalid(v, "radius_table", reason));
+    if t.x.len() != t.r.len() || t.x.len() < 2 {
+        return bad(format!(
+            "needs as many radii as positions, at least two ({} and {})",
+            t.x.len(),
+            t.r.len()
+        ));
+    }
+    if t.x[0] != 0.0 || (t.x[t.x.len() - 1] / v.length - 1.0).abs() > 1e-9 {
+        return bad(format!(
+            "must run from x = 0 to the length {} m (runs {} to {})",
+            v.length,
+            t.x[0],
+            t.x[t.x.len() - 1]
+        ));
+    }
+    if t.x
+        .windows(2)
+        .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+    {
+        return bad("positions must increase".into());
+    }
+    if let Some(r) = t.r.iter().find(|r| !(r.is_finite() && **r > 0.0)) {
+        return bad(format!("radii must be > 0, one is {r}"));
+    }
+    let last = v.radius_out.unwrap_or(v.radius_in);
+    if t.r[0] != v.radius_in || t.r[t.r.len() - 1] != last {
+        return bad(format!(
+            "its end radii {} and {} must be radius_in and radius_out ({} and {last})",
+            t.r[0],
+            t.r[t.r.len() - 1],
+            v.radius_in
+        ));
+    }
+    Ok(())
+}
+
+/// The fit must be positive over the vessel's range of reference radii. It is monotone in r0,
+/// so the range's ends decide: the largest tapered radius (at an end or a table knot, the taper
+/// being piecewise linear) and a lower bound of the smallest, the smallest tapered radius
+/// narrowed by a stenosis' full diameter reduction.
+fn validate_stiffness(v: &VesselSpec, fit: &StiffnessFit) -> Result<(), NetworkError> {
+    let bad = |reason: String| Err(invalid(v, "stiffness", reason));
+    if v.young_modulus != 0.0 || v.wall_thickness.is_some() {
+        return bad("replaces young_modulus and wall_thickness: give one or the other".into());
+    }
+    if !(fit.k1.is_finite() && fit.k2.is_finite() && fit.k3.is_finite()) {
+        return bad("k1, k2 and k3 must be finite".into());
+    }
+    let knots = [0.0, v.length]
+        .into_iter()
+        .chain(v.radius_table.iter().flat_map(|t| t.x.iter().copied()));
+    let (lo, hi) = knots
+        .map(|x| v.tapered_radius(x))
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), r| {
+            (lo.min(r), hi.max(r))
+        });
+    let narrowed = lo * v.stenosis.map_or(1.0, |s| 1.0 - s.diameter_severity());
+    for r0 in [narrowed, hi] {
+        let f = fit.eh_over_r0(r0);
+        if !(f.is_finite() && f > 0.0) {
+            return bad(format!(
+                "k1 e^(k2 r0) + k3 must be > 0, is {f} Pa at r0 = {r0} m"
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn validate_vessel(v: &VesselSpec) -> Result<(), NetworkError> {
@@ -251,110 +325,34 @@ fn validate_vessel(v: &VesselSpec) -> Result<(), NetworkError> {
         positive(v, "radius_out", r)?;
     }
     if let Some(t) = &v.radius_table {
-        let bad = |reason: String| NetworkError::InvalidField {
-            vessel: v.name.clone(),
-            field: "radius_table",
-            reason,
-        };
-        if t.x.len() != t.r.len() || t.x.len() < 2 {
-            return Err(bad(format!(
-                "needs as many radii as positions, at least two ({} and {})",
-                t.x.len(),
-                t.r.len()
-            )));
-        }
-        if t.x[0] != 0.0 || (t.x[t.x.len() - 1] / v.length - 1.0).abs() > 1e-9 {
-            return Err(bad(format!(
-                "must run from x = 0 to the length {} m (runs {} to {})",
-                v.length,
-                t.x[0],
-                t.x[t.x.len() - 1]
-            )));
-        }
-        if t.x
-            .windows(2)
-            .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
-        {
-            return Err(bad("positions must increase".into()));
-        }
-        if let Some(r) = t.r.iter().find(|r| !(r.is_finite() && **r > 0.0)) {
-            return Err(bad(format!("radii must be > 0, one is {r}")));
-        }
-        let last = v.radius_out.unwrap_or(v.radius_in);
-        if t.r[0] != v.radius_in || t.r[t.r.len() - 1] != last {
-            return Err(bad(format!(
-                "its end radii {} and {} must be radius_in and radius_out ({} and {last})",
-                t.r[0],
-                t.r[t.r.len() - 1],
-                v.radius_in
-            )));
-        }
+        validate_radius_table(v, t)?;
     }
     if let Some(h) = v.wall_thickness {
         positive(v, "wall_thickness", h)?;
     }
-    match &v.stiffness {
-        None => positive(v, "young_modulus", v.young_modulus)?,
-        Some(fit) => {
-            let bad = |field, reason: String| NetworkError::InvalidField {
-                vessel: v.name.clone(),
-                field,
-                reason,
-            };
-            if v.young_modulus != 0.0 || v.wall_thickness.is_some() {
-                return Err(bad(
-                    "stiffness",
-                    "replaces young_modulus and wall_thickness: give one or the other".into(),
-                ));
-            }
-            if !(fit.k1.is_finite() && fit.k2.is_finite() && fit.k3.is_finite()) {
-                return Err(bad("stiffness", "k1, k2 and k3 must be finite".into()));
-            }
-            // E h / r0 is monotone in r0: the ends and a stenosis' throat bound it.
-            let throat = v.stenosis.map_or(0.0, |s| s.centre);
-            for x in [0.0, v.length, throat] {
-                let r0 = v.reference_radius(x);
-                let f = fit.eh_over_r0(r0);
-                if !(f.is_finite() && f > 0.0) {
-                    return Err(bad(
-                        "stiffness",
-                        format!("k1 e^(k2 r0) + k3 must be > 0, is {f} Pa at r0 = {r0} m"),
-                    ));
-                }
-            }
-        }
+    if v.stiffness.is_none() {
+        positive(v, "young_modulus", v.young_modulus)?;
     }
     positive(v, "profile", v.profile)?;
     finite(v, "external_pressure", v.external_pressure)?;
     if let Some(n) = v.points {
         if n < 3 {
-            return Err(NetworkError::InvalidField {
-                vessel: v.name.clone(),
-                field: "points",
-                reason: format!("must be at least 3, is {n}"),
-            });
+            return Err(invalid(v, "points", format!("must be at least 3, is {n}")));
         }
     }
     if let Some(s) = &v.stenosis {
-        let bad = |field, reason: String| NetworkError::InvalidField {
-            vessel: v.name.clone(),
-            field,
-            reason,
-        };
+        let bad = |field, reason: String| Err(invalid(v, field, reason));
         if !(s.severity.is_finite() && (0.0..1.0).contains(&s.severity)) {
-            return Err(bad(
+            return bad(
                 "stenosis.severity",
                 format!("must be in [0, 1), is {}", s.severity),
-            ));
+            );
         }
         if !(s.length.is_finite() && s.length > 0.0) {
-            return Err(bad(
-                "stenosis.length",
-                format!("must be > 0, is {}", s.length),
-            ));
+            return bad("stenosis.length", format!("must be > 0, is {}", s.length));
         }
         if !(s.centre - 0.5 * s.length >= 0.0 && s.centre + 0.5 * s.length <= v.length) {
-            return Err(bad(
+            return bad(
                 "stenosis.centre",
                 format!(
                     "narrowing [{}, {}] m lies outside the vessel [0, {}] m",
@@ -362,15 +360,14 @@ fn validate_vessel(v: &VesselSpec) -> Result<(), NetworkError> {
                     s.centre + 0.5 * s.length,
                     v.length
                 ),
-            ));
+            );
         }
     }
+    if let Some(fit) = &v.stiffness {
+        validate_stiffness(v, fit)?;
+    }
     if let Some(o) = &v.outlet {
-        o.validate().map_err(|e| NetworkError::InvalidField {
-            vessel: v.name.clone(),
-            field: e.field,
-            reason: e.reason,
-        })?;
+        o.validate().map_err(|e| invalid(v, e.field, e.reason))?;
     }
     Ok(())
 }

@@ -90,6 +90,19 @@ fn stiffness_fit_replaces_young_modulus() {
     assert!(m.contains("`d1`") && m.contains("young_modulus"), "{m}");
     let m = err(&with("stiffness = { k1 = -2e6, k3 = 1e5 }"));
     assert!(m.contains("`d1`") && m.contains("must be > 0"), "{m}");
+    // a fit positive at the ends (r0 = 3 mm) but not at a narrow knot of a radius table
+    // (0.05 mm, below the fit's zero at ln(1.2)/2000 m = 0.09 mm)
+    let m = err(&with(
+        "radius_table = { x = [0.0, 0.05, 0.1], r = [3e-3, 5e-5, 3e-3] }\nstiffness = { k1 = 1e5, k2 = 2000.0, k3 = -1.2e5 }",
+    ));
+    assert!(
+        m.contains("`d1`") && m.contains("stiffness") && m.contains("r0 = 0.00005"),
+        "{m}"
+    );
+    load(&with(
+        "radius_table = { x = [0.0, 0.05, 0.1], r = [3e-3, 5e-4, 3e-3] }\nstiffness = { k1 = 1e5, k2 = 2000.0, k3 = -1.2e5 }",
+    ))
+    .unwrap();
 }
 
 /// A radius profile instead of the taper: it loads and is interpolated, and is refused where it
