@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use hemocosim::study::output::{summary_table, table1_text};
-use hemocosim::study::{run_study, Study, StudyEvent};
+use hemocosim::study::{run_study, StateResult, Study, StudyEvent};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 /// Run the FFR / iFR / pressure-drop study: per severity the 1D network `arterial61` at rest and
@@ -121,18 +121,23 @@ pub fn run(args: Args) -> Result<()> {
         study.hyperaemia_factor,
         report.cases[0].severity_kind.name(),
     );
-    let refined: Vec<String> = report
-        .records
-        .iter()
-        .flat_map(|r| {
-            [("rest", &r.rest), ("hyperaemia", &r.hyperaemia)]
-                .into_iter()
-                .filter(|(_, s)| s.steps_per_cycle != study.lesion2d.steps_per_cycle)
-                .map(move |(name, s)| {
-                    format!("{} ({name}): {}", r.inputs.case.id(), s.steps_per_cycle)
-                })
-        })
-        .collect();
+    // "<case> (<state>): <figure>" for each 2D run that `show` picks out
+    let runs = |show: &dyn Fn(&StateResult) -> Option<String>| -> Vec<String> {
+        report
+            .records
+            .iter()
+            .flat_map(|r| {
+                [("rest", &r.rest), ("hyperaemia", &r.hyperaemia)]
+                    .into_iter()
+                    .filter_map(|(name, s)| {
+                        show(s).map(|f| format!("{} ({name}): {f}", r.inputs.case.id()))
+                    })
+            })
+            .collect()
+    };
+    let refined = runs(&|s| {
+        (s.steps_per_cycle != study.lesion2d.steps_per_cycle).then(|| s.steps_per_cycle.to_string())
+    });
     if !refined.is_empty() {
         println!(
             "2D steps per cycle raised from {} after a divergence: {}",
@@ -140,22 +145,9 @@ pub fn run(args: Args) -> Result<()> {
             refined.join(", ")
         );
     }
-    let partial: Vec<String> = report
-        .records
-        .iter()
-        .flat_map(|r| {
-            [("rest", &r.rest), ("hyperaemia", &r.hyperaemia)]
-                .into_iter()
-                .filter(|(_, s)| s.steady_start_fraction < 1.0)
-                .map(move |(name, s)| {
-                    format!(
-                        "{} ({name}): {:.1} %",
-                        r.inputs.case.id(),
-                        100.0 * s.steady_start_fraction
-                    )
-                })
-        })
-        .collect();
+    let partial = runs(&|s| {
+        (s.steady_start_fraction < 1.0).then(|| format!("{:.1} %", 100.0 * s.steady_start_fraction))
+    });
     if !partial.is_empty() {
         println!(
             "2D runs started from the steady flow at a fraction of the waveform's (no steady flow found at the full flow): {}",
