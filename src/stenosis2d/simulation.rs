@@ -469,8 +469,13 @@ mod tests {
     }
 
     fn simulation(dt: f64) -> Simulation {
+        simulation_with(dt, spec().newton)
+    }
+
+    /// [`simulation`] with other Newton controls.
+    fn simulation_with(dt: f64, newton: NewtonParams) -> Simulation {
         let s = spec();
-        Simulation::new(s.model(&s.mesh).unwrap(), dt, s.newton, s.par()).unwrap()
+        Simulation::new(s.model(&s.mesh).unwrap(), dt, newton, s.par()).unwrap()
     }
 
     /// The waveform runner takes the same steps as the solver called directly — steady start at
@@ -545,7 +550,7 @@ mod tests {
             max_continuation: 1,
             ..s.newton
         };
-        let mut sim = Simulation::new(s.model(&s.mesh).unwrap(), 0.0, short, s.par()).unwrap();
+        let mut sim = simulation_with(0.0, short);
         let partial = sim.run_periodic(&w, &run).unwrap();
         assert!((partial.steady_reached - 0.25).abs() < 1e-12);
         let full = simulation(0.0).run_periodic(&w, &run).unwrap();
@@ -560,7 +565,7 @@ mod tests {
             );
         }
         // with the steady start required, the same settings are an error
-        let mut sim = Simulation::new(s.model(&s.mesh).unwrap(), 0.0, short, s.par()).unwrap();
+        let mut sim = simulation_with(0.0, short);
         let (q0, p0) = w.at(0.1);
         assert!(matches!(
             sim.start_steady(q0, p0, 0.1),
@@ -589,7 +594,7 @@ mod tests {
             ..s.newton
         };
         let single = simulation(0.0).run_periodic(&w, &run).unwrap();
-        let mut sim = Simulation::new(s.model(&s.mesh).unwrap(), 0.0, double, s.par()).unwrap();
+        let mut sim = simulation_with(0.0, double);
         let reference = sim.run_periodic(&w, &run).unwrap();
         let steps = |r: &PeriodicResult| r.steps().to_vec();
         let (a, b) = (steps(&single), steps(&reference));
