@@ -57,6 +57,23 @@ pub struct Segment {
     pub left: bool,
 }
 
+impl Segment {
+    /// The segment as a vessel of Young's modulus `e` [Pa] (wall h = Ø/10), ending in
+    /// `outlet`.
+    fn vessel(&self, e: f64, outlet: Option<Outlet>) -> VesselSpec {
+        coronary_segment(
+            self.name,
+            self.from,
+            self.to,
+            self.length_mm,
+            self.d_in_mm,
+            self.d_out_mm,
+            e,
+            outlet,
+        )
+    }
+}
+
 const fn seg(
     name: &'static str,
     from: u32,
@@ -128,16 +145,7 @@ pub fn arterial69(severity: f64, kind: SeverityKind) -> Network {
             } else {
                 E_CORONARY
             };
-            let mut v = coronary_segment(
-                s.name,
-                s.from,
-                s.to,
-                s.length_mm,
-                s.d_in_mm,
-                s.d_out_mm,
-                e,
-                None,
-            );
+            let mut v = s.vessel(e, None);
             if s.name == "lad_proximal" {
                 v.stenosis = Some(CosineStenosis {
                     centre: 10e-3,
@@ -197,16 +205,7 @@ pub fn with_left_tree(name: &str, mut left: Vec<VesselSpec>) -> Result<Network, 
             let r = bed(s.d_in_mm.powi(3));
             Outlet::Coronary(kim_coronary(r, RV_SYSTOLIC, &inlet))
         });
-        vessels.push(coronary_segment(
-            s.name,
-            s.from,
-            s.to,
-            s.length_mm,
-            s.d_in_mm,
-            s.d_out_mm,
-            E_CORONARY,
-            outlet,
-        ));
+        vessels.push(s.vessel(E_CORONARY, outlet));
     }
     try_sherwin_network(name, inlet, vessels)
 }
