@@ -6,7 +6,6 @@
 
 use std::f64::consts::PI;
 use std::fmt::Write;
-use std::process::Command;
 
 use hemocosim::study::ensemble::indices::{ishigami, saltelli, sobol_indices};
 use hemocosim::study::ensemble::sampling::{sobol, MAX_SOBOL_DIM};
@@ -46,16 +45,5 @@ fn designs_and_indices_match_scipy_and_salib() {
         .map(|i| format!("{:?},{:?}", i.first, i.total))
         .collect();
     std::fs::write(dir.join("indices.csv"), rows.join("\n") + "\n").unwrap();
-    let script = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/python/check_sensitivity.py"
-    );
-    let o = Command::new(python).arg(script).arg(&dir).output().unwrap();
-    let text = String::from_utf8_lossy(&o.stdout);
-    eprintln!("{text}");
-    assert!(
-        o.status.success(),
-        "{text}\n{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    common::run_python_check(&python, "check_sensitivity.py", &dir);
 }

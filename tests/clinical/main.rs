@@ -7,6 +7,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod distributions;
 mod ensemble;
 mod indices;
 mod study;

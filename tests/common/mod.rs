@@ -95,6 +95,26 @@ pub fn python(what: &str) -> Option<String> {
     python
 }
 
+/// Runs the Python check `tests/python/<script> DIR` with `python`; panics with its output if
+/// it fails, and shows what it printed.
+pub fn run_python_check(python: &str, script: &str, dir: &Path) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/python")
+        .join(script);
+    let o = Command::new(python)
+        .arg(path)
+        .arg(dir)
+        .output()
+        .expect("run the Python check");
+    let text = String::from_utf8_lossy(&o.stdout);
+    eprintln!("{text}");
+    assert!(
+        o.status.success(),
+        "{script} failed:\n{text}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
 /// The reference Python reader (`tests/python/check_mcap.py`: the `mcap` package with
 /// `jsonschema`) accepts the recording `mcap`: a channel per topic, valid JSON Schemas, every
 /// message valid, `exchanges` interface states and responses. Panics with its output if not.
