@@ -29,25 +29,26 @@ pub const PNG_SCALE: u32 = 2;
 static FONT_TTF: &[u8] = include_bytes!("builtin/DejaVuSans.ttf");
 
 // Plot area and legend position (SVG user units).
-const PLOT_X0: f64 = 84.0;
-const PLOT_X1: f64 = 748.0;
-const PLOT_Y0: f64 = 64.0;
-const PLOT_Y1: f64 = 470.0;
-const LEGEND_X: f64 = 770.0;
-const MAX_BAR_W: f64 = 34.0;
+pub(crate) const PLOT_X0: f64 = 84.0;
+pub(crate) const PLOT_X1: f64 = 748.0;
+pub(crate) const PLOT_Y0: f64 = 64.0;
+pub(crate) const PLOT_Y1: f64 = 470.0;
+pub(crate) const LEGEND_X: f64 = 770.0;
+pub(crate) const MAX_BAR_W: f64 = 34.0;
 /// Narrower bars (a study with many severities) get no value label: the labels would overlap.
-const MIN_LABELLED_BAR_W: f64 = 10.0;
+pub(crate) const MIN_LABELLED_BAR_W: f64 = 10.0;
 
 /// Okabe–Ito colours, distinguishable with the common colour-vision deficiencies.
-const PALETTE: [&str; 7] = [
+pub(crate) const PALETTE: [&str; 7] = [
     "#0072B2", "#E69F00", "#009E73", "#CC79A7", "#D55E00", "#56B4E9", "#000000",
 ];
 
 pub(crate) const AXIS_STYLE: &str = r##"stroke="#222222" stroke-width="1.2""##;
 pub(crate) const GRID_STYLE: &str = r##"stroke="#dddddd" stroke-width="0.8""##;
-const CUTOFF_STYLE: &str = r##"stroke="#c00000" stroke-width="1.8" stroke-dasharray="9 5""##;
+pub(crate) const CUTOFF_STYLE: &str =
+    r##"stroke="#c00000" stroke-width="1.8" stroke-dasharray="9 5""##;
 /// Value labels above bars: a white halo keeps them readable where the cut-off line crosses.
-const VALUE_LABEL_STYLE: &str = r##"fill="#333333" stroke="white" stroke-width="2.4" stroke-linejoin="round" paint-order="stroke""##;
+pub(crate) const VALUE_LABEL_STYLE: &str = r##"fill="#333333" stroke="white" stroke-width="2.4" stroke-linejoin="round" paint-order="stroke""##;
 const HATCH_DEFS: &str = r#"<defs><pattern id="hatch" patternUnits="userSpaceOnUse" width="6" height="6" patternTransform="rotate(45)"><rect x="0" y="0" width="2.6" height="6" fill="white" fill-opacity="0.8"/></pattern></defs>"#;
 
 fn rheology_colour(r: Rheology) -> &'static str {
@@ -564,7 +565,7 @@ pub fn fig5_waveforms<L: AsRef<str>>(
     })
 }
 
-fn header(svg: &mut Svg, title: &str) {
+pub(crate) fn header(svg: &mut Svg, title: &str) {
     svg.text(
         f64::from(FIGURE_WIDTH) / 2.0,
         34.0,
@@ -576,7 +577,7 @@ fn header(svg: &mut Svg, title: &str) {
     );
 }
 
-fn y_axis(svg: &mut Svg, lo: f64, hi: f64, y_of: &dyn Fn(f64) -> f64, label: &str) {
+pub(crate) fn y_axis(svg: &mut Svg, lo: f64, hi: f64, y_of: &dyn Fn(f64) -> f64, label: &str) {
     let (step, ticks) = nice_ticks(lo, hi, 6);
     for v in &ticks {
         let y = y_of(*v);
@@ -596,7 +597,7 @@ fn y_axis(svg: &mut Svg, lo: f64, hi: f64, y_of: &dyn Fn(f64) -> f64, label: &st
     svg.text(24.0, mid, 15.0, Anchor::Middle, -90.0, "", label);
 }
 
-fn frame(svg: &mut Svg) {
+pub(crate) fn frame(svg: &mut Svg) {
     svg.rect(
         PLOT_X0,
         PLOT_Y0,

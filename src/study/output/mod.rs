@@ -61,7 +61,7 @@
 //! Everything here is presentation: pressures in mmHg and flows in mL/s, named in the column
 //! names; the solvers stay in SI.
 
-mod charts;
+pub(crate) mod charts;
 mod csv;
 mod summary;
 pub(crate) mod svg;
@@ -173,6 +173,16 @@ pub enum StudyOutputError {
         figure: String,
         /// The case.
         case: String,
+    },
+    /// A figure's labels and values differ in number (e.g. input names and their indices).
+    #[error("{figure}: {labels} labels for {values} values")]
+    LabelCount {
+        /// The figure.
+        figure: String,
+        /// Labels given.
+        labels: usize,
+        /// Values given.
+        values: usize,
     },
     /// A waveform series is unusable.
     #[error("{figure}: {reason}")]
