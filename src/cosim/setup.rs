@@ -266,7 +266,7 @@ pub fn lesion_spec(
     };
     let spec = LesionSpec {
         vessel: lesion_vessel(s, radius, site.length / (2.0 * site.radius) * d),
-        rheology,
+        rheology: rheology.scaled(l.viscosity_scale),
         density,
         mesh,
         newton: NewtonParams {

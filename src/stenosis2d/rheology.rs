@@ -201,6 +201,52 @@ impl Rheology {
         }
     }
 
+    /// The model with its apparent viscosity multiplied by `s` > 0 at every shear rate: every
+    /// viscosity parameter (and the clips) and Casson's yield stress times `s`; the shear-rate
+    /// parameters (λ, n, a, m) unchanged.
+    pub fn scaled(&self, s: f64) -> Self {
+        match *self {
+            Rheology::Newtonian { mu } => Rheology::Newtonian { mu: mu * s },
+            Rheology::PowerLaw {
+                k,
+                n,
+                mu_min,
+                mu_max,
+            } => Rheology::PowerLaw {
+                k: k * s,
+                n,
+                mu_min: mu_min * s,
+                mu_max: mu_max * s,
+            },
+            Rheology::CarreauYasuda {
+                mu0,
+                mu_inf,
+                lambda,
+                n,
+                a,
+            } => Rheology::CarreauYasuda {
+                mu0: mu0 * s,
+                mu_inf: mu_inf * s,
+                lambda,
+                n,
+                a,
+            },
+            Rheology::Casson {
+                tau_y,
+                mu_p,
+                mu_min,
+                mu_max,
+                papanastasiou_m,
+            } => Rheology::Casson {
+                tau_y: tau_y * s,
+                mu_p: mu_p * s,
+                mu_min: mu_min * s,
+                mu_max: mu_max * s,
+                papanastasiou_m,
+            },
+        }
+    }
+
     /// Viscosity at high shear [Pa·s] (used for the Reynolds number and the Womersley inlet).
     pub fn mu_reference(&self) -> f64 {
         match *self {
@@ -323,5 +369,37 @@ mod tests {
         let c = (0.0056f64.sqrt() + 0.00345f64.sqrt()).powi(2);
         assert!((Rheology::casson().viscosity(1.0).0 - c).abs() < 1e-15);
         assert_eq!(Rheology::casson().viscosity(1e-6).0, 0.056);
+    }
+
+    /// `scaled(s)` multiplies the apparent viscosity by s at every shear rate, for every
+    /// model (analytic: each model's μ(γ̇) is homogeneous of degree 1 in the scaled
+    /// parameters), clips included.
+    #[test]
+    fn scaled_multiplies_the_apparent_viscosity() {
+        for r in [
+            Rheology::newtonian(),
+            Rheology::power_law(),
+            Rheology::carreau_yasuda(),
+            Rheology::casson(),
+        ] {
+            let s = 1.37;
+            let q = r.scaled(s);
+            q.validate().unwrap();
+            for g in [1e-3, 0.1, 1.0, 10.0, 100.0, 1e4] {
+                let (a, da) = r.viscosity(g);
+                let (b, db) = q.viscosity(g);
+                assert!(
+                    (b - s * a).abs() <= 1e-12 * b,
+                    "{} at {g}: {b} vs {}",
+                    r.name(),
+                    s * a
+                );
+                assert!(
+                    (db - s * da).abs() <= 1e-12 * db.abs().max(1e-30),
+                    "{} dμ at {g}",
+                    r.name()
+                );
+            }
+        }
     }
 }

@@ -128,6 +128,9 @@ pub struct LesionInput {
     pub severity_kind: Option<SeverityKind>,
     /// `newtonian`, `power-law`, `carreau-yasuda` or `casson` (default `carreau-yasuda`).
     pub rheology: String,
+    /// The rheology's apparent viscosity multiplied by this at every shear rate, in
+    /// [0.25, 4] (default 1; [`crate::stenosis2d::Rheology::scaled`]).
+    pub viscosity_scale: f64,
     /// `smooth` or `irregular` (default `smooth`).
     pub geometry: LesionGeometry,
     /// What the severity of an `irregular` lesion grades: `envelope` (the seed's cosine
@@ -189,6 +192,7 @@ impl Default for LesionInput {
             severity: 0.7,
             severity_kind: None,
             rheology: "carreau-yasuda".into(),
+            viscosity_scale: 1.0,
             geometry: LesionGeometry::Smooth,
             irregularity_reference: IrregularityReference::Envelope,
             mesh: None,
@@ -459,6 +463,13 @@ impl Scenario {
                 "lesion.rheology",
                 "one of newtonian, power-law, carreau-yasuda, casson",
                 &l.rheology,
+            ));
+        }
+        if !(l.viscosity_scale >= 0.25 && l.viscosity_scale <= 4.0) {
+            return Err(bad(
+                "lesion.viscosity_scale",
+                "in [0.25, 4]",
+                l.viscosity_scale,
             ));
         }
         if let Some(level) = l.mesh_level.filter(|&v| v > 6) {
