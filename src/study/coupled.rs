@@ -216,6 +216,27 @@ fn study_field(scenario_field: &str) -> String {
     }
 }
 
+/// Runs scenario `s` of case `id` in `state` in this process, its recording written to
+/// `dir/<id>-<state>/`.
+pub fn run_scenario(
+    s: &Scenario,
+    id: &str,
+    state: CardiacState,
+    dir: &Path,
+) -> Result<Summary, StudyError> {
+    let err = |cause: String| StudyError::Coupled {
+        case: id.to_owned(),
+        state: state.name(),
+        cause,
+    };
+    s.validate().map_err(|e| err(e.to_string()))?;
+    let out = dir.join(format!("{id}-{}", state.name()));
+    let run_id = RunId::new(&format!("study-{}", state.name())).map_err(|e| err(e.to_string()))?;
+    let (summary, _) =
+        run_in_process(s, run_id, &Net1dOptions::new(&out)).map_err(|e| err(e.to_string()))?;
+    Ok(summary)
+}
+
 /// Runs case `inp` at rest and in hyperaemia through the co-simulation, writing each run's
 /// recording to `dir/coupled/<case>-<state>/`.
 pub fn run_case(
@@ -226,21 +247,7 @@ pub fn run_case(
     let t0 = Instant::now();
     let c = &inp.case;
     let id = c.id();
-    let run = |state: CardiacState| -> Result<Summary, StudyError> {
-        let err = |cause: String| StudyError::Coupled {
-            case: id.clone(),
-            state: state.name(),
-            cause,
-        };
-        let s = scenario(study, c, state);
-        s.validate().map_err(|e| err(e.to_string()))?;
-        let out = dir.join("coupled").join(format!("{id}-{}", state.name()));
-        let run_id =
-            RunId::new(&format!("study-{}", state.name())).map_err(|e| err(e.to_string()))?;
-        let (summary, _) =
-            run_in_process(&s, run_id, &Net1dOptions::new(&out)).map_err(|e| err(e.to_string()))?;
-        Ok(summary)
-    };
+    let run = |state| run_scenario(&scenario(study, c, state), &id, state, &dir.join("coupled"));
     let rest = run(CardiacState::Rest)?;
     let hyperaemia = run(CardiacState::Hyperaemia)?;
     let ifr = rest.ifr.ok_or_else(|| StudyError::Coupled {

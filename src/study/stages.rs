@@ -54,8 +54,6 @@ pub fn study_network(
 
 /// One 1D run to periodic convergence; the lesion waveforms of the last cycle.
 pub fn run_network1d(inp: &Network1dInputs) -> Result<Network1dRecord, StudyError> {
-    let t0 = Instant::now();
-    let id = inp.id();
     let s = &inp.settings;
     let net = study_network(
         inp.severity,
@@ -64,6 +62,19 @@ pub fn run_network1d(inp: &Network1dInputs) -> Result<Network1dRecord, StudyErro
         s.dx_mm * MM_M,
         s.lesion_dx_mm * MM_M,
     );
+    run_network1d_on(inp, net)
+}
+
+/// [`run_network1d`] on `net`, the study's network as `inp` describes it with further edits
+/// (an ensemble sample's: its lesion length, lumen, beds, blood and inflow); `net` must have the
+/// proximal LAD `lad_proximal`.
+pub fn run_network1d_on(
+    inp: &Network1dInputs,
+    net: Network,
+) -> Result<Network1dRecord, StudyError> {
+    let t0 = Instant::now();
+    let id = inp.id();
+    let s = &inp.settings;
     let opts = SolverOptions {
         scheme: s.scheme,
         ..SolverOptions::default()
@@ -347,10 +358,21 @@ pub fn run_case(
     rest_1d: &Network1dRecord,
     hyper_1d: &Network1dRecord,
 ) -> Result<CaseRecord, StudyError> {
+    run_case_on(study, inp, study.lesion_spec(&inp.case)?, rest_1d, hyper_1d)
+}
+
+/// [`run_case`] on `case`, the study's 2D set-up of `inp` with further edits (an ensemble
+/// sample's blood viscosity); its flow is replaced by the 1D waveforms.
+pub fn run_case_on(
+    study: &Study,
+    inp: &CaseInputs,
+    mut case: LesionSpec,
+    rest_1d: &Network1dRecord,
+    hyper_1d: &Network1dRecord,
+) -> Result<CaseRecord, StudyError> {
     let t0 = Instant::now();
     let c = &inp.case;
     let id = c.id();
-    let mut case = study.lesion_spec(c)?;
     let w_rest = rest_1d.waveform();
     let w_hyper = hyper_1d.waveform();
     case.flow = Flow::Waveform(w_rest.clone());

@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod cosim;
+mod ensemble;
 mod heart;
 mod local2d;
 mod net1d;
@@ -35,6 +36,8 @@ struct Cli {
 enum Command {
     /// Print or write the JSON Schemas of the wire messages (for writing your own participant).
     Schema(schema::Args),
+    /// Run an ensemble (uncertainty and sensitivity of FFR / iFR) locally or on Slurm.
+    Ensemble(ensemble::Args),
     /// Run the lumped heart (elastance ventricle, valves) against a Windkessel to periodic state,
     /// or (--couple RUN_ID) as the heart participant of a coupled run.
     Heart(heart::Args),
@@ -70,6 +73,7 @@ fn init_logging(verbose: u8, quiet: bool) {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Schema(args) => schema::run(args),
+        Command::Ensemble(args) => ensemble::run(args),
         Command::Heart(args) => heart::run(args),
         Command::Local2d(args) => local2d::run(args),
         Command::Net1d(args) => net1d::run(args),
