@@ -9,7 +9,8 @@
 //! it), `Blanking` = 1 marks the bifurcation pieces between a branch and its children, and a
 //! branch's parent is the group two tracts before it on the same centerline; without
 //! `GroupIds`, the paths `vmtkcenterlines` writes are split where they part
-//! ([`split_paths`]). The radius is
+//! ([`split_paths`]); SimVascular's centerlines (point arrays `BranchId` and `BifurcationId`)
+//! by their branch ids ([`from_simvascular`]). The radius is
 //! `MaximumInscribedSphereRadius`. Units: the file's, millimetres as vmtk writes them from a CT
 //! image in mm. The bifurcation pieces are not part of any branch.
 
@@ -364,6 +365,9 @@ pub fn from_vmtk(p: &PolyData) -> Result<Centerline, VtpError> {
                 "no point array `MaximumInscribedSphereRadius`: the centerline has no radius",
             )
         })?;
+    if p.point_data.contains_key("BranchId") {
+        return from_simvascular(p, radius);
+    }
     if !p.cell_data.contains_key("GroupIds") {
         return split_paths(p, radius);
     }
@@ -424,6 +428,85 @@ pub fn from_vmtk(p: &PolyData) -> Result<Centerline, VtpError> {
             id: label,
             parent,
             samples,
+        });
+    }
+    Ok(Centerline::new(branches)?)
+}
+
+/// The tree of a SimVascular centerline file: the point arrays `BranchId` (a branch per id
+/// ≥ 0; −1 on the bifurcation points, which belong to no branch) and `BifurcationId`; the
+/// polylines the whole paths from the inlet (the first polyline's first point), their shared
+/// points merged by coordinates. A branch's points are ordered by their graph distance from the
+/// inlet; its parent is the branch reached walking back from its first point through the
+/// bifurcation points.
+fn from_simvascular(p: &PolyData, radius: &[f64]) -> Result<Centerline, VtpError> {
+    let branch = &p.point_data["BranchId"];
+    // one node per distinct position (the paths of a merged file share their points; a file
+    // written path by path repeats them)
+    let mut node_of = vec![0usize; p.points.len()];
+    let mut nodes: Vec<usize> = Vec::new();
+    let mut by_pos: BTreeMap<[u64; 3], usize> = BTreeMap::new();
+    for (i, x) in p.points.iter().enumerate() {
+        let key = x.map(f64::to_bits);
+        node_of[i] = *by_pos.entry(key).or_insert_with(|| {
+            nodes.push(i);
+            nodes.len() - 1
+        });
+    }
+    let mut adj: Vec<Vec<usize>> = vec![Vec::new(); nodes.len()];
+    for line in &p.lines {
+        for w in line.windows(2) {
+            let (a, b) = (node_of[w[0]], node_of[w[1]]);
+            if a != b && !adj[a].contains(&b) {
+                adj[a].push(b);
+                adj[b].push(a);
+            }
+        }
+    }
+    let inlet = p
+        .lines
+        .first()
+        .and_then(|l| l.first())
+        .map(|&i| node_of[i])
+        .ok_or_else(|| format_err("no polyline"))?;
+    // breadth-first from the inlet: distance (in edges) and predecessor of every node
+    let mut dist = vec![usize::MAX; nodes.len()];
+    let mut pred = vec![usize::MAX; nodes.len()];
+    dist[inlet] = 0;
+    let mut queue = std::collections::VecDeque::from([inlet]);
+    while let Some(n) = queue.pop_front() {
+        for &m in &adj[n] {
+            if dist[m] == usize::MAX {
+                dist[m] = dist[n] + 1;
+                pred[m] = n;
+                queue.push_back(m);
+            }
+        }
+    }
+    let id_of = |n: usize| branch[nodes[n]];
+    let mut members: BTreeMap<i64, Vec<usize>> = BTreeMap::new();
+    for (n, &d) in dist.iter().enumerate() {
+        let b = id_of(n);
+        if b >= 0.0 && d != usize::MAX {
+            members.entry(b as i64).or_default().push(n);
+        }
+    }
+    let mut branches = Vec::new();
+    for (&b, list) in &mut members {
+        list.sort_by_key(|&n| dist[n]);
+        let label = u32::try_from(b).map_err(|_| format_err(format!("BranchId {b} too large")))?;
+        let mut up = pred[list[0]];
+        while up != usize::MAX && id_of(up) < 0.0 {
+            up = pred[up];
+        }
+        let parent = (up != usize::MAX).then(|| id_of(up) as u32);
+        let ids: Vec<usize> = list.iter().map(|&n| nodes[n]).collect();
+        let (pts, arcs) = polyline(p, &ids);
+        let radii: Vec<f64> = ids.iter().map(|&i| radius[i]).collect();
+        branches.push(Branch {
+            id: label,
+            parent,
+            samples: samples(&pts, &arcs, &radii, 0.0, f64::INFINITY),
         });
     }
     Ok(Centerline::new(branches)?)

@@ -106,6 +106,40 @@ fn vtk_centerlines_round_trip_to_the_lesion_built() {
     }
 }
 
+/// SimVascular's layout (whole paths with their shared points stored once, point arrays
+/// `BranchId`, `BifurcationId`, `CenterlineId`, `Path`): the same three branches, numbered as
+/// SimVascular numbers them (root 0, LAD 1, diagonal 2; the bifurcation points in none), with the
+/// same lengths, and the lesion found as built (within 2 % DS and 1 mm) 20 mm into the LAD.
+#[test]
+fn simvascular_centerlines_give_the_same_tree_and_lesion() {
+    let Some(python) = common::python("the SimVascular centerline round trip") else {
+        return;
+    };
+    let path = common::tmp_dir("simvascular").join("tree.vtp");
+    write(&python, &path, &["--simvascular"]);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains("Name=\"BranchId\"") && text.contains("Name=\"BifurcationId\""));
+    let c = parse_vtp(&text).unwrap();
+    let ids: Vec<(u32, Option<u32>)> = c.branches.iter().map(|b| (b.id, b.parent)).collect();
+    assert_eq!(ids, vec![(0, None), (1, Some(0)), (2, Some(0))]);
+    let lengths: Vec<f64> = c.branches.iter().map(|b| b.length() / MM_M).collect();
+    for (l, want) in lengths.iter().zip([20.0, 50.0, 30.0]) {
+        assert!((l - want).abs() < 1e-6, "{lengths:?}");
+    }
+    let l = grade(&c, &GradingOptions::default());
+    assert_eq!(l.len(), 1, "{l:?}");
+    eprintln!(
+        "simvascular: branch {}, {:.2} % DS, {:.2} mm at {:.2} mm",
+        l[0].branch,
+        100.0 * l[0].ds,
+        l[0].length() / MM_M,
+        l[0].s_mld / MM_M
+    );
+    assert_eq!(l[0].branch, 1);
+    assert!((l[0].ds - 0.5).abs() < 0.02 && (l[0].length() / MM_M - 10.0).abs() < 1.0);
+    assert!((l[0].s_mld / MM_M - 20.0).abs() < 0.25);
+}
+
 /// A 70 % DS, 15 mm lesion written the vmtk way is graded as built too.
 #[test]
 fn a_severe_lesion_is_graded_as_built() {

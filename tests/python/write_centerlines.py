@@ -11,8 +11,14 @@ piece; the LAD, 50 mm, radius 1.6 -> 1.2, with a cosine lesion of DS (default 0.
 With --raw, the layout vmtkcenterlines writes before vmtkbranchextractor: one polyline per
 centerline, each the whole path from the inlet to its outlet, and no cell arrays.
 
+With --simvascular, the layout of SimVascular's centerlines: one polyline per centerline (the
+whole path), the paths' shared points stored once, and the point arrays BranchId (0 root, 1 LAD,
+2 diagonal; -1 on the bifurcation points), BifurcationId (0 on the bifurcation points, else -1),
+CenterlineId (one 0/1 component per centerline), Path (arc length along the path) and
+MaximumInscribedSphereRadius.
+
 usage: write_centerlines.py OUT.vtp [--mode appended|binary|ascii] [--header UInt32|UInt64]
-       [--no-compression] [--ds 0.5] [--length 10] [--raw]
+       [--no-compression] [--ds 0.5] [--length 10] [--raw | --simvascular]
 """
 
 import argparse
@@ -52,6 +58,7 @@ def main():
     ap.add_argument("--ds", type=float, default=0.5)
     ap.add_argument("--length", type=float, default=10.0)
     ap.add_argument("--raw", action="store_true")
+    ap.add_argument("--simvascular", action="store_true")
     a = ap.parse_args()
 
     root = polyline((0, 0, 0), (0, 0, 1), 20.0, 2.0, 1.8)
@@ -86,6 +93,9 @@ def main():
     radius = vtkDoubleArray()
     radius.SetName("MaximumInscribedSphereRadius")
     lines = vtkCellArray()
+    if a.simvascular:
+        write(a, simvascular(points, radius, lines, root, [(bif_lad, lad), (bif_diag, diag)]))
+        return
     arrays = {name: vtkIntArray() for name in ["CenterlineIds", "TractIds", "GroupIds", "Blanking"]}
     for name, arr in arrays.items():
         arr.SetName(name)
@@ -107,7 +117,58 @@ def main():
     if not a.raw:
         for arr in arrays.values():
             poly.GetCellData().AddArray(arr)
+    write(a, poly)
 
+
+def simvascular(points, radius, lines, root, children):
+    """SimVascular's layout: the root's points once, each child's path root + bifurcation piece +
+    branch as one polyline, point arrays BranchId, BifurcationId, CenterlineId, Path."""
+    branch_id, bif_id, path = vtkIntArray(), vtkIntArray(), vtkDoubleArray()
+    cl_id = vtkIntArray()
+    cl_id.SetNumberOfComponents(len(children))
+    for arr, name in [(branch_id, "BranchId"), (bif_id, "BifurcationId"), (path, "Path"), (cl_id, "CenterlineId")]:
+        arr.SetName(name)
+
+    def add(sample, branch, bif, s, member):
+        x, y, z, r = sample
+        i = points.InsertNextPoint(x, y, z)
+        radius.InsertNextValue(r)
+        branch_id.InsertNextValue(branch)
+        bif_id.InsertNextValue(bif)
+        path.InsertNextValue(s)
+        cl_id.InsertNextTuple([1 if m else 0 for m in member])
+        return i
+
+    def arc(samples):
+        out = [0.0]
+        for p, q in zip(samples, samples[1:]):
+            out.append(out[-1] + math.dist(p[:3], q[:3]))
+        return out
+
+    everyone = [True] * len(children)
+    root_ids = [add(p, 0, -1, s, everyone) for p, s in zip(root, arc(root))]
+    for c, (bif, branch) in enumerate(children):
+        member = [k == c for k in range(len(children))]
+        tail = bif[1:-1] + branch
+        s0 = arc(root)[-1]
+        ids = list(root_ids)
+        for k, (p, s) in enumerate(zip(tail, arc([root[-1]] + tail)[1:])):
+            on_bif = k < len(bif) - 2
+            ids.append(add(p, -1 if on_bif else c + 1, 0 if on_bif else -1, s0 + s, member))
+        line = vtkPolyLine()
+        line.GetPointIds().SetNumberOfIds(len(ids))
+        for k, i in enumerate(ids):
+            line.GetPointIds().SetId(k, i)
+        lines.InsertNextCell(line)
+    poly = vtkPolyData()
+    poly.SetPoints(points)
+    poly.SetLines(lines)
+    for arr in [radius, branch_id, bif_id, path, cl_id]:
+        poly.GetPointData().AddArray(arr)
+    return poly
+
+
+def write(a, poly):
     w = vtkXMLPolyDataWriter()
     w.SetFileName(a.out)
     w.SetInputData(poly)
