@@ -399,13 +399,13 @@ pub fn save_record(dir: &Path, rec: &TaskRecord) -> Result<(), EnsembleError> {
     std::fs::rename(&tmp, &path).map_err(|e| io(&path, e))
 }
 
-/// The saved record of task `t` when its inputs are the plan's (else it is to run again).
+/// The saved record of task `t` when its inputs are the plan's (else it is to run again). The
+/// inputs are compared as values: a record written before a setting with a neutral default
+/// existed still belongs to the plan.
 pub fn load_record(dir: &Path, plan: &Plan, t: &TaskSpec) -> Option<TaskRecord> {
     let text = std::fs::read_to_string(record_path(dir, &t.id)).ok()?;
     let rec: TaskRecord = serde_json::from_str(&text).ok()?;
-    let inputs = plan.task_inputs(t);
-    (rec.id == t.id && rec.inputs == inputs && rec.inputs_hash == inputs_hash(&inputs))
-        .then_some(rec)
+    (rec.id == t.id && rec.inputs == plan.task_inputs(t)).then_some(rec)
 }
 
 /// Runs the tasks `todo` (indices into the plan) on `jobs` threads, saving each result at
