@@ -6,6 +6,7 @@ use super::CosimError;
 use crate::network1d::lumped::YoungTsai;
 use crate::network1d::network::LinkSpec;
 use crate::network1d::sensor::{self, Sensor};
+use crate::network1d::vessel::{RadiusTable, VesselSpec};
 use crate::network1d::{builtin, io, Network, SolverOptions};
 use crate::stenosis2d::{
     LesionShape, LesionSpec, MeshSpec, NewtonParams, Rheology, Simulation, UniformSpec, Vessel,
@@ -15,12 +16,15 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 /// The coupled vessel's lesion as seen by both sides.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct LesionSite {
-    /// Unobstructed (tapered) radius of the 1D vessel at the lesion centre [m]: the 2D radius.
+    /// Unobstructed (tapered) radius of the 1D vessel at the lesion centre [m]: the 2D radius
+    /// (a radius-table lesion: the mean of the span's end radii).
     pub radius: f64,
-    /// Length of the narrowed region [m], from the 1D vessel's cosine stenosis.
+    /// Length of the narrowed region [m], from the 1D vessel's cosine stenosis (or the span).
     pub length: f64,
+    /// A radius-table lesion's wall over its span: (z [m] from the span's start, r [m]).
+    pub table: Option<Vec<(f64, f64)>>,
     /// Index of the coupled link in the network's links.
     pub link: usize,
     /// The Young–Tsai model of the lesion, used by the 1D side before the first 2D answer and
@@ -50,28 +54,16 @@ pub fn coupled_network(s: &Scenario) -> Result<(Network, LesionSite), CosimError
             detail: format!("network {} has no vessel {:?}", net.name, s.network.vessel),
         })?;
     let v = net.vessels[vi].clone();
-    let st = v.stenosis.ok_or_else(|| CosimError::Setup {
-        field: "network.vessel",
-        detail: format!(
-            "vessel {:?} has no stenosis to replace by the 2D lesion",
-            v.name
-        ),
-    })?;
-    if v.radius_table.is_some() {
-        return Err(CosimError::Setup {
-            field: "network.vessel",
-            detail: format!(
-                "{:?} has a radius table: the co-simulation replaces the cosine stenosis of a tapered vessel only",
-                v.name
-            ),
-        });
-    }
-    let (za, zb) = (st.centre - 0.5 * st.length, st.centre + 0.5 * st.length);
+    let cut = match &v.radius_table {
+        Some(t) => table_cut(s, &v, t)?,
+        None => cosine_cut(s, &v)?,
+    };
+    let (za, zb) = (cut.za, cut.zb);
     if za <= 0.0 || zb >= v.length {
         return Err(CosimError::Setup {
             field: "network.vessel",
             detail: format!(
-                "the stenosis of {:?} must end inside the vessel to leave a 1D piece on each side",
+                "the lesion of {:?} must end inside the vessel to leave a 1D piece on each side",
                 v.name
             ),
         });
@@ -83,13 +75,11 @@ pub fn coupled_network(s: &Scenario) -> Result<(Network, LesionSite), CosimError
         .max()
         .unwrap_or(0)
         + 1;
-    let radius = v.tapered_radius(st.centre);
-    let area_sev = s.severity_kind().area_reduction(s.lesion.severity);
-    let a0 = PI * radius * radius;
+    let a0 = PI * cut.radius * cut.radius;
     let young_tsai = YoungTsai {
         reference_area: a0,
-        throat_area: (1.0 - area_sev) * a0,
-        length: st.length,
+        throat_area: cut.throat_area,
+        length: zb - za,
         kt: 1.52,
         ku: 1.2,
     };
@@ -97,6 +87,7 @@ pub fn coupled_network(s: &Scenario) -> Result<(Network, LesionSite), CosimError
     before.to = node;
     before.length = za;
     before.radius_out = Some(v.tapered_radius(za));
+    before.radius_table = v.radius_table.as_ref().map(|t| t.slice(0.0, za));
     before.stenosis = None;
     before.outlet = None;
     before.points = None;
@@ -105,6 +96,7 @@ pub fn coupled_network(s: &Scenario) -> Result<(Network, LesionSite), CosimError
     after.from = node;
     after.length = v.length - zb;
     after.radius_in = v.tapered_radius(zb);
+    after.radius_table = v.radius_table.as_ref().map(|t| t.slice(zb, v.length));
     after.stenosis = None;
     after.points = None;
     let mut spec = net.clone().into_spec();
@@ -135,12 +127,75 @@ pub fn coupled_network(s: &Scenario) -> Result<(Network, LesionSite), CosimError
     Ok((
         coupled,
         LesionSite {
-            radius,
-            length: st.length,
+            radius: cut.radius,
+            length: zb - za,
+            table: cut.table,
             link,
             young_tsai,
         },
     ))
+}
+
+/// Where the coupled vessel is cut and what the 2D model stands in for.
+struct Cut {
+    za: f64,
+    zb: f64,
+    radius: f64,
+    throat_area: f64,
+    table: Option<Vec<(f64, f64)>>,
+}
+
+/// The cosine stenosis of a tapered vessel: its extent, the tapered radius at its centre and
+/// the scenario's severity.
+fn cosine_cut(s: &Scenario, v: &VesselSpec) -> Result<Cut, CosimError> {
+    let st = v.stenosis.ok_or_else(|| CosimError::Setup {
+        field: "network.vessel",
+        detail: format!(
+            "vessel {:?} has no stenosis to replace by the 2D lesion",
+            v.name
+        ),
+    })?;
+    if s.lesion.span_mm.is_some() {
+        return Err(CosimError::Setup {
+            field: "lesion.span_mm",
+            detail: format!(
+                "given for {:?}, a vessel with a cosine stenosis: the span is for a radius table",
+                v.name
+            ),
+        });
+    }
+    let radius = v.tapered_radius(st.centre);
+    let area_sev = s.severity_kind().area_reduction(s.lesion.severity);
+    Ok(Cut {
+        za: st.centre - 0.5 * st.length,
+        zb: st.centre + 0.5 * st.length,
+        radius,
+        throat_area: (1.0 - area_sev) * PI * radius * radius,
+        table: None,
+    })
+}
+
+/// A radius-table vessel's `[lesion] span_mm`: the table over the span is the 2D wall, the
+/// reference radius the mean of the span's end radii, the throat the table's narrowest point.
+fn table_cut(s: &Scenario, v: &VesselSpec, t: &RadiusTable) -> Result<Cut, CosimError> {
+    let [a, b] = s.lesion.span_mm.ok_or_else(|| CosimError::Setup {
+        field: "lesion.span_mm",
+        detail: format!(
+            "{:?} has a radius table: give the stretch [from, to] (mm) the 2D model replaces",
+            v.name
+        ),
+    })?;
+    let (za, zb) = (a * MM_M, b * MM_M);
+    let part = t.slice(za, zb);
+    let table: Vec<(f64, f64)> = part.x.iter().copied().zip(part.r.iter().copied()).collect();
+    let r_min = part.r.iter().copied().fold(f64::INFINITY, f64::min);
+    Ok(Cut {
+        za,
+        zb,
+        radius: 0.5 * (t.at(za) + t.at(zb)),
+        throat_area: PI * r_min * r_min,
+        table: Some(table),
+    })
 }
 
 /// The clinical pressure sensors of a coupled network (as [`coupled_network`] builds it): P_a
@@ -264,8 +319,12 @@ pub fn lesion_spec(
             MeshSpec::Uniform(uniform)
         }
     };
+    let vessel = match &site.table {
+        Some(t) => table_vessel(s, t),
+        None => lesion_vessel(s, radius, site.length / (2.0 * site.radius) * d),
+    };
     let spec = LesionSpec {
-        vessel: lesion_vessel(s, radius, site.length / (2.0 * site.radius) * d),
+        vessel,
         rheology: rheology.scaled(l.viscosity_scale),
         density,
         mesh,
@@ -307,6 +366,37 @@ pub fn lesion_vessel(s: &Scenario, radius: f64, lesion_length: f64) -> Vessel {
     match l.irregularity_reference {
         IrregularityReference::Envelope => v,
         IrregularityReference::Mla => v.with_smooth_minimal_lumen(),
+    }
+}
+
+/// The 2D domain's vessel of a radius-table lesion: the span's wall `table` (z from the span's
+/// start) between straight extensions of `[lesion] upstream_d` and `downstream_d` (diameters of
+/// the span's end radii) at the end radii; severity by diameter, against the mean end radius.
+pub fn table_vessel(s: &Scenario, table: &[(f64, f64)]) -> Vessel {
+    let l = &s.lesion;
+    let (ra, rb) = (table[0].1, table[table.len() - 1].1);
+    let ls = table[table.len() - 1].0;
+    let up = l.upstream_d * 2.0 * ra;
+    let down = l.downstream_d * 2.0 * rb;
+    let mut wall = Vec::with_capacity(table.len() + 2);
+    if up > 0.0 {
+        wall.push((0.0, ra));
+    }
+    wall.extend(table.iter().map(|&(z, r)| (z + up, r)));
+    if down > 0.0 {
+        wall.push((up + ls + down, rb));
+    }
+    let r_min = table.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let r_ref = 0.5 * (ra + rb);
+    Vessel {
+        radius: ra,
+        outlet_radius: rb,
+        upstream: up,
+        lesion_length: ls,
+        downstream: down,
+        severity: (1.0 - r_min / r_ref).clamp(1e-9, 1.0 - 1e-9),
+        severity_kind: crate::severity::SeverityKind::Diameter,
+        shape: LesionShape::Table(wall),
     }
 }
 

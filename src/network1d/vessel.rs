@@ -110,6 +110,22 @@ pub struct RadiusTable {
 }
 
 impl RadiusTable {
+    /// The profile over [`a`, `b`] (0 ≤ a < b), positions from `a`: the samples strictly
+    /// inside and the interpolated ends.
+    pub fn slice(&self, a: f64, b: f64) -> RadiusTable {
+        let mut x = vec![0.0];
+        let mut r = vec![self.at(a)];
+        for (&xi, &ri) in self.x.iter().zip(&self.r) {
+            if xi > a && xi < b {
+                x.push(xi - a);
+                r.push(ri);
+            }
+        }
+        x.push(b - a);
+        r.push(self.at(b));
+        RadiusTable { x, r }
+    }
+
     /// The radius at `x` [m], linearly interpolated (held at the ends).
     pub fn at(&self, x: f64) -> f64 {
         let k = self.x.partition_point(|&p| p <= x);

@@ -15,4 +15,5 @@ mod faults;
 mod heart;
 mod heart_bus;
 mod netns;
+mod table_lesion;
 mod transports;

@@ -133,6 +133,11 @@ pub struct LesionInput {
     pub viscosity_scale: f64,
     /// `smooth` or `irregular` (default `smooth`).
     pub geometry: LesionGeometry,
+    /// For a coupled vessel with a radius table (a patient tree's branch): the stretch
+    /// [from, to] in mm from the vessel's inlet that the 2D model replaces, its wall the
+    /// table's (a 2D `table` lesion; `severity` and `geometry` are then not given: the table is
+    /// the lesion). Not given for a vessel with a cosine stenosis.
+    pub span_mm: Option<[f64; 2]>,
     /// What the severity of an `irregular` lesion grades: `envelope` (the seed's cosine
     /// envelope, default) or `mla` (the envelope made shallower so that the minimal lumen is
     /// the smooth lesion's).
@@ -194,6 +199,7 @@ impl Default for LesionInput {
             rheology: "carreau-yasuda".into(),
             viscosity_scale: 1.0,
             geometry: LesionGeometry::Smooth,
+            span_mm: None,
             irregularity_reference: IrregularityReference::Envelope,
             mesh: None,
             mesh_level: None,
@@ -464,6 +470,30 @@ impl Scenario {
                 "one of newtonian, power-law, carreau-yasuda, casson",
                 &l.rheology,
             ));
+        }
+        if let Some([a, b]) = l.span_mm {
+            if !(a >= 0.0 && b > a && b.is_finite()) {
+                return Err(bad(
+                    "lesion.span_mm",
+                    "[from, to] with 0 ≤ from < to",
+                    format!("[{a}, {b}]"),
+                ));
+            }
+            let d = LesionInput::default();
+            if l.severity != d.severity || l.severity_kind.is_some() {
+                return Err(bad(
+                    "lesion.severity",
+                    "not given with lesion.span_mm (the radius table is the lesion)",
+                    l.severity,
+                ));
+            }
+            if l.geometry != LesionGeometry::Smooth {
+                return Err(bad(
+                    "lesion.geometry",
+                    "smooth with lesion.span_mm (the radius table is the lesion's wall)",
+                    "irregular",
+                ));
+            }
         }
         if !(l.viscosity_scale >= 0.25 && l.viscosity_scale <= 4.0) {
             return Err(bad(
