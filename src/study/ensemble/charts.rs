@@ -132,7 +132,7 @@ impl Legend {
 }
 
 /// The error for a value that is NaN or infinite.
-fn non_finite(figure: &str, case: String, quantity: &'static str) -> StudyOutputError {
+pub(crate) fn non_finite(figure: &str, case: String, quantity: &'static str) -> StudyOutputError {
     let figure = figure.to_owned();
     StudyOutputError::NonFinite {
         figure,
