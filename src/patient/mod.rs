@@ -7,8 +7,13 @@
 //! its left coronary tree.
 
 pub mod centerline;
+pub mod figures;
 pub mod grading;
 pub mod network;
+pub mod outcome;
+pub mod outputs;
+pub mod report;
+pub mod run;
 pub mod vtp;
 
 #[cfg(test)]

@@ -9,6 +9,9 @@
 
 #[path = "../common/mod.rs"]
 mod common;
+mod report;
+
+mod command;
 
 use std::path::Path;
 use std::process::Command;
@@ -21,7 +24,7 @@ use hemocosim::patient::vtp::{parse_vtp, read_polydata, VtpError};
 use hemocosim::units::{ML_M3, MMHG_PA, MM_M};
 
 /// Writes the test tree to `out` with the writer script and `args`.
-fn write(python: &str, out: &Path, args: &[&str]) {
+pub(crate) fn write(python: &str, out: &Path, args: &[&str]) {
     let script = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/python/write_centerlines.py"

@@ -9,6 +9,7 @@ mod ensemble;
 mod heart;
 mod local2d;
 mod net1d;
+mod patient;
 mod replay;
 mod schema;
 mod study;
@@ -45,6 +46,9 @@ enum Command {
     Local2d(local2d::Args),
     /// Run the 1D arterial network solver (built-in network or TOML/openBF file).
     Net1d(net1d::Args),
+    /// FFR and iFR per lesion of a patient's coronary centerline tree (.vtp or .csv), with a
+    /// report.
+    Patient(patient::Args),
     /// Replay an MCAP recording on the bus, print its summary (--info) or export it as CSV.
     Replay(replay::Args),
     /// Run the coupled 1D network / 2D lesion co-simulation (two supervised processes, three
@@ -77,6 +81,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Heart(args) => heart::run(args),
         Command::Local2d(args) => local2d::run(args),
         Command::Net1d(args) => net1d::run(args),
+        Command::Patient(args) => patient::run(args),
         Command::Replay(args) => replay::run(args),
         Command::Run(args) => cosim::run(args),
         Command::Study(args) => study::run(args),
