@@ -156,8 +156,9 @@ fn job_ids(out: &Output) -> (String, String) {
 }
 
 /// An array of 8 tasks (2 at a time) and its collect job give `samples.csv` equal, bit for
-/// bit, to the local run's; one result file per task; an element cancelled mid-run is reported
-/// missing by `collect`, and `collect --resubmit --slurm` runs only it, to the same numbers.
+/// bit, to the local run's; one result file per task; an element of four tasks cancelled
+/// mid-run leaves its unfinished tasks missing, `collect` reports exactly those, and `collect
+/// --resubmit --slurm` runs only them, to the same numbers.
 #[test]
 fn array_job_equals_local_run_and_resubmits_a_killed_task() {
     let dir = common::tmp_dir("slurm");
@@ -201,7 +202,8 @@ fn array_job_equals_local_run_and_resubmits_a_killed_task() {
     assert_eq!(results, 8, "one result file per task");
     println!("array {array}: 8 tasks COMPLETED, collect {collect} COMPLETED, samples.csv equal");
 
-    // 2. an element cancelled while it runs
+    // 2. an element cancelled while it runs: four tasks per element (about 8 s of work), so
+    // the cancel lands inside the element however late its start is seen
     let killed = dir.join("killed");
     let s = cluster.hemocosim(&[
         "ensemble".as_ref(),
@@ -212,39 +214,54 @@ fn array_job_equals_local_run_and_resubmits_a_killed_task() {
         "--slurm".as_ref(),
         "--max-running".as_ref(),
         "1".as_ref(),
+        "--tasks-per-element".as_ref(),
+        "4".as_ref(),
     ]);
     let (array, collect) = job_ids(&s);
+    assert!(String::from_utf8_lossy(&s.stdout).contains("--array=0-1%1"));
     let t0 = Instant::now();
     loop {
         let s = cluster.states(&array);
         if s.iter()
-            .any(|(t, st)| t.as_deref() == Some("3") && st == "RUNNING")
+            .any(|(t, st)| t.as_deref() == Some("0") && st == "RUNNING")
         {
             break;
         }
-        assert!(t0.elapsed() < limit, "element 3 never ran: {s:?}");
+        assert!(t0.elapsed() < limit, "element 0 never ran: {s:?}");
         std::thread::sleep(Duration::from_millis(50));
     }
     let c = cluster
         .cmd("scancel")
-        .arg(format!("{array}_3"))
+        .arg(format!("{array}_0"))
         .status()
         .unwrap();
     assert!(c.success());
     let states = cluster.wait(&array, limit);
-    let cancelled = states.iter().filter(|s| s.as_str() == "CANCELLED").count();
-    assert_eq!(cancelled, 1, "{states:?}");
-    // the collect job ran after the array (afterany) and found the task missing: exit 3
+    assert_eq!(
+        states.iter().filter(|s| *s == "CANCELLED").count(),
+        1,
+        "{states:?}"
+    );
+    let missing: Vec<usize> = (0..8)
+        .filter(|i| !killed.join(format!("tasks/{i:04}.json")).exists())
+        .collect();
+    assert!(
+        !missing.is_empty() && missing.iter().all(|&i| i < 4),
+        "the cancelled element's unfinished tasks, none of the other's: {missing:?}"
+    );
+    // the collect job ran after the array (afterany) and found tasks missing: exit 3
     assert_eq!(cluster.wait(&collect, limit), ["FAILED"], "collect job");
     let c = cluster.hemocosim(&["ensemble".as_ref(), "collect".as_ref(), killed.as_os_str()]);
     assert_eq!(c.status.code(), Some(3));
     let err = String::from_utf8_lossy(&c.stderr);
+    let ids: Vec<String> = missing.iter().map(|i| format!("{i:04}")).collect();
     assert!(
-        err.contains("1 of 8 tasks unfinished") && err.contains("missing: 0003"),
+        err.contains(&format!("{} of 8 tasks unfinished", missing.len()))
+            && err.contains(&format!("missing: {}", ids.join(" "))),
         "{err}"
     );
     println!(
-        "array {array}: element 3 CANCELLED mid-run; collect: {}",
+        "array {array}: element 0 CANCELLED mid-run; collect: {}",
         err.trim()
     );
 
@@ -256,9 +273,15 @@ fn array_job_equals_local_run_and_resubmits_a_killed_task() {
         "--slurm".as_ref(),
     ]);
     let (array, collect) = job_ids(&r);
-    assert!(String::from_utf8_lossy(&r.stdout).contains("--array=3%16"));
-    assert_eq!(cluster.wait(&array, limit), ["COMPLETED"]);
+    let spec = hemocosim::study::ensemble::slurm::array_ranges(&missing);
+    assert!(String::from_utf8_lossy(&r.stdout).contains(&format!("--array={spec}%16")));
+    assert_eq!(
+        cluster.wait(&array, limit),
+        vec!["COMPLETED"; missing.len()]
+    );
     assert_eq!(cluster.wait(&collect, limit), ["COMPLETED"]);
     assert_eq!(samples_without_wall(&killed), reference);
-    println!("resubmitted array {array} (element 3) COMPLETED; samples.csv equal to the local run");
+    println!(
+        "resubmitted array {array} (tasks {spec}) COMPLETED; samples.csv equal to the local run"
+    );
 }
