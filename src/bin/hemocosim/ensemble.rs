@@ -326,8 +326,7 @@ fn task(a: TaskArgs) -> Result<()> {
                 continue;
             }
         }
-        let (index, _) = plan.task(&i.to_string())?;
-        let rec = hemocosim::study::ensemble::run_task(&plan, &plan.tasks[index]);
+        let rec = hemocosim::study::ensemble::run_task(&plan, t);
         hemocosim::study::ensemble::save_record(&a.dir, &rec)?;
         match (&rec.outputs, &rec.error) {
             (Some(o), _) => println!(

@@ -136,21 +136,6 @@ impl Plan {
         })
     }
 
-    /// The task whose id or index is `id`.
-    pub fn task(&self, id: &str) -> Result<(usize, &TaskSpec), EnsembleError> {
-        let found = match id.parse::<usize>() {
-            Ok(i) => self.tasks.get(i).map(|t| (i, t)),
-            Err(_) => None,
-        };
-        found.ok_or_else(|| {
-            field(
-                "task",
-                format!("a task index in 0..{}", self.tasks.len()),
-                format!("`{id}`"),
-            )
-        })
-    }
-
     /// Reads `dir`'s plan.
     pub fn load(dir: &Path) -> Result<Plan, EnsembleError> {
         let path = dir.join(PLAN_FILE);

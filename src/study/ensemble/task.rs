@@ -24,12 +24,11 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use super::plan::{Plan, TaskSpec};
-use super::spec::{field, EnsembleError, EnsembleFile, Input};
+use super::spec::{EnsembleError, EnsembleFile, Input};
 use crate::network1d::boundary::Inlet;
 use crate::network1d::Network;
-use crate::study::output::{Geometry, Rheology};
 use crate::study::{
-    inputs_hash, run_case_on, run_network1d_on, study_network, CardiacState, CaseInputs, CaseSpec,
+    inputs_hash, run_case_on, run_network1d_on, study_network, CardiacState, CaseInputs,
     Network1dInputs, StateResult, Study, StudyError, LAD_RADIUS_MM,
 };
 use crate::units::{MMHG_PA, MM_M};
@@ -264,12 +263,8 @@ fn pipeline(plan: &Plan, t: &TaskSpec) -> Result<(TaskOutputs, TaskDetails), Ens
     };
     let rest_1d = run_1d(CardiacState::Rest).map_err(sample)?;
     let hyper_1d = run_1d(CardiacState::Hyperaemia).map_err(sample)?;
-    let case = CaseSpec {
-        severity: t.values[&Input::Severity],
-        severity_kind: plan.file.severity_kind,
-        rheology: rheology(&plan.file)?,
-        geometry: geometry(&plan.file)?,
-    };
+    // the one case of the task's study (its severity, kind, rheology and geometry)
+    let case = study.cases().map_err(sample)?[0];
     let inp = CaseInputs {
         version: super::plan::PLAN_VERSION,
         case,
@@ -366,18 +361,6 @@ fn pipeline_coupled(
             hyperaemia: Box::new(hyper),
         },
     ))
-}
-
-fn rheology(f: &EnsembleFile) -> Result<Rheology, EnsembleError> {
-    f.rheology
-        .parse()
-        .map_err(|e| field("rheology", "a rheology name", e))
-}
-
-fn geometry(f: &EnsembleFile) -> Result<Geometry, EnsembleError> {
-    f.geometry
-        .parse()
-        .map_err(|e| field("geometry", "smooth or irregular", e))
 }
 
 /// `dir/tasks/<id>.json`.
